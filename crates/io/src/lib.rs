@@ -1,0 +1,31 @@
+//! File formats of slamcorr (DESIGN §8). This crate and the CLI are the only places that touch
+//! files; everything else works on the in-memory types of `slamcorr-geom`.
+//!
+//! - [`trajectory`]: TUM, KITTI (with an optional times file) and the 2D CSV, readers and writers
+//!   in pairs, with the projection of 3D inputs to the plane documented there.
+//! - [`relations`]: the Freiburg `.relations` ground truth.
+//! - [`write_atomic`]: every output is written to a temporary file and renamed.
+//!
+//! Every error names the file, and for text formats the 1-based line and the field:
+//!
+//! ```
+//! use slamcorr_io::{parse_trajectory, TrajectoryFormat};
+//! use std::path::Path;
+//!
+//! let text = "0.0 1 2 0 0 0 0 1\n0.1 1.5 2 0 0 0 0 one\n";
+//! let err = parse_trajectory(text, Path::new("run.tum"), TrajectoryFormat::Tum).unwrap_err();
+//! assert_eq!(err.to_string(), "run.tum:2: field 8 (qw): not a number: \"one\"");
+//! ```
+
+mod atomic;
+mod error;
+pub mod relations;
+mod text;
+pub mod trajectory;
+
+pub use atomic::{read_text, write_atomic, write_bytes_atomic};
+pub use error::{Error, Result};
+pub use relations::{read_relations, Relation};
+pub use trajectory::{
+    parse_trajectory, read_times, read_trajectory, write_times, write_trajectory, TrajectoryFormat,
+};

@@ -1,0 +1,91 @@
+//! Line-oriented numeric text, shared by the trajectory, relations and times readers.
+//!
+//! Hand-written rather than through the `csv` crate: every format here is a few numbers per line,
+//! and what matters is the error message (`FILE:LINE: field 3 (y): not a number: "abc"`), which is
+//! simplest to get exactly right with a small tokenizer.
+
+use crate::{Error, Result};
+use std::path::Path;
+
+/// A data line: its 1-based number and its fields.
+pub(crate) struct Row<'a> {
+    pub line: usize,
+    pub fields: Vec<&'a str>,
+}
+
+/// Splits text into data rows: empty lines and lines starting with `#` are skipped; fields are
+/// separated by `sep` (None: any whitespace).
+pub(crate) fn rows<'a>(text: &'a str, sep: Option<char>) -> impl Iterator<Item = Row<'a>> {
+    text.lines().enumerate().filter_map(move |(i, raw)| {
+        let trimmed = raw.trim();
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            return None;
+        }
+        let fields = match sep {
+            None => trimmed.split_whitespace().collect(),
+            Some(c) => trimmed.split(c).map(str::trim).collect(),
+        };
+        Some(Row { line: i + 1, fields })
+    })
+}
+
+impl Row<'_> {
+    /// Checks the field count against the names of the expected fields.
+    pub fn expect_fields(&self, path: &Path, names: &[&str]) -> Result<()> {
+        if self.fields.len() != names.len() {
+            return Err(Error::line(
+                path,
+                self.line,
+                format!(
+                    "expected {} fields ({}), found {}",
+                    names.len(),
+                    names.join(" "),
+                    self.fields.len()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Parses field `index` (0-based) as a finite number; `name` goes into the message.
+    pub fn number(&self, path: &Path, index: usize, name: &str) -> Result<f64> {
+        let raw = self.fields[index];
+        let value: f64 = raw.parse().map_err(|_| {
+            Error::line(path, self.line, format!("field {} ({name}): not a number: {raw:?}", index + 1))
+        })?;
+        if !value.is_finite() {
+            return Err(Error::line(
+                path,
+                self.line,
+                format!("field {} ({name}): not a finite number: {raw:?}", index + 1),
+            ));
+        }
+        Ok(value)
+    }
+
+    /// All fields as finite numbers, named by `names` (whose length was checked).
+    pub fn numbers(&self, path: &Path, names: &[&str]) -> Result<Vec<f64>> {
+        self.expect_fields(path, names)?;
+        (0..names.len()).map(|i| self.number(path, i, names[i])).collect()
+    }
+}
+
+/// Checks that timestamps strictly increase; `lines[i]` is the line of `stamps[i]`.
+pub(crate) fn check_increasing(path: &Path, stamps: &[f64], lines: &[usize]) -> Result<()> {
+    for i in 1..stamps.len() {
+        if stamps[i] <= stamps[i - 1] {
+            let what = if stamps[i] == stamps[i - 1] { "duplicate" } else { "out of order" };
+            return Err(Error::line(
+                path,
+                lines[i],
+                format!(
+                    "timestamp {} {what}: previous (line {}) is {}; timestamps must strictly increase",
+                    stamps[i],
+                    lines[i - 1],
+                    stamps[i - 1]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
