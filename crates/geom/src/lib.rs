@@ -29,7 +29,9 @@
 //! ```
 
 mod pose;
+mod scan;
 mod trajectory;
 
 pub use pose::{wrap_angle, Pose2};
+pub use scan::{Odometry, Scan};
 pub use trajectory::Trajectory;
