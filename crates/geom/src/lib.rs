@@ -33,5 +33,5 @@ mod scan;
 mod trajectory;
 
 pub use pose::{wrap_angle, Pose2};
-pub use scan::{Odometry, Scan};
+pub use scan::{Odometry, Relation, Scan};
 pub use trajectory::Trajectory;

@@ -1,5 +1,5 @@
 //! Sensor data types shared by the readers (`io`), the simulator (`sim`) and the SLAM (`slam`):
-//! a planar range scan and an odometry sample. Plain data, no I/O.
+//! a planar range scan, an odometry sample and a ground-truth relation. Plain data, no I/O.
 
 use crate::Pose2;
 
@@ -62,6 +62,15 @@ pub struct Odometry {
     pub linear_mps: Option<f64>,
     /// Yaw rate, rad/s (`None` when the source has none).
     pub angular_radps: Option<f64>,
+}
+
+/// A ground-truth relation of the Freiburg benchmark (Kümmerle et al. 2009): the pose of the
+/// robot at `t2_s` seen from its pose at `t1_s`, `delta = x(t2) ⊖ x(t1)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Relation {
+    pub t1_s: f64,
+    pub t2_s: f64,
+    pub delta: Pose2,
 }
 
 #[cfg(test)]

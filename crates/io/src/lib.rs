@@ -25,7 +25,7 @@ pub mod trajectory;
 
 pub use atomic::{read_text, write_atomic, write_bytes_atomic};
 pub use error::{Error, Result};
-pub use relations::{read_relations, Relation};
+pub use relations::{read_relations, write_relations};
 pub use trajectory::{
     parse_trajectory, read_times, read_trajectory, write_times, write_trajectory, TrajectoryFormat,
 };

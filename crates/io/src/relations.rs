@@ -4,16 +4,8 @@
 
 use crate::text::rows;
 use crate::{atomic, Error, Result};
-use slamcorr_geom::Pose2;
+use slamcorr_geom::{Pose2, Relation};
 use std::path::Path;
-
-/// One ground-truth relation: `delta = x(t2) ⊖ x(t1)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Relation {
-    pub t1_s: f64,
-    pub t2_s: f64,
-    pub delta: Pose2,
-}
 
 const FIELDS: [&str; 8] = ["t1", "t2", "x", "y", "z", "roll", "pitch", "yaw"];
 
