@@ -1,1 +1,43 @@
-fn main() {}
+//! `slamcorr`: the command-line program. It parses arguments, loads inputs through
+//! `slamcorr-io`, calls the pure library functions and renders their results; nothing more.
+//!
+//! Exit codes: 0 on success, 2 on bad input (a message naming the file, line and field) or bad
+//! usage, 1 when an output cannot be written or an internal step fails.
+
+mod common;
+mod convert;
+mod eval;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "slamcorr", version, about = "Predict and correct the per-frame errors of a 2D SLAM")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Score an estimate against ground truth: the paper's frame-level table, RPE, APE, KITTI
+    /// segments, Freiburg relations.
+    Eval(eval::EvalArgs),
+    /// Convert a trajectory between the TUM, KITTI and CSV formats.
+    Convert(convert::ConvertArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Eval(args) => eval::run(args),
+        Command::Convert(args) => convert::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::from(common::exit_code(&err))
+        }
+    }
+}

@@ -1,0 +1,63 @@
+//! Pieces every subcommand shares: input errors and their exit code, format resolution, loading
+//! trajectories.
+
+use anyhow::Result;
+use slamcorr_geom::Trajectory;
+use slamcorr_io::{read_trajectory, TrajectoryFormat};
+use std::path::{Path, PathBuf};
+
+/// A problem with the user's input found by the CLI itself (not by a reader): exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
+/// Shorthand: `bail_input!("{}: ...", path.display())` returns a [`BadInput`].
+#[macro_export]
+macro_rules! bail_input {
+    ($($arg:tt)*) => { return Err($crate::common::BadInput(format!($($arg)*)).into()) };
+}
+
+/// 2 for bad input anywhere in the chain, 1 otherwise.
+pub fn exit_code(err: &anyhow::Error) -> u8 {
+    for cause in err.chain() {
+        if let Some(io) = cause.downcast_ref::<slamcorr_io::Error>() {
+            return if io.is_bad_input() { 2 } else { 1 };
+        }
+        if cause.is::<BadInput>() {
+            return 2;
+        }
+    }
+    1
+}
+
+/// The format of `path`: the explicit one, else the shared `--format`, else from the extension.
+pub fn resolve_format(
+    path: &Path,
+    explicit: Option<TrajectoryFormat>,
+    shared: Option<TrajectoryFormat>,
+    flag: &str,
+) -> Result<TrajectoryFormat> {
+    if let Some(f) = explicit.or(shared) {
+        return Ok(f);
+    }
+    match TrajectoryFormat::from_extension(path) {
+        Some(f) => Ok(f),
+        None => bail_input!(
+            "{}: cannot tell the trajectory format from the extension; give {flag} (tum, kitti or csv)",
+            path.display()
+        ),
+    }
+}
+
+/// A trajectory file with its resolved format.
+pub struct Loaded {
+    pub path: PathBuf,
+    pub format: TrajectoryFormat,
+    pub trajectory: Trajectory,
+}
+
+pub fn load(path: &Path, format: TrajectoryFormat, times: Option<&Path>) -> Result<Loaded> {
+    let times = times.filter(|_| format == TrajectoryFormat::Kitti);
+    let trajectory = read_trajectory(path, format, times)?;
+    Ok(Loaded { path: path.to_path_buf(), format, trajectory })
+}

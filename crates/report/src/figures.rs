@@ -1,0 +1,263 @@
+//! Trajectory overlays (paper Figures 5/6) and error histograms (paper Figure 7), as PNG bytes.
+
+use crate::{Error, Result};
+use plotters::prelude::*;
+use std::sync::Once;
+
+const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const FAMILY: &str = "sans-serif";
+
+/// Series colours in order: ground truth, raw estimate, corrected, then others.
+const COLORS: [RGBColor; 6] = [
+    RGBColor(0, 0, 0),
+    RGBColor(214, 39, 40),
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+];
+
+fn register_font() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The font is a fixed asset; failing to parse it is a build defect, not user input.
+        assert!(
+            plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok(),
+            "embedded DejaVu Sans must parse"
+        );
+    });
+}
+
+/// One path of a trajectory figure: `(x, y)` in metres.
+#[derive(Clone, Debug)]
+pub struct PathSeries {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// One distribution of a histogram panel.
+#[derive(Clone, Debug)]
+pub struct HistogramSeries {
+    pub name: String,
+    pub values: Vec<f64>,
+}
+
+/// One panel: a quantity (`x_label`, with its unit) and the distributions to overlay.
+#[derive(Clone, Debug)]
+pub struct HistogramPanel {
+    pub title: String,
+    pub x_label: String,
+    pub series: Vec<HistogramSeries>,
+}
+
+fn draw_err<E: std::fmt::Debug>(title: &str) -> impl Fn(E) -> Error + '_ {
+    move |e| Error::Draw { title: title.to_string(), msg: format!("{e:?}") }
+}
+
+fn encode_png(title: &str, rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>> {
+    let mut out = Vec::new();
+    let mut encoder = png::Encoder::new(&mut out, width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(draw_err(title))?;
+    writer.write_image_data(rgb).map_err(draw_err(title))?;
+    writer.finish().map_err(draw_err(title))?;
+    Ok(out)
+}
+
+/// Padded range of values, never empty.
+fn padded_range(lo: f64, hi: f64, pad_frac: f64) -> (f64, f64) {
+    let span = (hi - lo).max(1e-9);
+    (lo - pad_frac * span, hi + pad_frac * span)
+}
+
+/// Paths over a metric plane with equal scale on both axes (a metre is a metre either way).
+pub fn path_figure(title: &str, series: &[PathSeries]) -> Result<Vec<u8>> {
+    register_font();
+    let points = series.iter().flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in points {
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+    }
+    if x0 > x1 {
+        return Err(Error::Empty { title: title.to_string() });
+    }
+    let (width, height) = (1000u32, 900u32);
+    // Plot area after caption, label areas and margins (set below), to equalise the scales.
+    let (area_w, area_h) = (f64::from(width - 90 - 40), f64::from(height - 60 - 60 - 40));
+    let (mut x0, mut x1) = padded_range(x0, x1, 0.04);
+    let (mut y0, mut y1) = padded_range(y0, y1, 0.04);
+    let m_per_px = ((x1 - x0) / area_w).max((y1 - y0) / area_h);
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    (x0, x1) = (cx - 0.5 * m_per_px * area_w, cx + 0.5 * m_per_px * area_w);
+    (y0, y1) = (cy - 0.5 * m_per_px * area_h, cy + 0.5 * m_per_px * area_h);
+
+    let mut rgb = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FAMILY, 28))
+            .margin(20)
+            .x_label_area_size(60)
+            .y_label_area_size(90)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(draw_err(title))?;
+        chart
+            .configure_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style((FAMILY, 16))
+            .axis_desc_style((FAMILY, 18))
+            .draw()
+            .map_err(draw_err(title))?;
+        for (i, s) in series.iter().enumerate() {
+            let color = COLORS[i % COLORS.len()];
+            let style = ShapeStyle::from(&color).stroke_width(if i == 0 { 3 } else { 2 });
+            chart
+                .draw_series(LineSeries::new(s.points.iter().copied(), style))
+                .map_err(draw_err(title))?
+                .label(s.name.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FAMILY, 18))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(draw_err(title))?;
+        root.present().map_err(draw_err(title))?;
+    }
+    encode_png(title, &rgb, width, height)
+}
+
+/// Side-by-side histograms, one panel per quantity, distributions overlaid as outlined bars
+/// normalised to a fraction of frames (so series of different lengths compare).
+pub fn histogram_figure(title: &str, panels: &[HistogramPanel]) -> Result<Vec<u8>> {
+    register_font();
+    if panels.is_empty() {
+        return Err(Error::Empty { title: title.to_string() });
+    }
+    let (panel_w, height) = (700u32, 600u32);
+    let width = panel_w * panels.len() as u32;
+    let mut rgb = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+        let root = root.titled(title, (FAMILY, 28)).map_err(draw_err(title))?;
+        let areas = root.split_evenly((1, panels.len()));
+        for (panel, area) in panels.iter().zip(areas.iter()) {
+            draw_histogram_panel(title, panel, area)?;
+        }
+        root.present().map_err(draw_err(title))?;
+    }
+    encode_png(title, &rgb, width, height)
+}
+
+fn draw_histogram_panel(title: &str, panel: &HistogramPanel, area: &DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()> {
+    const BINS: usize = 60;
+    // Robust range: the 0.5 … 99.5 % quantiles over all series, so one outlier does not squash
+    // the bulk of the distribution into a single bin.
+    let mut all: Vec<f64> = panel.series.iter().flat_map(|s| s.values.iter().copied()).filter(|v| v.is_finite()).collect();
+    if all.is_empty() {
+        return Err(Error::Empty { title: format!("{title}: {}", panel.title) });
+    }
+    all.sort_by(f64::total_cmp);
+    let q = |f: f64| all[((all.len() - 1) as f64 * f).round() as usize];
+    let (lo, hi) = padded_range(q(0.005), q(0.995), 0.02);
+    let bin_w = (hi - lo) / BINS as f64;
+    let fractions: Vec<Vec<f64>> = panel
+        .series
+        .iter()
+        .map(|s| {
+            let mut counts = vec![0usize; BINS];
+            for &v in s.values.iter().filter(|v| v.is_finite()) {
+                let b = ((v - lo) / bin_w).floor().clamp(0.0, (BINS - 1) as f64) as usize;
+                counts[b] += 1;
+            }
+            let n = s.values.len().max(1) as f64;
+            counts.iter().map(|&c| c as f64 / n).collect()
+        })
+        .collect();
+    let top = fractions.iter().flatten().copied().fold(0.0, f64::max) * 1.1 + 1e-12;
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, (FAMILY, 22))
+        .margin(15)
+        .x_label_area_size(55)
+        .y_label_area_size(80)
+        .build_cartesian_2d(lo..hi, 0.0..top)
+        .map_err(draw_err(title))?;
+    chart
+        .configure_mesh()
+        .x_desc(panel.x_label.as_str())
+        .y_desc("fraction of frames")
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
+        .draw()
+        .map_err(draw_err(title))?;
+    for (i, (s, frac)) in panel.series.iter().zip(&fractions).enumerate() {
+        // Skip the ground-truth colour: histograms show estimates only.
+        let color = COLORS[(i + 1) % COLORS.len()];
+        let bars = frac.iter().enumerate().map(move |(b, &f)| {
+            let x = lo + b as f64 * bin_w;
+            Rectangle::new([(x, 0.0), (x + bin_w, f)], color.mix(0.35).filled())
+        });
+        chart
+            .draw_series(bars)
+            .map_err(draw_err(title))?
+            .label(format!("{} (n = {})", s.name, s.values.len()))
+            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], color.mix(0.6).filled()));
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FAMILY, 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(draw_err(title))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn decode(png_bytes: &[u8]) -> (u32, u32, Vec<u8>) {
+        let decoder = png::Decoder::new(std::io::Cursor::new(png_bytes));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        (info.width, info.height, buf)
+    }
+
+    #[test]
+    fn path_figure_draws_the_series_colours() {
+        let gt = PathSeries { name: "ground truth".into(), points: (0..100).map(|i| (i as f64, 0.0)).collect() };
+        let est = PathSeries { name: "SLAM".into(), points: (0..100).map(|i| (i as f64, 0.1 * i as f64)).collect() };
+        let (w, h, rgb) = decode(&path_figure("test", &[gt, est]).unwrap());
+        assert_eq!((w, h), (1000, 900));
+        let red = rgb.chunks(3).filter(|p| p == &[214, 39, 40]).count();
+        assert!(red > 200, "the estimate's red line is drawn ({red} px)");
+        let dark_text = rgb.chunks(3).filter(|p| p[0] < 60 && p[1] < 60 && p[2] < 60).count();
+        assert!(dark_text > 1000, "axes, labels and the black ground truth are drawn ({dark_text} px)");
+    }
+
+    #[test]
+    fn histogram_figure_has_one_panel_per_quantity() {
+        let s = |name: &str, k: f64| HistogramSeries { name: name.into(), values: (0..500).map(|i| k * ((i as f64) * 0.37).sin()).collect() };
+        let panels = vec![
+            HistogramPanel { title: "lin".into(), x_label: "ε_d (cm)".into(), series: vec![s("SLAM", 2.0), s("corrected", 1.0)] },
+            HistogramPanel { title: "rot".into(), x_label: "ε_θ (deg)".into(), series: vec![s("SLAM", 0.05)] },
+        ];
+        let (w, h, _) = decode(&histogram_figure("errors", &panels).unwrap());
+        assert_eq!((w, h), (1400, 600));
+    }
+
+    #[test]
+    fn empty_inputs_are_errors_not_panics() {
+        assert!(matches!(path_figure("e", &[]), Err(Error::Empty { .. })));
+        let nan = PathSeries { name: "nan".into(), points: vec![(f64::NAN, 0.0)] };
+        assert!(matches!(path_figure("e", &[nan]), Err(Error::Empty { .. })));
+        assert!(matches!(histogram_figure("e", &[]), Err(Error::Empty { .. })));
+    }
+}
