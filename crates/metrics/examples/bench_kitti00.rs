@@ -13,6 +13,8 @@ use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
 
+type Job<'a> = (&'static str, Box<dyn Fn() + 'a>);
+
 fn median_us(mut f: impl FnMut(), reps: usize) -> (f64, f64, f64) {
     f(); // warm-up
     let mut t: Vec<f64> = (0..reps)
@@ -40,7 +42,7 @@ fn main() -> ExitCode {
     println!("KITTI 00: {} frames, {reps} runs per line, microseconds (median [min, max])", gt.len());
     let m10 = RpeParams { delta: 10.0, unit: DeltaUnit::Meters, ..Default::default() };
     let m10_all = RpeParams { all_pairs: true, ..m10 };
-    let lines: [(&str, Box<dyn Fn()>); 7] = [
+    let lines: [Job; 7] = [
         ("frame errors + table", Box::new(|| drop(black_box(frame_errors(&gt, &est).map(|e| error_table(&e)))))),
         ("RPE 1 frame", Box::new(|| drop(black_box(rpe(&gt, &est, &RpeParams::default()))))),
         ("RPE 10 m", Box::new(|| drop(black_box(rpe(&gt, &est, &m10))))),
