@@ -75,6 +75,13 @@ pub struct EvalArgs {
     /// RPE over all pairs at distance delta instead of consecutive ones.
     #[arg(long)]
     all_pairs: bool,
+    /// RPE in metres with --all-pairs: relative tolerance on the pair distance (evo --delta_tol).
+    #[arg(long, value_name = "R", default_value_t = 0.1)]
+    delta_tol: f64,
+    /// RPE in metres: measure path lengths on the ground truth instead of the estimate (evo
+    /// --pairs_from_reference).
+    #[arg(long)]
+    pairs_from_reference: bool,
     /// Freiburg ground-truth relations, scored on the estimate (and the corrected one).
     #[arg(long, value_name = "FILE")]
     relations: Option<PathBuf>,
@@ -177,6 +184,8 @@ fn score(args: &EvalArgs, gt: &Trajectory, est: &Trajectory) -> Result<Scores> {
             DeltaUnit::M => metrics::DeltaUnit::Meters,
         },
         all_pairs: args.all_pairs,
+        rel_delta_tol: args.delta_tol,
+        pairs_from_reference: args.pairs_from_reference,
     };
     let rpe = metrics::rpe(gt, est, &params).map_err(|e| crate::common::BadInput(format!("RPE: {e}")))?;
     let alignment = match args.align {
