@@ -310,8 +310,8 @@ fn write_plots(dir: &Path, title: &str, paths: &[(&str, &Trajectory)], errors: &
                 .collect(),
         };
         let panels = [
-            panel("along-track error ε_d", "ε_d (cm)", metrics::FrameErrors::lin_m, CM),
-            panel("heading error ε_θ", "ε_θ (deg)", metrics::FrameErrors::rot_rad, DEG),
+            panel("along-track error ε_d", "ε_d (cm); the 1 % tails are folded into the end bins", metrics::FrameErrors::lin_m, CM),
+            panel("heading error ε_θ", "ε_θ (deg); the 1 % tails are folded into the end bins", metrics::FrameErrors::rot_rad, DEG),
         ];
         let png = histogram_figure(&format!("{title}: per-frame errors"), &panels)?;
         write_bytes_atomic(&dir.join("errors.png"), &png)?;
