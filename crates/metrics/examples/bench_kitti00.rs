@@ -1,5 +1,5 @@
 //! Times the metrics on KITTI 00 (4541 frames, SiMpLE estimate against the ground truth):
-//! frame errors + paper table, RPE (1 frame), APE (SE(2) aligned), KITTI segments, and their sum.
+//! timestamp association, frame errors + paper table, RPE (1 frame), APE (SE(2) aligned), KITTI segments, and their sum.
 //! Prints the median and the spread of `REPS` runs each; no I/O inside the timed code.
 //!
 //! ```text
@@ -7,7 +7,7 @@
 //! ```
 
 use slamcorr_io::{read_trajectory, TrajectoryFormat};
-use slamcorr_metrics::{ape, error_table, frame_errors, kitti_segments, rpe, Alignment, DeltaUnit, RpeParams};
+use slamcorr_metrics::{ape, associate, error_table, frame_errors, kitti_segments, rpe, Alignment, DeltaUnit, RpeParams};
 use std::hint::black_box;
 use std::path::Path;
 use std::process::ExitCode;
@@ -42,7 +42,8 @@ fn main() -> ExitCode {
     println!("KITTI 00: {} frames, {reps} runs per line, microseconds (median [min, max])", gt.len());
     let m10 = RpeParams { delta: 10.0, unit: DeltaUnit::Meters, ..Default::default() };
     let m10_all = RpeParams { all_pairs: true, ..m10 };
-    let lines: [Job; 7] = [
+    let lines: [Job; 8] = [
+        ("associate (0.01 s)", Box::new(|| drop(black_box(associate(&gt, &est, 0.01))))),
         ("frame errors + table", Box::new(|| drop(black_box(frame_errors(&gt, &est).map(|e| error_table(&e)))))),
         ("RPE 1 frame", Box::new(|| drop(black_box(rpe(&gt, &est, &RpeParams::default()))))),
         ("RPE 10 m", Box::new(|| drop(black_box(rpe(&gt, &est, &m10))))),

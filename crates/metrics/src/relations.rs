@@ -12,7 +12,7 @@
 //! When no relation matches, the result is an error. With one matched relation the standard
 //! deviations are 0.
 
-use crate::sync::nearest_stamp;
+use crate::sync::StampIndex;
 use crate::{Error, Result};
 use slamcorr_geom::{Pose2, Relation, Trajectory};
 
@@ -56,11 +56,11 @@ pub fn relations_error(trajectory: &Trajectory, relations: &[Relation], max_diff
     if max_diff_s.is_nan() || max_diff_s < 0.0 {
         return Err(Error::InvalidParameter { name: "max_diff_s", value: max_diff_s, why: "must be ≥ 0" });
     }
-    let (stamps, poses) = (trajectory.stamps(), trajectory.poses());
+    let (index, poses) = (StampIndex::new(trajectory.stamps()), trajectory.poses());
     let mut errors = Vec::with_capacity(relations.len());
     let mut unmatched = 0;
     for rel in relations {
-        let (Some(i), Some(j)) = (nearest_stamp(stamps, rel.t1_s, max_diff_s), nearest_stamp(stamps, rel.t2_s, max_diff_s)) else {
+        let (Some(i), Some(j)) = (index.nearest(rel.t1_s, max_diff_s), index.nearest(rel.t2_s, max_diff_s)) else {
             unmatched += 1;
             continue;
         };

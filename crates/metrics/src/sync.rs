@@ -40,10 +40,11 @@ pub fn associate(reference: &Trajectory, estimate: &Trajectory, max_diff_s: f64)
 
 /// evo `matching_time_indices(stamps_1, stamps_2, max_diff)`.
 pub(crate) fn matching_time_indices(stamps_1: &[f64], stamps_2: &[f64], max_diff_s: f64) -> (Vec<usize>, Vec<usize>) {
+    let index = StampIndex::new(stamps_2);
     let mut ids_1 = Vec::new();
     let mut ids_2 = Vec::new();
     for (i1, &t) in stamps_1.iter().enumerate() {
-        if let Some(i2) = nearest_stamp(stamps_2, t, max_diff_s) {
+        if let Some(i2) = index.nearest(t, max_diff_s) {
             ids_1.push(i1);
             ids_2.push(i2);
         }
@@ -51,35 +52,49 @@ pub(crate) fn matching_time_indices(stamps_1: &[f64], stamps_2: &[f64], max_diff
     (ids_1, ids_2)
 }
 
-/// The index of the stamp nearest to `t` within `max_diff_s`, by evo's rules (see module doc).
-pub(crate) fn nearest_stamp(stamps: &[f64], t: f64, max_diff_s: f64) -> Option<usize> {
-    let (&first, &last) = (stamps.first()?, stamps.last()?);
-    if !stamps.windows(2).all(|w| w[1] - w[0] >= 0.0) {
-        // Linear fallback: np.argmin of |stamps − t| (first minimum).
-        let mut best: Option<(usize, f64)> = None;
-        for (i, &s) in stamps.iter().enumerate() {
-            let d = (s - t).abs();
-            if best.is_none_or(|(_, b)| d < b) {
-                best = Some((i, d));
+/// Timestamps to search, with evo's sortedness check done once.
+pub(crate) struct StampIndex<'a> {
+    stamps: &'a [f64],
+    sorted: bool,
+}
+
+impl<'a> StampIndex<'a> {
+    pub(crate) fn new(stamps: &'a [f64]) -> Self {
+        // evo: `np.all(np.diff(stamps_2) >= 0)`, else the linear fallback.
+        StampIndex { stamps, sorted: stamps.windows(2).all(|w| w[1] - w[0] >= 0.0) }
+    }
+
+    /// The index of the stamp nearest to `t` within `max_diff_s`, by evo's rules (module doc).
+    pub(crate) fn nearest(&self, t: f64, max_diff_s: f64) -> Option<usize> {
+        let stamps = self.stamps;
+        let (&first, &last) = (stamps.first()?, stamps.last()?);
+        if !self.sorted {
+            // Linear fallback: np.argmin of |stamps − t| (first minimum).
+            let mut best: Option<(usize, f64)> = None;
+            for (i, &s) in stamps.iter().enumerate() {
+                let d = (s - t).abs();
+                if best.is_none_or(|(_, b)| d < b) {
+                    best = Some((i, d));
+                }
             }
+            return best.filter(|&(_, d)| d <= max_diff_s).map(|(i, _)| i);
         }
-        return best.filter(|&(_, d)| d <= max_diff_s).map(|(i, _)| i);
-    }
-    if t < first - max_diff_s || t > last + max_diff_s {
-        return None;
-    }
-    let mut i2 = stamps.partition_point(|&s| s <= t); // searchsorted(side="right")
-    if i2 >= stamps.len() {
-        i2 = stamps.len() - 1;
-    }
-    let diff_ub = stamps[i2] - t;
-    let diff_lb = if i2 > 0 { t - stamps[i2 - 1] } else { f64::INFINITY };
-    if diff_ub <= max_diff_s && diff_ub < diff_lb {
-        Some(i2)
-    } else if diff_lb <= max_diff_s && diff_lb <= diff_ub {
-        Some(i2 - 1)
-    } else {
-        None
+        if t < first - max_diff_s || t > last + max_diff_s {
+            return None;
+        }
+        let mut i2 = stamps.partition_point(|&s| s <= t); // searchsorted(side="right")
+        if i2 >= stamps.len() {
+            i2 = stamps.len() - 1;
+        }
+        let diff_ub = stamps[i2] - t;
+        let diff_lb = if i2 > 0 { t - stamps[i2 - 1] } else { f64::INFINITY };
+        if diff_ub <= max_diff_s && diff_ub < diff_lb {
+            Some(i2)
+        } else if diff_lb <= max_diff_s && diff_lb <= diff_ub {
+            Some(i2 - 1)
+        } else {
+            None
+        }
     }
 }
 
@@ -114,8 +129,10 @@ mod tests {
 
     #[test]
     fn unsorted_stamps_fall_back_to_a_linear_scan() {
-        assert_eq!(nearest_stamp(&[0.3, 0.1, 0.2], 0.21, 0.05), Some(2));
-        assert_eq!(nearest_stamp(&[0.3, 0.1, 0.2], 0.9, 0.05), None);
-        assert_eq!(nearest_stamp(&[], 0.0, 1.0), None);
+        let unsorted = StampIndex::new(&[0.3, 0.1, 0.2]);
+        assert!(!unsorted.sorted);
+        assert_eq!(unsorted.nearest(0.21, 0.05), Some(2));
+        assert_eq!(unsorted.nearest(0.9, 0.05), None);
+        assert_eq!(StampIndex::new(&[]).nearest(0.0, 1.0), None);
     }
 }
