@@ -57,13 +57,11 @@ pub fn kitti_segments(reference: &Trajectory, estimate: &Trajectory) -> Result<O
     // Per length: (segments, Σ t_err [1/1], Σ r_err [rad/m]).
     let mut sums = [(0usize, 0.0f64, 0.0f64); KITTI_LENGTHS_M.len()];
     for first in (0..gt.len()).step_by(KITTI_STEP_FRAMES) {
-        // The last frames grow with the length, so each search resumes where the previous stopped.
-        let mut last = first;
         for (k, &len_m) in KITTI_LENGTHS_M.iter().enumerate() {
-            // lastFrameFromSegmentLength: first i ≥ first with dist[i] > dist[first] + len
-            while last < dist.len() && dist[last] <= dist[first] + len_m {
-                last += 1;
-            }
+            // lastFrameFromSegmentLength: the first i ≥ first with dist[i] > dist[first] + len.
+            // dist never decreases, so a binary search finds the same frame as the devkit's scan.
+            let target_m = dist[first] + len_m;
+            let last = first + dist[first..].partition_point(|&d| d <= target_m);
             if last == dist.len() {
                 break; // no longer length fits either
             }
