@@ -11,7 +11,9 @@
 //! all lengths (the devkit's sequence figure); t_err is reported in %, r_err in deg/100 m (as
 //! kitti-odom-eval prints them).
 //!
-//! One deliberate difference: the devkit accumulates distances in `float`; here they are `f64`.
+//! One deliberate difference: the devkit accumulates distances in `float`; here they are `f64`
+//! (on SiMpLE 08 float32 lengths give t_err 0.603925 % instead of 0.603911 %, the same 2812
+//! segments; see `tests/golden/kitti_independent`).
 
 use crate::{Error, Result};
 use slamcorr_geom::Trajectory;
