@@ -11,7 +11,9 @@
 //! all lengths (the devkit's sequence figure); t_err is reported in %, r_err in deg/100 m (as
 //! kitti-odom-eval prints them).
 //!
-//! One deliberate difference: the devkit accumulates distances in `float`; here they are `f64`.
+//! One deliberate difference: the devkit accumulates distances in `float`; here they are `f64`
+//! (on SiMpLE 08 float32 lengths give t_err 0.603925 % instead of 0.603911 %, the same 2812
+//! segments; see `tests/golden/kitti_independent`).
 
 use crate::{Error, Result};
 use slamcorr_geom::Trajectory;
@@ -57,13 +59,11 @@ pub fn kitti_segments(reference: &Trajectory, estimate: &Trajectory) -> Result<O
     // Per length: (segments, Σ t_err [1/1], Σ r_err [rad/m]).
     let mut sums = [(0usize, 0.0f64, 0.0f64); KITTI_LENGTHS_M.len()];
     for first in (0..gt.len()).step_by(KITTI_STEP_FRAMES) {
-        // The last frames grow with the length, so each search resumes where the previous stopped.
-        let mut last = first;
         for (k, &len_m) in KITTI_LENGTHS_M.iter().enumerate() {
-            // lastFrameFromSegmentLength: first i ≥ first with dist[i] > dist[first] + len
-            while last < dist.len() && dist[last] <= dist[first] + len_m {
-                last += 1;
-            }
+            // lastFrameFromSegmentLength: the first i ≥ first with dist[i] > dist[first] + len.
+            // dist never decreases, so a binary search finds the same frame as the devkit's scan.
+            let target_m = dist[first] + len_m;
+            let last = first + dist[first..].partition_point(|&d| d <= target_m);
             if last == dist.len() {
                 break; // no longer length fits either
             }
