@@ -17,12 +17,12 @@ bash "$repo/bench/setup_venv.sh"
 venv="$repo/bench/.venv"
 mkdir -p "$out"
 
-# 1. 2D TUM files with slamcorr's writer (same code path as `slamcorr convert --in-format kitti
-#    --times T --out-format tum`).
-cargo build --quiet --release -p slamcorr-metrics --example kitti_to_tum --manifest-path "$repo/Cargo.toml"
-conv="$repo/target/release/examples/kitti_to_tum"
-"$conv" "$data/KITTI_00_gt.txt" "$data/KITTI_00_gt_times.txt" "$work/KITTI_00_gt.tum"
-"$conv" "$data/KITTI_00_ORB.txt" "$data/KITTI_00_gt_times.txt" "$work/KITTI_00_ORB.tum"
+# 1. 2D TUM files with `slamcorr convert` (KITTI reader with the times file, TUM writer).
+cargo build --quiet --release --locked --bin slamcorr --manifest-path "$repo/Cargo.toml"
+for name in KITTI_00_gt KITTI_00_ORB; do
+  "$repo/target/release/slamcorr" convert --in "$data/$name.txt" --in-format kitti \
+    --times "$data/KITTI_00_gt_times.txt" --out "$work/$name.tum" --out-format tum
+done
 # evo writes its settings under $HOME/.evo: keep that out of the real home (after cargo, which
 # needs the real HOME to find its toolchain).
 export MPLBACKEND=Agg HOME="$work/home"
@@ -59,7 +59,7 @@ doc = {
     "evo_version": importlib.metadata.version("evo"),
     "command": command,
     "inputs": "KITTI_00_gt.txt / KITTI_00_ORB.txt with KITTI_00_gt_times.txt (../shared/data/kitti/evo), "
-              "converted to 2D TUM by crates/metrics/examples/kitti_to_tum (slamcorr_io KITTI reader, TUM writer)",
+              "converted to 2D TUM by slamcorr convert --in-format kitti --times KITTI_00_gt_times.txt --out-format tum",
     "title": res.info["title"],
     "stats": {k: float(v) for k, v in sorted(res.stats.items())},
     "error_array": [float(v) for v in res.np_arrays["error_array"]],
