@@ -1,0 +1,388 @@
+//! CARMEN text logs (the CARMEN `logger` format, as in the Radish and Freiburg data sets): one
+//! message a line, fields separated by whitespace, plain or gzip-compressed (detected from the
+//! gzip magic bytes, not the name).
+//!
+//! Messages read (every one ends with `ipc_timestamp ipc_hostname logger_timestamp`; the stamp
+//! used is `ipc_timestamp`, the one the Freiburg relations refer to):
+//! - `FLASER n r_1 … r_n x y θ odom_x odom_y odom_θ` — front laser; the line carries no angles:
+//!   by the Freiburg convention (`../shared/data/README.md`) the beams span 180° from −90°,
+//!   1° apart for 180 beams (−90…+89°), 0.5° for 360 (−90…+89.5°); an odd count n spans
+//!   −90…+90° in 180°/(n−1) steps (181: 1°, 361: 0.5°). See [`flaser_angles`].
+//! - `RAWLASER1..4 type start_angle fov resolution max_range accuracy remission_mode n r… m e…`
+//! - `ROBOTLASER1` as RAWLASER, then `laser_x laser_y laser_θ robot_x robot_y robot_θ tv rv
+//!   forward_safety side_safety turn_axis`.
+//! - `ODOM x y θ tv rv accel`, `TRUEPOS true_x true_y true_θ odom_x odom_y odom_θ`.
+//!
+//! Other messages (`PARAM`, `NEFF`, `RLASER`, `SYNC`, …) and `#` comments are skipped. A laser
+//! line's `x y θ` is the laser pose and `odom_*` (FLASER) or `robot_*` (ROBOTLASER1) the robot
+//! pose, so the mounting is `robot_from_sensor = laser ⊖ robot`. Which odometry is emitted is
+//! [`CarmenOdometry`]: by default the `ODOM` lines when the log has any, otherwise the robot pose
+//! embedded in each laser line. FLASER carries no range limits: `range_max` is
+//! [`CarmenOptions::flaser_range_max_m`] and a range of 0 (no return) is below `range_min`.
+
+use super::{GroundTruth, LogRecord};
+use crate::{Error, Result};
+use slamcorr_geom::{Odometry, Pose2, Scan};
+use std::collections::VecDeque;
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+
+/// Which odometry a CARMEN log yields.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CarmenOdometry {
+    /// `ODOM` lines if the log has any (a first pass looks), else the laser lines' robot pose.
+    #[default]
+    Auto,
+    /// The `ODOM` lines only.
+    OdomLines,
+    /// The robot pose embedded in each laser line only.
+    Embedded,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct CarmenOptions {
+    pub odometry: CarmenOdometry,
+    /// `range_max` of FLASER scans, m (SICK LMS in the Freiburg logs: 81.91 m is the no-return code).
+    pub flaser_range_max_m: f32,
+    /// `range_min` of FLASER scans, m (a 0 reading means no return).
+    pub flaser_range_min_m: f32,
+}
+
+impl Default for CarmenOptions {
+    fn default() -> Self {
+        CarmenOptions { odometry: CarmenOdometry::Auto, flaser_range_max_m: 81.9, flaser_range_min_m: 0.001 }
+    }
+}
+
+/// One parsed CARMEN line.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CarmenMessage {
+    /// A laser scan and the robot pose the line carries (FLASER odometry, ROBOTLASER1 robot pose).
+    Laser { scan: Scan, odom_from_robot: Option<Pose2> },
+    Odom(Odometry),
+    /// TRUEPOS: the true pose (and the odometry pose, dropped).
+    TruePos(GroundTruth),
+    /// A message slamcorr does not read (PARAM, NEFF, RLASER, …), or a comment or empty line.
+    Skipped,
+}
+
+/// The beam angles of a FLASER line of `n` beams: `(angle_min_rad, angle_increment_rad)`.
+pub fn flaser_angles(n: usize) -> (f64, f64) {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let steps = if n % 2 == 1 { n.saturating_sub(1) } else { n };
+    (-FRAC_PI_2, PI / steps.max(1) as f64)
+}
+
+struct Fields<'a> {
+    f: Vec<&'a str>,
+}
+
+impl<'a> Fields<'a> {
+    fn num(&self, i: usize, name: &dyn Fn() -> String) -> Result<f64, String> {
+        let raw = self.f.get(i).ok_or_else(|| format!("field {} ({}): missing", i + 1, name()))?;
+        let v: f64 = raw.parse().map_err(|_| format!("field {} ({}): not a number: {raw:?}", i + 1, name()))?;
+        if !v.is_finite() {
+            return Err(format!("field {} ({}): not a finite number: {raw:?}", i + 1, name()));
+        }
+        Ok(v)
+    }
+    fn count(&self, i: usize, name: &str) -> Result<usize, String> {
+        let raw = self.f.get(i).ok_or_else(|| format!("field {} ({name}): missing", i + 1))?;
+        raw.parse::<usize>().map_err(|_| format!("field {} ({name}): not a count: {raw:?}", i + 1))
+    }
+    fn pose(&self, i: usize, what: &str) -> Result<Pose2, String> {
+        let n = |k: &'static str| move || format!("{what}_{k}");
+        Ok(Pose2::new(self.num(i, &n("x"))?, self.num(i + 1, &n("y"))?, self.num(i + 2, &n("theta"))?))
+    }
+    fn ranges(&self, start: usize, n: usize) -> Result<Vec<f32>, String> {
+        (0..n).map(|k| self.num(start + k, &|| format!("range {}", k + 1)).map(|r| r as f32)).collect()
+    }
+    /// Checks that the line has exactly `expected` fields, explaining with `layout`.
+    fn expect_len(&self, expected: usize, layout: &dyn Fn() -> String) -> Result<(), String> {
+        if self.f.len() != expected {
+            return Err(format!("{} has {} fields, expected {expected}: {}", self.f[0], self.f.len(), layout()));
+        }
+        Ok(())
+    }
+}
+
+/// Parses one CARMEN line (without its newline). The error is the reason, without file and line.
+pub fn parse_line(line: &str, options: &CarmenOptions) -> Result<CarmenMessage, String> {
+    let f = Fields { f: line.split_whitespace().collect() };
+    let Some(&kind) = f.f.first() else { return Ok(CarmenMessage::Skipped) };
+    const TAIL: usize = 3; // ipc_timestamp ipc_hostname logger_timestamp
+    match kind {
+        "FLASER" => {
+            let n = f.count(1, "num_readings")?;
+            if n < 2 {
+                return Err(format!("FLASER with {n} beams: a scan needs at least 2"));
+            }
+            let expected = n.checked_add(2 + 6 + TAIL).ok_or("num_readings overflows")?;
+            f.expect_len(expected, &|| {
+                format!("FLASER {n} announces {n} ranges, then x y theta odom_x odom_y odom_theta timestamp host logger_timestamp")
+            })?;
+            let ranges = f.ranges(2, n)?;
+            let laser = f.pose(2 + n, "laser")?;
+            let robot = f.pose(5 + n, "odom")?;
+            let stamp_s = f.num(8 + n, &|| "timestamp".into())?;
+            let (angle_min_rad, angle_increment_rad) = flaser_angles(n);
+            let scan = Scan {
+                stamp_s,
+                angle_min_rad,
+                angle_increment_rad,
+                range_min_m: options.flaser_range_min_m,
+                range_max_m: options.flaser_range_max_m,
+                ranges_m: ranges,
+                time_offsets_s: None,
+                robot_from_sensor: laser.relative_to(&robot),
+            };
+            Ok(CarmenMessage::Laser { scan, odom_from_robot: Some(robot) })
+        }
+        "RAWLASER1" | "RAWLASER2" | "RAWLASER3" | "RAWLASER4" | "ROBOTLASER1" => {
+            let robot_laser = kind == "ROBOTLASER1";
+            let start = f.num(2, &|| "start_angle".into())?;
+            let fov = f.num(3, &|| "field_of_view".into())?;
+            let res = f.num(4, &|| "angular_resolution".into())?;
+            let max_range = f.num(5, &|| "maximum_range".into())?;
+            let n = f.count(8, "num_readings")?;
+            if n == 0 {
+                return Err(format!("{kind} with no beams"));
+            }
+            let rem_at = n.checked_add(9).ok_or("num_readings overflows")?;
+            let m = f.count(rem_at, "num_remissions")?;
+            let after = rem_at.checked_add(1 + m).ok_or("num_remissions overflows")?;
+            let trailing = if robot_laser { 11 } else { 0 };
+            f.expect_len(after + trailing + TAIL, &|| {
+                format!(
+                    "{kind} announces {n} ranges and {m} remissions{}, then timestamp host logger_timestamp",
+                    if robot_laser { ", then laser and robot poses, tv rv forward_safety side_safety turn_axis" } else { "" }
+                )
+            })?;
+            if res <= 0.0 || max_range <= 0.0 || fov < 0.0 {
+                return Err(format!("{kind}: angular_resolution {res} and maximum_range {max_range} must be positive"));
+            }
+            let ranges = f.ranges(9, n)?;
+            let (mounting, robot) = if robot_laser {
+                let laser = f.pose(after, "laser")?;
+                let robot = f.pose(after + 3, "robot")?;
+                (laser.relative_to(&robot), Some(robot))
+            } else {
+                (Pose2::identity(), None)
+            };
+            let stamp_s = f.num(after + trailing, &|| "timestamp".into())?;
+            let scan = Scan {
+                stamp_s,
+                angle_min_rad: start,
+                angle_increment_rad: res,
+                range_min_m: 0.001,
+                range_max_m: max_range as f32,
+                ranges_m: ranges,
+                time_offsets_s: None,
+                robot_from_sensor: mounting,
+            };
+            Ok(CarmenMessage::Laser { scan, odom_from_robot: robot })
+        }
+        "ODOM" => {
+            f.expect_len(7 + TAIL, &|| "ODOM x y theta tv rv accel timestamp host logger_timestamp".into())?;
+            Ok(CarmenMessage::Odom(Odometry {
+                odom_from_robot: f.pose(1, "odom")?,
+                linear_mps: Some(f.num(4, &|| "tv".into())?),
+                angular_radps: Some(f.num(5, &|| "rv".into())?),
+                stamp_s: f.num(7, &|| "timestamp".into())?,
+            }))
+        }
+        "TRUEPOS" => {
+            f.expect_len(7 + TAIL, &|| "TRUEPOS true_x true_y true_theta odom_x odom_y odom_theta timestamp host logger_timestamp".into())?;
+            f.pose(4, "odom")?;
+            Ok(CarmenMessage::TruePos(GroundTruth {
+                world_from_robot: f.pose(1, "true")?,
+                stamp_s: f.num(7, &|| "timestamp".into())?,
+            }))
+        }
+        _ => Ok(CarmenMessage::Skipped),
+    }
+}
+
+/// A streaming CARMEN log reader.
+pub struct CarmenLog {
+    path: PathBuf,
+    reader: Box<dyn BufRead + Send>,
+    options: CarmenOptions,
+    use_odom_lines: bool,
+    line_no: usize,
+    buf: Vec<u8>,
+    pending: VecDeque<LogRecord>,
+    done: bool,
+}
+
+/// Opens a CARMEN file as lines, through gzip when it starts with the gzip magic.
+fn open_lines(path: &Path) -> Result<Box<dyn BufRead + Send>> {
+    let mut reader = super::open_buffered(path)?;
+    let gz = reader.fill_buf().map_err(|e| super::read_err(path, e))?.starts_with(&[0x1f, 0x8b]);
+    Ok(if gz {
+        Box::new(std::io::BufReader::with_capacity(1 << 16, flate2::bufread::MultiGzDecoder::new(reader)))
+    } else {
+        Box::new(reader)
+    })
+}
+
+impl CarmenLog {
+    pub fn open(path: &Path, options: &CarmenOptions) -> Result<CarmenLog> {
+        let use_odom_lines = match options.odometry {
+            CarmenOdometry::OdomLines => true,
+            CarmenOdometry::Embedded => false,
+            CarmenOdometry::Auto => has_odom_lines(path)?,
+        };
+        Ok(CarmenLog {
+            path: path.to_path_buf(),
+            reader: open_lines(path)?,
+            options: options.clone(),
+            use_odom_lines,
+            line_no: 0,
+            buf: Vec::new(),
+            pending: VecDeque::new(),
+            done: false,
+        })
+    }
+
+    fn next_line(&mut self) -> Result<bool> {
+        self.buf.clear();
+        let n = self.reader.read_until(b'\n', &mut self.buf).map_err(|e| {
+            Error::line(&self.path, self.line_no + 1, format!("cannot read (corrupt gzip?): {e}"))
+        })?;
+        if n == 0 {
+            return Ok(false);
+        }
+        self.line_no += 1;
+        let line = std::str::from_utf8(&self.buf).map_err(|_| Error::line(&self.path, self.line_no, "not valid UTF-8 text"))?;
+        let msg = parse_line(line, &self.options).map_err(|m| Error::line(&self.path, self.line_no, m))?;
+        match msg {
+            CarmenMessage::Laser { scan, odom_from_robot } => {
+                let stamp_s = scan.stamp_s;
+                self.pending.push_back(LogRecord::Scan(scan));
+                if let (false, Some(pose)) = (self.use_odom_lines, odom_from_robot) {
+                    self.pending.push_back(LogRecord::Odometry(Odometry {
+                        stamp_s,
+                        odom_from_robot: pose,
+                        linear_mps: None,
+                        angular_radps: None,
+                    }));
+                }
+            }
+            CarmenMessage::Odom(o) if self.use_odom_lines => self.pending.push_back(LogRecord::Odometry(o)),
+            CarmenMessage::TruePos(g) => self.pending.push_back(LogRecord::GroundTruth(g)),
+            CarmenMessage::Odom(_) | CarmenMessage::Skipped => {}
+        }
+        Ok(true)
+    }
+}
+
+/// First pass of [`CarmenOdometry::Auto`]: does any line start with `ODOM`?
+fn has_odom_lines(path: &Path) -> Result<bool> {
+    let mut reader = open_lines(path)?;
+    let mut buf = Vec::new();
+    let mut line = 0;
+    loop {
+        buf.clear();
+        line += 1;
+        let n = reader
+            .read_until(b'\n', &mut buf)
+            .map_err(|e| Error::line(path, line, format!("cannot read (corrupt gzip?): {e}")))?;
+        if n == 0 {
+            return Ok(false);
+        }
+        if buf.starts_with(b"ODOM ") || buf.starts_with(b"ODOM\t") {
+            return Ok(true);
+        }
+    }
+}
+
+impl Iterator for CarmenLog {
+    type Item = Result<LogRecord>;
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            if let Some(r) = self.pending.pop_front() {
+                return Some(Ok(r));
+            }
+            if self.done {
+                return None;
+            }
+            match self.next_line() {
+                Ok(true) => {}
+                Ok(false) => self.done = true,
+                Err(e) => {
+                    self.done = true;
+                    return Some(Err(e));
+                }
+            }
+        }
+    }
+}
+
+/// Writes CARMEN lines: FLASER for scans on the FLASER angle convention, ROBOTLASER1 otherwise;
+/// ODOM; TRUEPOS. The host field is `slamcorr`, the logger timestamp repeats the stamp.
+pub struct CarmenWriter<W: Write> {
+    out: W,
+}
+
+impl<W: Write> CarmenWriter<W> {
+    pub fn new(mut out: W) -> std::io::Result<Self> {
+        writeln!(out, "# CARMEN log written by slamcorr")?;
+        writeln!(out, "# message formats defined: ODOM FLASER ROBOTLASER1 TRUEPOS")?;
+        Ok(CarmenWriter { out })
+    }
+
+    /// Writes a scan with the robot pose at its time.
+    pub fn write_scan(&mut self, scan: &Scan, odom_from_robot: &Pose2) -> std::io::Result<()> {
+        let n = scan.beam_count();
+        let (min, inc) = flaser_angles(n);
+        let laser = odom_from_robot.compose(&scan.robot_from_sensor);
+        let t = scan.stamp_s;
+        let on_convention = n >= 2 && (scan.angle_min_rad - min).abs() < 1e-6 && (scan.angle_increment_rad - inc).abs() < 1e-9;
+        if on_convention {
+            write!(self.out, "FLASER {n}")?;
+            for r in &scan.ranges_m {
+                write!(self.out, " {r}")?;
+            }
+        } else {
+            let fov = scan.angle_increment_rad * n.saturating_sub(1) as f64;
+            write!(
+                self.out,
+                "ROBOTLASER1 0 {} {fov} {} {} 0.01 0 {n}",
+                scan.angle_min_rad, scan.angle_increment_rad, scan.range_max_m
+            )?;
+            for r in &scan.ranges_m {
+                write!(self.out, " {r}")?;
+            }
+            write!(self.out, " 0")?;
+        }
+        write!(self.out, " {} {} {} {} {} {}", laser.x, laser.y, laser.theta, odom_from_robot.x, odom_from_robot.y, odom_from_robot.theta)?;
+        if !on_convention {
+            write!(self.out, " 0 0 0 0 0")?;
+        }
+        writeln!(self.out, " {t} slamcorr {t}")
+    }
+
+    pub fn write_odometry(&mut self, o: &Odometry) -> std::io::Result<()> {
+        let p = o.odom_from_robot;
+        let t = o.stamp_s;
+        writeln!(
+            self.out,
+            "ODOM {} {} {} {} {} 0 {t} slamcorr {t}",
+            p.x,
+            p.y,
+            p.theta,
+            o.linear_mps.unwrap_or(0.0),
+            o.angular_radps.unwrap_or(0.0)
+        )
+    }
+
+    pub fn write_ground_truth(&mut self, g: &GroundTruth, odom_from_robot: &Pose2) -> std::io::Result<()> {
+        let (p, o, t) = (g.world_from_robot, odom_from_robot, g.stamp_s);
+        writeln!(self.out, "TRUEPOS {} {} {} {} {} {} {t} slamcorr {t}", p.x, p.y, p.theta, o.x, o.y, o.theta)
+    }
+
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+}

@@ -1,0 +1,207 @@
+//! Laser logs (DESIGN §8): CARMEN text (plain or gzip), ROS1 bags (format 2.0) and the KITTI raw
+//! Velodyne cut, read as one stream of [`LogRecord`]s: scans, odometry and ground truth, in file
+//! order.
+//!
+//! [`LaserLog`] is an iterator that holds one line (CARMEN) or one chunk (bag) in memory at a
+//! time, so a 100k-scan log is never loaded whole unless [`LaserLog::read_all`] is asked for.
+//! Each item is a `Result`: the first error (naming the file and the line or byte offset) ends the
+//! stream.
+//!
+//! ```no_run
+//! use slamcorr_io::log::{LaserLog, LogOptions, LogRecord};
+//! use std::path::Path;
+//!
+//! let mut scans = 0;
+//! for record in LaserLog::open(Path::new("intel.orig.bag"), &LogOptions::default())? {
+//!     if let LogRecord::Scan(scan) = record? {
+//!         scans += 1;
+//!     }
+//! }
+//! # Ok::<(), slamcorr_io::Error>(())
+//! ```
+
+pub mod bag;
+pub mod carmen;
+pub mod kitti_raw;
+pub mod ros_msg;
+mod summary;
+
+pub use summary::LogSummary;
+
+use crate::{Error, Result};
+use slamcorr_geom::{Odometry, Pose2, Scan, Trajectory};
+use std::fs::File;
+use std::io::{BufReader, Read};
+use std::path::{Path, PathBuf};
+
+/// A ground-truth pose of the robot (CARMEN `TRUEPOS`, a ground-truth odometry topic, OXTS).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroundTruth {
+    pub stamp_s: f64,
+    pub world_from_robot: Pose2,
+}
+
+/// One record of a laser log.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LogRecord {
+    Scan(Scan),
+    Odometry(Odometry),
+    GroundTruth(GroundTruth),
+}
+
+impl LogRecord {
+    pub fn stamp_s(&self) -> f64 {
+        match self {
+            LogRecord::Scan(s) => s.stamp_s,
+            LogRecord::Odometry(o) => o.stamp_s,
+            LogRecord::GroundTruth(g) => g.stamp_s,
+        }
+    }
+}
+
+/// The log formats `slamcorr` reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LogFormat {
+    /// CARMEN text log, plain (`.log`, `.clf`) or gzip-compressed (detected from the content).
+    Carmen,
+    /// ROS1 bag, format 2.0.
+    RosBag,
+}
+
+impl LogFormat {
+    pub fn name(self) -> &'static str {
+        match self {
+            LogFormat::Carmen => "carmen",
+            LogFormat::RosBag => "rosbag",
+        }
+    }
+
+    /// Detects the format from the first bytes of the file (the bag magic `#ROSBAG V2.0`);
+    /// anything else is read as CARMEN text.
+    pub fn detect(path: &Path) -> Result<LogFormat> {
+        let mut head = [0u8; 13];
+        let mut file = open(path)?;
+        let n = read_up_to(&mut file, &mut head).map_err(|source| read_err(path, source))?;
+        if head[..n].starts_with(b"#ROSBAG V") {
+            return Ok(LogFormat::RosBag);
+        }
+        Ok(LogFormat::Carmen)
+    }
+}
+
+impl std::fmt::Display for LogFormat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How to read a log: which bag topics hold what, and which CARMEN odometry to use.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LogOptions {
+    pub bag: bag::BagTopics,
+    pub carmen: carmen::CarmenOptions,
+}
+
+/// A streaming laser log: an iterator over its records, in file order.
+pub struct LaserLog {
+    format: LogFormat,
+    path: PathBuf,
+    inner: Box<dyn Iterator<Item = Result<LogRecord>> + Send>,
+}
+
+impl LaserLog {
+    /// Opens a log, detecting its format from its content.
+    pub fn open(path: &Path, options: &LogOptions) -> Result<LaserLog> {
+        let format = LogFormat::detect(path)?;
+        let inner: Box<dyn Iterator<Item = Result<LogRecord>> + Send> = match format {
+            LogFormat::RosBag => Box::new(bag::BagLog::open(path, &options.bag)?),
+            LogFormat::Carmen => Box::new(carmen::CarmenLog::open(path, &options.carmen)?),
+        };
+        Ok(LaserLog { format, path: path.to_path_buf(), inner })
+    }
+
+    pub fn format(&self) -> LogFormat {
+        self.format
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Reads the whole log into memory.
+    pub fn read_all(self) -> Result<LogData> {
+        let mut data = LogData::default();
+        for record in self {
+            match record? {
+                LogRecord::Scan(s) => data.scans.push(s),
+                LogRecord::Odometry(o) => data.odometry.push(o),
+                LogRecord::GroundTruth(g) => data.ground_truth.push(g),
+            }
+        }
+        Ok(data)
+    }
+}
+
+impl Iterator for LaserLog {
+    type Item = Result<LogRecord>;
+    fn next(&mut self) -> Option<Self::Item> {
+        self.inner.next()
+    }
+}
+
+/// A whole log in memory, each stream in file order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LogData {
+    pub scans: Vec<Scan>,
+    pub odometry: Vec<Odometry>,
+    pub ground_truth: Vec<GroundTruth>,
+}
+
+impl LogData {
+    /// The odometry poses as a trajectory (in file order; stamps may not increase).
+    pub fn odometry_trajectory(&self) -> Trajectory {
+        Trajectory::new(
+            self.odometry.iter().map(|o| o.stamp_s).collect(),
+            self.odometry.iter().map(|o| o.odom_from_robot).collect(),
+        )
+    }
+
+    /// The ground-truth poses as a trajectory.
+    pub fn ground_truth_trajectory(&self) -> Trajectory {
+        Trajectory::new(
+            self.ground_truth.iter().map(|g| g.stamp_s).collect(),
+            self.ground_truth.iter().map(|g| g.world_from_robot).collect(),
+        )
+    }
+}
+
+/// Reads a whole log (any format) into memory.
+pub fn read_log(path: &Path, options: &LogOptions) -> Result<LogData> {
+    LaserLog::open(path, options)?.read_all()
+}
+
+pub(crate) fn open(path: &Path) -> Result<File> {
+    File::open(path).map_err(|source| read_err(path, source))
+}
+
+pub(crate) fn open_buffered(path: &Path) -> Result<BufReader<File>> {
+    Ok(BufReader::with_capacity(1 << 16, open(path)?))
+}
+
+pub(crate) fn read_err(path: &Path, source: std::io::Error) -> Error {
+    Error::Read { path: path.to_path_buf(), source }
+}
+
+/// Reads until `buf` is full or the input ends; returns the byte count.
+pub(crate) fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(n)
+}

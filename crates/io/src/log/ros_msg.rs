@@ -1,0 +1,274 @@
+//! ROS1 message serialization of the two message types slamcorr reads from bags:
+//! `sensor_msgs/LaserScan` and `nav_msgs/Odometry` (little-endian, strings and arrays prefixed by
+//! a `u32` length, `time` as `u32` seconds + `u32` nanoseconds; see the ROS wiki page
+//! "msg/serialization"). Hand-written: the `rosbag` crate leaves message decoding to the user and
+//! the two layouts are fixed.
+//!
+//! The writers exist for tests, fuzz seeds and conversions; they produce exactly what `rosbag`
+//! (Python or C++) writes for the same message.
+
+use slamcorr_geom::{Odometry, Pose2, Scan};
+
+pub const LASER_SCAN_TYPE: &str = "sensor_msgs/LaserScan";
+pub const LASER_SCAN_MD5: &str = "90c7ef2dc6895d81024acba2ac42f369";
+pub const ODOMETRY_TYPE: &str = "nav_msgs/Odometry";
+pub const ODOMETRY_MD5: &str = "cd5e73d190d741a2f92e81eda573aca7";
+
+/// The message types slamcorr decodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MsgKind {
+    LaserScan,
+    Odometry,
+}
+
+impl MsgKind {
+    pub fn type_name(self) -> &'static str {
+        match self {
+            MsgKind::LaserScan => LASER_SCAN_TYPE,
+            MsgKind::Odometry => ODOMETRY_TYPE,
+        }
+    }
+
+    pub fn md5sum(self) -> &'static str {
+        match self {
+            MsgKind::LaserScan => LASER_SCAN_MD5,
+            MsgKind::Odometry => ODOMETRY_MD5,
+        }
+    }
+}
+
+/// A decoding failure at a byte of the message.
+#[derive(Debug, PartialEq)]
+pub struct MsgError {
+    pub offset: usize,
+    pub msg: String,
+}
+
+struct Cursor<'a> {
+    buf: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Cursor<'a> {
+    fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8], MsgError> {
+        if self.buf.len() - self.pos < n {
+            return Err(MsgError {
+                offset: self.pos,
+                msg: format!("message ends inside {what}: {n} bytes needed, {} left", self.buf.len() - self.pos),
+            });
+        }
+        let s = &self.buf[self.pos..self.pos + n];
+        self.pos += n;
+        Ok(s)
+    }
+    fn u32(&mut self, what: &str) -> Result<u32, MsgError> {
+        Ok(u32::from_le_bytes(self.take(4, what)?.try_into().unwrap_or([0; 4])))
+    }
+    fn f32(&mut self, what: &str) -> Result<f32, MsgError> {
+        Ok(f32::from_bits(self.u32(what)?))
+    }
+    fn f64(&mut self, what: &str) -> Result<f64, MsgError> {
+        Ok(f64::from_le_bytes(self.take(8, what)?.try_into().unwrap_or([0; 8])))
+    }
+    fn string(&mut self, what: &str) -> Result<&'a [u8], MsgError> {
+        let n = self.u32(what)? as usize;
+        self.take(n, what)
+    }
+    fn f32_array(&mut self, what: &str) -> Result<Vec<f32>, MsgError> {
+        let n = self.u32(what)? as usize;
+        let bytes = self.take(n.saturating_mul(4), what)?;
+        Ok(bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
+    }
+    /// `std_msgs/Header`: seq, stamp, frame_id; returns the stamp in seconds.
+    fn header(&mut self) -> Result<f64, MsgError> {
+        self.u32("header.seq")?;
+        let sec = self.u32("header.stamp")?;
+        let nsec = self.u32("header.stamp")?;
+        self.string("header.frame_id")?;
+        Ok(stamp_s(sec, nsec))
+    }
+    fn finish(&self, kind: MsgKind) -> Result<(), MsgError> {
+        if self.pos != self.buf.len() {
+            return Err(MsgError {
+                offset: self.pos,
+                msg: format!("{} bytes left after a complete {}", self.buf.len() - self.pos, kind.type_name()),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A ROS `time` (seconds + nanoseconds) in seconds.
+pub fn stamp_s(sec: u32, nsec: u32) -> f64 {
+    sec as f64 + nsec as f64 * 1e-9
+}
+
+/// Decodes a `sensor_msgs/LaserScan` into a [`Scan`] (stamp from the message header; the
+/// mounting is the identity, a bag carries it in `/tf`, which is not read). A non-zero
+/// `time_increment` gives per-beam time offsets `i · time_increment`.
+pub fn decode_laser_scan(data: &[u8]) -> Result<Scan, MsgError> {
+    let mut c = Cursor { buf: data, pos: 0 };
+    let stamp_s = c.header()?;
+    let angle_min = c.f32("angle_min")?;
+    let _angle_max = c.f32("angle_max")?;
+    let angle_increment = c.f32("angle_increment")?;
+    let time_increment = c.f32("time_increment")?;
+    let _scan_time = c.f32("scan_time")?;
+    let range_min = c.f32("range_min")?;
+    let range_max = c.f32("range_max")?;
+    let ranges = c.f32_array("ranges")?;
+    let _intensities = c.f32_array("intensities")?;
+    c.finish(MsgKind::LaserScan)?;
+    for (name, v) in [("angle_min", angle_min), ("angle_increment", angle_increment), ("range_max", range_max)] {
+        if !v.is_finite() {
+            return Err(MsgError { offset: 0, msg: format!("LaserScan {name} is not finite: {v}") });
+        }
+    }
+    let time_offsets_s = (time_increment != 0.0 && time_increment.is_finite())
+        .then(|| (0..ranges.len()).map(|i| i as f32 * time_increment).collect());
+    Ok(Scan {
+        stamp_s,
+        angle_min_rad: angle_min as f64,
+        angle_increment_rad: angle_increment as f64,
+        range_min_m: range_min,
+        range_max_m: range_max,
+        ranges_m: ranges,
+        time_offsets_s,
+        robot_from_sensor: Pose2::identity(),
+    })
+}
+
+/// Decodes a `nav_msgs/Odometry`: the planar pose (yaw from the quaternion), forward speed
+/// `twist.linear.x` and yaw rate `twist.angular.z`.
+pub fn decode_odometry(data: &[u8]) -> Result<Odometry, MsgError> {
+    let mut c = Cursor { buf: data, pos: 0 };
+    let stamp_s = c.header()?;
+    c.string("child_frame_id")?;
+    let mut p = [0.0; 7];
+    for v in &mut p {
+        *v = c.f64("pose.pose")?;
+    }
+    for _ in 0..36 {
+        c.f64("pose.covariance")?;
+    }
+    let mut t = [0.0; 6];
+    for v in &mut t {
+        *v = c.f64("twist.twist")?;
+    }
+    for _ in 0..36 {
+        c.f64("twist.covariance")?;
+    }
+    c.finish(MsgKind::Odometry)?;
+    let [x, y, _z, qx, qy, qz, qw] = p;
+    if p.iter().any(|v| !v.is_finite()) || qx * qx + qy * qy + qz * qz + qw * qw < 1e-12 {
+        return Err(MsgError { offset: 0, msg: format!("Odometry pose is not finite or its quaternion is zero: {p:?}") });
+    }
+    let yaw = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
+    Ok(Odometry {
+        stamp_s,
+        odom_from_robot: Pose2::new(x, y, yaw),
+        linear_mps: Some(t[0]),
+        angular_radps: Some(t[5]),
+    })
+}
+
+fn put_u32(out: &mut Vec<u8>, v: u32) {
+    out.extend_from_slice(&v.to_le_bytes());
+}
+
+fn put_header(out: &mut Vec<u8>, seq: u32, stamp_s: f64, frame_id: &str) {
+    let (sec, nsec) = split_stamp(stamp_s);
+    put_u32(out, seq);
+    put_u32(out, sec);
+    put_u32(out, nsec);
+    put_u32(out, frame_id.len() as u32);
+    out.extend_from_slice(frame_id.as_bytes());
+}
+
+/// Seconds to a ROS `time` (rounded to the nanosecond; negative stamps clamp to 0).
+pub fn split_stamp(stamp_s: f64) -> (u32, u32) {
+    let ns = (stamp_s.max(0.0) * 1e9).round() as u64;
+    ((ns / 1_000_000_000) as u32, (ns % 1_000_000_000) as u32)
+}
+
+/// Encodes a [`Scan`] as a `sensor_msgs/LaserScan` (no intensities).
+pub fn encode_laser_scan(scan: &Scan, seq: u32, frame_id: &str) -> Vec<u8> {
+    let mut out = Vec::with_capacity(64 + 4 * scan.ranges_m.len());
+    put_header(&mut out, seq, scan.stamp_s, frame_id);
+    let n = scan.ranges_m.len();
+    let angle_max = scan.angle_rad(n.saturating_sub(1));
+    let time_increment = match &scan.time_offsets_s {
+        Some(t) if t.len() > 1 => t[t.len() - 1] / (t.len() - 1) as f32,
+        _ => 0.0,
+    };
+    for v in [scan.angle_min_rad as f32, angle_max as f32, scan.angle_increment_rad as f32, time_increment, 0.0] {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out.extend_from_slice(&scan.range_min_m.to_le_bytes());
+    out.extend_from_slice(&scan.range_max_m.to_le_bytes());
+    put_u32(&mut out, n as u32);
+    for r in &scan.ranges_m {
+        out.extend_from_slice(&r.to_le_bytes());
+    }
+    put_u32(&mut out, 0);
+    out
+}
+
+/// Encodes an [`Odometry`] as a `nav_msgs/Odometry` (zero covariances; missing velocities as 0).
+pub fn encode_odometry(odom: &Odometry, seq: u32, frame_id: &str, child_frame_id: &str) -> Vec<u8> {
+    let mut out = Vec::with_capacity(720);
+    put_header(&mut out, seq, odom.stamp_s, frame_id);
+    put_u32(&mut out, child_frame_id.len() as u32);
+    out.extend_from_slice(child_frame_id.as_bytes());
+    let p = odom.odom_from_robot;
+    let (qz, qw) = (0.5 * p.theta).sin_cos();
+    let mut values = vec![p.x, p.y, 0.0, 0.0, 0.0, qz, qw];
+    values.extend([0.0; 36]);
+    values.extend([odom.linear_mps.unwrap_or(0.0), 0.0, 0.0, 0.0, 0.0, odom.angular_radps.unwrap_or(0.0)]);
+    values.extend([0.0; 36]);
+    for v in values {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn laser_scan_round_trips_and_rejects_a_short_message() {
+        let scan = Scan {
+            stamp_s: 1134864629.895182,
+            angle_min_rad: -std::f32::consts::FRAC_PI_2 as f64,
+            angle_increment_rad: (std::f32::consts::PI / 360.0) as f64,
+            range_min_m: 0.0,
+            range_max_m: 81.9,
+            ranges_m: vec![1.0, 2.5, 81.9],
+            time_offsets_s: None,
+            robot_from_sensor: Pose2::identity(),
+        };
+        let bytes = encode_laser_scan(&scan, 7, "laser");
+        let back = decode_laser_scan(&bytes).unwrap();
+        assert_eq!(back.ranges_m, scan.ranges_m);
+        assert!((back.stamp_s - scan.stamp_s).abs() < 1e-6);
+        assert_eq!(back.angle_increment_rad, scan.angle_increment_rad);
+        let err = decode_laser_scan(&bytes[..bytes.len() - 6]).unwrap_err();
+        assert!(err.msg.contains("ranges"), "{err:?}");
+    }
+
+    #[test]
+    fn odometry_round_trips_its_yaw() {
+        let odom = Odometry {
+            stamp_s: 5.25,
+            odom_from_robot: Pose2::new(1.0, -2.0, 2.5),
+            linear_mps: Some(0.3),
+            angular_radps: Some(-0.1),
+        };
+        let back = decode_odometry(&encode_odometry(&odom, 0, "odom", "base_link")).unwrap();
+        assert!((back.odom_from_robot.theta - 2.5).abs() < 1e-12);
+        assert_eq!(back.linear_mps, Some(0.3));
+        assert_eq!(back.angular_radps, Some(-0.1));
+        assert_eq!(back.stamp_s, 5.25);
+    }
+}
