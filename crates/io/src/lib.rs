@@ -4,6 +4,11 @@
 //! - [`trajectory`]: TUM, KITTI (with an optional times file) and the 2D CSV, readers and writers
 //!   in pairs, with the projection of 3D inputs to the plane documented there.
 //! - [`relations`]: the Freiburg `.relations` ground truth.
+//! - [`log`]: laser logs as a stream of scans, odometry and ground truth ([`LaserLog`]): CARMEN
+//!   (plain or gzip, reader and writer), ROS1 bags (format 2.0, bz2 / lz4 chunks), the KITTI raw
+//!   Velodyne cut and OXTS poses; [`LogSummary`] is what `slamcorr info` prints.
+//! - [`track`]: the track directory (`track.toml`, `scans.npy`, `times.txt`, `groundtruth.tum`,
+//!   `odometry.tum`) the simulator writes and the SLAM reads; [`npy`]: `.npy` arrays.
 //! - [`write_atomic`]: every output is written to a temporary file and renamed.
 //!
 //! Every error names the file, and for text formats the 1-based line and the field:
@@ -20,13 +25,16 @@
 mod atomic;
 mod error;
 pub mod log;
+pub mod npy;
 pub mod relations;
 mod text;
+pub mod track;
 pub mod trajectory;
 
 pub use atomic::{read_text, write_atomic, write_bytes_atomic};
 pub use error::{Error, Result};
 pub use log::{read_log, GroundTruth, LaserLog, LogData, LogFormat, LogOptions, LogRecord, LogSummary};
+pub use track::{read_track, write_track, Track, TrackMeta};
 pub use relations::{read_relations, write_relations};
 pub use trajectory::{
     parse_trajectory, read_times, read_trajectory, write_times, write_trajectory, TrajectoryFormat,

@@ -1,0 +1,227 @@
+//! The track directory (DESIGN §8) that `slamcorr simulate` and `slamcorr convert` write and the
+//! SLAM reads:
+//!
+//! ```text
+//! track.toml             [track] format_version sensor rate_hz source seed frames beams
+//!                        [scan] angle_min_rad angle_increment_rad range_min_m range_max_m
+//!                               robot_from_sensor = [x, y, theta]
+//!                        [extra] free-form string pairs (world, route, ...)
+//! scans.npy              f32, frames × beams, metres (NaN or ≥ range_max: no return)
+//! time_offsets.npy       f32, frames × beams, seconds after the frame stamp (when present)
+//! times.txt              one stamp a frame, seconds, strictly increasing
+//! groundtruth.tum        ground-truth poses (when known)
+//! odometry.tum           odometry poses (when the source has them)
+//! ```
+//!
+//! Every scan of a track shares one geometry (angles, range limits, mounting). `numpy.load`
+//! reads the arrays (`np.load("scans.npy").shape == (frames, beams)`). Each file is written
+//! atomically and `track.toml` last, so a directory without it is an interrupted write.
+
+use crate::trajectory::{read_times, read_trajectory, write_times, write_trajectory, TrajectoryFormat};
+use crate::{npy, Error, Result};
+use serde::{Deserialize, Serialize};
+use slamcorr_geom::{Pose2, Scan, Trajectory};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+pub const FORMAT_VERSION: u32 = 1;
+pub const TRACK_TOML: &str = "track.toml";
+pub const SCANS_NPY: &str = "scans.npy";
+pub const TIME_OFFSETS_NPY: &str = "time_offsets.npy";
+pub const TIMES_TXT: &str = "times.txt";
+pub const GROUNDTRUTH_TUM: &str = "groundtruth.tum";
+pub const ODOMETRY_TUM: &str = "odometry.tum";
+
+/// What produced a track.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrackMeta {
+    /// Sensor preset or model (`hdl64-cut`, `ibeo-lux-x5`, `sick-lms`, ...).
+    pub sensor: String,
+    /// Nominal scan rate, Hz.
+    pub rate_hz: f64,
+    /// Where the track comes from (`simulate city`, `convert intel.orig.bag`, ...).
+    pub source: String,
+    /// Seed of a simulated track.
+    pub seed: Option<u64>,
+    /// Free-form metadata, sorted by key.
+    #[serde(default)]
+    pub extra: BTreeMap<String, String>,
+}
+
+/// A track in memory: scans with their geometry, and the poses that go with them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Track {
+    pub meta: TrackMeta,
+    pub scans: Vec<Scan>,
+    pub ground_truth: Option<Trajectory>,
+    pub odometry: Option<Trajectory>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct TrackToml {
+    track: TrackSection,
+    scan: ScanSection,
+    #[serde(default)]
+    extra: BTreeMap<String, String>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct TrackSection {
+    format_version: u32,
+    sensor: String,
+    rate_hz: f64,
+    source: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    seed: Option<u64>,
+    frames: usize,
+    beams: usize,
+}
+
+#[derive(Serialize, Deserialize)]
+struct ScanSection {
+    angle_min_rad: f64,
+    angle_increment_rad: f64,
+    range_min_m: f32,
+    range_max_m: f32,
+    robot_from_sensor: [f64; 3],
+}
+
+fn same_geometry(a: &Scan, b: &Scan) -> bool {
+    a.angle_min_rad == b.angle_min_rad
+        && a.angle_increment_rad == b.angle_increment_rad
+        && a.range_min_m == b.range_min_m
+        && a.range_max_m == b.range_max_m
+        && a.robot_from_sensor == b.robot_from_sensor
+        && a.beam_count() == b.beam_count()
+        && a.time_offsets_s.is_some() == b.time_offsets_s.is_some()
+}
+
+/// Writes a track directory (created if missing).
+pub fn write_track(dir: &Path, track: &Track) -> Result<()> {
+    let toml_path = dir.join(TRACK_TOML);
+    let Some(first) = track.scans.first() else {
+        return Err(Error::file(&toml_path, "a track needs at least one scan"));
+    };
+    let (frames, beams) = (track.scans.len(), first.beam_count());
+    if beams == 0 {
+        return Err(Error::file(&toml_path, "scan 0 has no beams"));
+    }
+    let mut ranges = Vec::with_capacity(frames * beams);
+    let mut offsets = Vec::with_capacity(if first.time_offsets_s.is_some() { frames * beams } else { 0 });
+    for (i, s) in track.scans.iter().enumerate() {
+        if !same_geometry(first, s) {
+            return Err(Error::file(&toml_path, format!("scan {i} differs from scan 0 in beams, angles, range limits, mounting or time offsets: a track has one geometry")));
+        }
+        if i > 0 && s.stamp_s <= track.scans[i - 1].stamp_s {
+            return Err(Error::file(&toml_path, format!("scan {i} stamp {} does not follow {}: stamps must strictly increase", s.stamp_s, track.scans[i - 1].stamp_s)));
+        }
+        ranges.extend_from_slice(&s.ranges_m);
+        if let Some(t) = &s.time_offsets_s {
+            if t.len() != beams {
+                return Err(Error::file(&toml_path, format!("scan {i} has {} time offsets for {beams} beams", t.len())));
+            }
+            offsets.extend_from_slice(t);
+        }
+    }
+    npy::write(&dir.join(SCANS_NPY), &[frames, beams], &ranges)?;
+    if first.time_offsets_s.is_some() {
+        npy::write(&dir.join(TIME_OFFSETS_NPY), &[frames, beams], &offsets)?;
+    }
+    let stamps: Vec<f64> = track.scans.iter().map(|s| s.stamp_s).collect();
+    write_times(&dir.join(TIMES_TXT), &stamps)?;
+    for (name, traj) in [(GROUNDTRUTH_TUM, &track.ground_truth), (ODOMETRY_TUM, &track.odometry)] {
+        let path = dir.join(name);
+        match traj {
+            Some(t) => write_trajectory(&path, TrajectoryFormat::Tum, t)?,
+            // A stale file from an earlier write must not be read as this track's poses.
+            None if path.exists() => std::fs::remove_file(&path).map_err(|source| Error::Write { path, source })?,
+            None => {}
+        }
+    }
+    let m = first.robot_from_sensor;
+    let doc = TrackToml {
+        track: TrackSection {
+            format_version: FORMAT_VERSION,
+            sensor: track.meta.sensor.clone(),
+            rate_hz: track.meta.rate_hz,
+            source: track.meta.source.clone(),
+            seed: track.meta.seed,
+            frames,
+            beams,
+        },
+        scan: ScanSection {
+            angle_min_rad: first.angle_min_rad,
+            angle_increment_rad: first.angle_increment_rad,
+            range_min_m: first.range_min_m,
+            range_max_m: first.range_max_m,
+            robot_from_sensor: [m.x, m.y, m.theta],
+        },
+        extra: track.meta.extra.clone(),
+    };
+    let text = toml::to_string(&doc).map_err(|e| Error::file(&toml_path, format!("cannot encode: {e}")))?;
+    crate::write_bytes_atomic(&toml_path, text.as_bytes())
+}
+
+/// Reads a track directory, checking every file against `track.toml`.
+pub fn read_track(dir: &Path) -> Result<Track> {
+    let toml_path = dir.join(TRACK_TOML);
+    let text = crate::read_text(&toml_path)?;
+    let doc: TrackToml = toml::from_str(&text).map_err(|e| {
+        let line = e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count()).unwrap_or(1);
+        Error::line(&toml_path, line, e.message().to_string())
+    })?;
+    let t = &doc.track;
+    if t.format_version != FORMAT_VERSION {
+        return Err(Error::file(&toml_path, format!("track format_version {}, this slamcorr reads {FORMAT_VERSION}", t.format_version)));
+    }
+    let (frames, beams) = (t.frames, t.beams);
+    let load = |name: &str| -> Result<Vec<f32>> {
+        let path = dir.join(name);
+        let (shape, data) = npy::read::<f32>(&path)?;
+        if shape != [frames, beams] {
+            return Err(Error::file(&path, format!("shape {shape:?}, track.toml says ({frames}, {beams})")));
+        }
+        Ok(data)
+    };
+    let ranges = load(SCANS_NPY)?;
+    let offsets = if dir.join(TIME_OFFSETS_NPY).exists() { Some(load(TIME_OFFSETS_NPY)?) } else { None };
+    let times_path = dir.join(TIMES_TXT);
+    let stamps = read_times(&times_path)?;
+    if stamps.len() != frames {
+        return Err(Error::file(&times_path, format!("{} stamps for the {frames} frames of track.toml", stamps.len())));
+    }
+    let s = &doc.scan;
+    let [x, y, theta] = s.robot_from_sensor;
+    let scans = (0..frames)
+        .map(|i| Scan {
+            stamp_s: stamps[i],
+            angle_min_rad: s.angle_min_rad,
+            angle_increment_rad: s.angle_increment_rad,
+            range_min_m: s.range_min_m,
+            range_max_m: s.range_max_m,
+            ranges_m: ranges[i * beams..(i + 1) * beams].to_vec(),
+            time_offsets_s: offsets.as_ref().map(|o| o[i * beams..(i + 1) * beams].to_vec()),
+            robot_from_sensor: Pose2::new(x, y, theta),
+        })
+        .collect();
+    let optional = |name: &str| -> Result<Option<Trajectory>> {
+        let path = dir.join(name);
+        if path.exists() {
+            Ok(Some(read_trajectory(&path, TrajectoryFormat::Tum, None)?))
+        } else {
+            Ok(None)
+        }
+    };
+    Ok(Track {
+        meta: TrackMeta {
+            sensor: t.sensor.clone(),
+            rate_hz: t.rate_hz,
+            source: t.source.clone(),
+            seed: t.seed,
+            extra: doc.extra.clone(),
+        },
+        scans,
+        ground_truth: optional(GROUNDTRUTH_TUM)?,
+        odometry: optional(ODOMETRY_TUM)?,
+    })
+}
