@@ -1,5 +1,6 @@
 //! `slamcorr`: the command-line program (the lead's main.rs replaces this minimal one).
 
+mod convert_log;
 mod info;
 
 use clap::{Parser, Subcommand};
@@ -16,12 +17,15 @@ struct Cli {
 enum Command {
     /// Summarise a laser log (ROS1 bag, CARMEN), like `rosbag info`.
     Info(info::InfoArgs),
+    /// Convert a laser log (bag, CARMEN) to CARMEN or to a track directory.
+    Convert(convert_log::ConvertLogArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Info(args) => info::run(args),
+        Command::Convert(args) => convert_log::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -225,3 +225,41 @@ pub fn read_track(dir: &Path) -> Result<Track> {
         odometry: optional(ODOMETRY_TUM)?,
     })
 }
+
+/// What [`track_from_log`] had to change to make a log a track.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FromLogStats {
+    /// Scans that were out of time order in the log (the track is sorted by stamp).
+    pub scans_reordered: usize,
+    /// Records dropped because an earlier one of the same stream had the same stamp.
+    pub scans_duplicate: usize,
+    pub odometry_duplicate: usize,
+    pub ground_truth_duplicate: usize,
+}
+
+/// Turns a log into a track: scans, odometry and ground truth each sorted by stamp (stable),
+/// later duplicates of a stamp dropped. `meta.rate_hz` of 0 is replaced by the mean scan rate.
+pub fn track_from_log(log: crate::LogData, mut meta: TrackMeta) -> (Track, FromLogStats) {
+    let mut stats = FromLogStats::default();
+    let mut scans = log.scans;
+    stats.scans_reordered = scans.windows(2).filter(|w| w[1].stamp_s < w[0].stamp_s).count();
+    scans.sort_by(|a, b| a.stamp_s.total_cmp(&b.stamp_s));
+    let before = scans.len();
+    scans.dedup_by(|b, a| a.stamp_s == b.stamp_s);
+    stats.scans_duplicate = before - scans.len();
+    let trajectory = |mut v: Vec<(f64, Pose2)>, dropped: &mut usize| -> Option<Trajectory> {
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let before = v.len();
+        v.dedup_by(|b, a| a.0 == b.0);
+        *dropped = before - v.len();
+        (!v.is_empty()).then(|| Trajectory::new(v.iter().map(|p| p.0).collect(), v.iter().map(|p| p.1).collect()))
+    };
+    let odometry = trajectory(log.odometry.iter().map(|o| (o.stamp_s, o.odom_from_robot)).collect(), &mut stats.odometry_duplicate);
+    let ground_truth =
+        trajectory(log.ground_truth.iter().map(|g| (g.stamp_s, g.world_from_robot)).collect(), &mut stats.ground_truth_duplicate);
+    if meta.rate_hz == 0.0 && scans.len() > 1 {
+        let span = scans[scans.len() - 1].stamp_s - scans[0].stamp_s;
+        meta.rate_hz = if span > 0.0 { (scans.len() - 1) as f64 / span } else { 0.0 };
+    }
+    (Track { meta, scans, ground_truth, odometry }, stats)
+}

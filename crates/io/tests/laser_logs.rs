@@ -49,6 +49,7 @@ fn mit_csail_bag_and_clf_agree_on_every_range_and_stamp() {
         // The bag stores stamps as integer nanoseconds, the .clf as decimal microseconds.
         assert!((b.stamp_s - c.stamp_s).abs() < 1e-6, "scan {i}: bag {} clf {}", b.stamp_s, c.stamp_s);
         assert_eq!(b.ranges_m, c.ranges_m, "scan {i}");
+        assert_eq!((b.range_min_m, b.range_max_m), (c.range_min_m, c.range_max_m), "scan {i}");
         assert!((b.angle_min_rad - c.angle_min_rad).abs() < 1e-6);
         assert!((b.angle_increment_rad - c.angle_increment_rad).abs() < 1e-7, "scan {i}");
     }

@@ -42,15 +42,17 @@ pub enum CarmenOdometry {
 #[derive(Clone, Debug, PartialEq)]
 pub struct CarmenOptions {
     pub odometry: CarmenOdometry,
-    /// `range_max` of FLASER scans, m (SICK LMS in the Freiburg logs: 81.91 m is the no-return code).
+    /// `range_max` of FLASER scans, m. Default 80 m, the SICK LMS limit the Freiburg bags declare
+    /// for the same logs; their no-return code 81.91 m is at or beyond it, a max-range reading.
     pub flaser_range_max_m: f32,
-    /// `range_min` of FLASER scans, m (a 0 reading means no return).
+    /// `range_min` of every CARMEN scan (no message carries one), m. Default 0.1 m as in the
+    /// Freiburg bags; a 0 reading (no return in the corrected Radish logs) is below it.
     pub flaser_range_min_m: f32,
 }
 
 impl Default for CarmenOptions {
     fn default() -> Self {
-        CarmenOptions { odometry: CarmenOdometry::Auto, flaser_range_max_m: 81.9, flaser_range_min_m: 0.001 }
+        CarmenOptions { odometry: CarmenOdometry::Auto, flaser_range_max_m: 80.0, flaser_range_min_m: 0.1 }
     }
 }
 
@@ -174,7 +176,7 @@ pub fn parse_line(line: &str, options: &CarmenOptions) -> Result<CarmenMessage, 
                 stamp_s,
                 angle_min_rad: start,
                 angle_increment_rad: res,
-                range_min_m: 0.001,
+                range_min_m: options.flaser_range_min_m,
                 range_max_m: max_range as f32,
                 ranges_m: ranges,
                 time_offsets_s: None,
@@ -385,4 +387,71 @@ impl<W: Write> CarmenWriter<W> {
     pub fn into_inner(self) -> W {
         self.out
     }
+}
+
+/// Counts of what [`write_carmen`] wrote.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CarmenWriteStats {
+    pub scans: u64,
+    pub odometry: u64,
+    pub ground_truth: u64,
+    /// Scans written before any odometry (their robot pose is the identity).
+    pub scans_without_odometry: u64,
+}
+
+/// Writes a record stream as a CARMEN log (gzip when `path` ends in `.gz`), atomically. Each
+/// scan carries the pose of the latest odometry record before it in the stream, as the CARMEN
+/// logger did; odometry becomes ODOM lines, ground truth TRUEPOS lines. The stream's first error
+/// aborts the write and is returned.
+pub fn write_carmen(path: &Path, records: impl Iterator<Item = Result<LogRecord>>) -> Result<CarmenWriteStats> {
+    let gz = path.extension().is_some_and(|e| e == "gz");
+    let mut stats = CarmenWriteStats::default();
+    let mut input_error = None;
+    let mut records = records;
+    crate::write_atomic(path, |w| {
+        if gz {
+            let enc = write_stream(flate2::write::GzEncoder::new(w, flate2::Compression::default()), &mut records, &mut stats, &mut input_error)?;
+            enc.finish()?;
+            Ok(())
+        } else {
+            write_stream(w, &mut records, &mut stats, &mut input_error).map(|_| ())
+        }
+    })
+    .map_err(|e| input_error.take().unwrap_or(e))?;
+    Ok(stats)
+}
+
+fn write_stream<W: Write>(
+    sink: W,
+    records: &mut impl Iterator<Item = Result<LogRecord>>,
+    stats: &mut CarmenWriteStats,
+    input_error: &mut Option<Error>,
+) -> std::io::Result<W> {
+    let mut out = CarmenWriter::new(sink)?;
+    let mut odom: Option<Pose2> = None;
+    for record in records {
+        match record {
+            Err(e) => {
+                *input_error = Some(e);
+                return Err(std::io::Error::other("input error"));
+            }
+            Ok(LogRecord::Scan(s)) => {
+                stats.scans += 1;
+                if odom.is_none() {
+                    stats.scans_without_odometry += 1;
+                }
+                out.write_scan(&s, &odom.unwrap_or_else(Pose2::identity))?;
+            }
+            Ok(LogRecord::Odometry(o)) => {
+                stats.odometry += 1;
+                odom = Some(o.odom_from_robot);
+                out.write_odometry(&o)?;
+            }
+            Ok(LogRecord::GroundTruth(g)) => {
+                stats.ground_truth += 1;
+                out.write_ground_truth(&g, &odom.unwrap_or_else(Pose2::identity))?;
+            }
+        }
+    }
+    Ok(out.into_inner())
 }

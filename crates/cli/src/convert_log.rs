@@ -1,0 +1,97 @@
+//! `slamcorr convert` for laser logs (issue 3): a ROS1 bag or a CARMEN log to CARMEN (FLASER /
+//! ROBOTLASER1, ODOM, TRUEPOS; gzip when the output ends in `.gz`), or to the track directory of
+//! DESIGN §8. The lead's `convert` dispatches here when [`is_log`] says the input is a log.
+
+use crate::info::LogInputArgs;
+use anyhow::{bail, Result};
+use slamcorr_io::log::carmen::write_carmen;
+use slamcorr_io::track::{track_from_log, TrackMeta};
+use slamcorr_io::{read_log, write_track, LaserLog, LogFormat};
+use std::path::{Path, PathBuf};
+
+/// What a log is converted to.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LogTarget {
+    /// CARMEN text log (gzip when the output ends in `.gz`).
+    Carmen,
+    /// Track directory (track.toml, scans.npy, times.txt, odometry.tum, groundtruth.tum).
+    Track,
+}
+
+#[derive(clap::Args, Debug, Clone)]
+pub struct ConvertLogArgs {
+    /// Input log: a ROS1 bag or a CARMEN log.
+    pub input: PathBuf,
+    /// Output: a CARMEN file, or a track directory.
+    pub output: PathBuf,
+    /// Output kind; default: CARMEN when the output ends in .log, .clf or .gz, else a track.
+    #[arg(long, value_enum)]
+    pub to: Option<LogTarget>,
+    /// Sensor name written to track.toml.
+    #[arg(long, default_value = "laser")]
+    pub sensor: String,
+    #[command(flatten)]
+    pub input_opts: LogInputArgs,
+}
+
+/// Whether a file is a laser log (a bag, or text starting like a CARMEN log) rather than a
+/// trajectory: bags by their magic, CARMEN by a `.log`, `.clf` or `.gz` name.
+#[allow(dead_code)] // for the dispatch in the lead's `convert` (trajectory or log)
+pub fn is_log(path: &Path) -> bool {
+    let carmen_name = matches!(path.extension().and_then(|e| e.to_str()), Some("log" | "clf" | "gz"));
+    carmen_name || LogFormat::detect(path).is_ok_and(|f| f == LogFormat::RosBag)
+}
+
+pub fn run(args: &ConvertLogArgs) -> Result<()> {
+    let options = args.input_opts.options();
+    let target = args.to.unwrap_or_else(|| {
+        if matches!(args.output.extension().and_then(|e| e.to_str()), Some("log" | "clf" | "gz")) {
+            LogTarget::Carmen
+        } else {
+            LogTarget::Track
+        }
+    });
+    if args.input == args.output {
+        bail!("input and output are the same file: {}", args.input.display());
+    }
+    match target {
+        LogTarget::Carmen => {
+            let log = LaserLog::open(&args.input, &options)?;
+            let s = write_carmen(&args.output, log)?;
+            println!(
+                "{} -> {}: {} scans, {} odometry, {} ground truth{}",
+                args.input.display(),
+                args.output.display(),
+                s.scans,
+                s.odometry,
+                s.ground_truth,
+                if s.scans_without_odometry > 0 {
+                    format!(" ({} scans before the first odometry carry the identity pose)", s.scans_without_odometry)
+                } else {
+                    String::new()
+                }
+            );
+        }
+        LogTarget::Track => {
+            let data = read_log(&args.input, &options)?;
+            let name = args.input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let meta = TrackMeta { sensor: args.sensor.clone(), rate_hz: 0.0, source: format!("convert {name}"), ..TrackMeta::default() };
+            let (track, stats) = track_from_log(data, meta);
+            write_track(&args.output, &track)?;
+            println!(
+                "{} -> {}: {} scans x {} beams, {} odometry, {} ground truth; {} scans re-sorted by stamp, dropped duplicates: {} scans, {} odometry, {} ground truth",
+                args.input.display(),
+                args.output.display(),
+                track.scans.len(),
+                track.scans.first().map_or(0, |s| s.beam_count()),
+                track.odometry.as_ref().map_or(0, |t| t.len()),
+                track.ground_truth.as_ref().map_or(0, |t| t.len()),
+                stats.scans_reordered,
+                stats.scans_duplicate,
+                stats.odometry_duplicate,
+                stats.ground_truth_duplicate
+            );
+        }
+    }
+    Ok(())
+}
