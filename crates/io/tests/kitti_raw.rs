@@ -90,7 +90,7 @@ fn oxts_frame_0_heading_is_its_yaw() {
     let stamps = read_kitti_stamps(&dir.join("timestamps.txt")).unwrap();
     assert_eq!(stamps.len(), 108);
     // 2011-09-26 13:02:25.964389445 UTC = 1317042145 s (`date -u -d ... +%s`) + 0.964389445
-    assert!((stamps[0] - 1317042145.964389445).abs() < 1e-6);
+    assert!((stamps[0] - 1_317_042_145.0 - 0.964_389_445).abs() < 1e-6);
 }
 
 #[test]

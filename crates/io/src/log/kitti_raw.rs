@@ -67,10 +67,13 @@ pub struct Cutter {
 impl Cutter {
     pub fn new(cfg: CutConfig) -> std::result::Result<Cutter, String> {
         let bins_f = 360.0 / cfg.step_deg;
-        if !(cfg.step_deg > 0.0) || (bins_f - bins_f.round()).abs() > 1e-6 || bins_f.round() < 2.0 {
+        let whole = cfg.step_deg > 0.0 && (bins_f - bins_f.round()).abs() <= 1e-6 && bins_f.round() >= 2.0;
+        if !whole {
             return Err(format!("step_deg {} must divide 360° into at least 2 whole bins", cfg.step_deg));
         }
-        if !(cfg.z_min_m < cfg.z_max_m) || !(cfg.range_min_m >= 0.0 && cfg.range_min_m < cfg.range_max_m) || !(cfg.period_s >= 0.0) {
+        // Written positively so that NaN fails.
+        let ordered = cfg.z_min_m < cfg.z_max_m && cfg.range_min_m >= 0.0 && cfg.range_min_m < cfg.range_max_m && cfg.period_s >= 0.0;
+        if !ordered {
             return Err(format!(
                 "need z_min_m < z_max_m ({} < {}), 0 <= range_min_m < range_max_m ({} < {}), period_s >= 0",
                 cfg.z_min_m, cfg.z_max_m, cfg.range_min_m, cfg.range_max_m
@@ -320,7 +323,7 @@ mod tests {
     fn kitti_stamp_to_unix_seconds() {
         // date -u -d '2011-09-26 13:02:25' +%s = 1317042145
         let t = parse_kitti_stamp("2011-09-26 13:02:25.964389445").unwrap();
-        assert!((t - 1317042145.964389445).abs() < 1e-6, "{t}");
+        assert!((t - 1_317_042_145.0 - 0.964_389_445).abs() < 1e-6, "{t}");
         assert_eq!(parse_kitti_stamp("1970-01-01 00:00:00.0").unwrap(), 0.0);
         assert!(parse_kitti_stamp("2011-13-26 13:02:25.9").is_err());
     }
