@@ -40,6 +40,16 @@ fn freiburg_bags_hold_the_documented_scans_and_odometry() {
 }
 
 #[test]
+fn scan_mounting_comes_from_tf_static() {
+    // /tf_static base_link -> laser: fr079 x = 0.04 m, the others identity (checked with a
+    // hand-written struct decoder over the rosbags Python reader).
+    for (name, x) in [("fr079", 0.04), ("aces", 0.0)] {
+        let log = read_log(&bag(name), &LogOptions::default()).unwrap();
+        assert!(log.scans.iter().all(|s| s.robot_from_sensor == slamcorr_geom::Pose2::new(x, 0.0, 0.0)), "{name}");
+    }
+}
+
+#[test]
 fn mit_csail_bag_and_clf_agree_on_every_range_and_stamp() {
     let from_bag = read_log(&bag("mit-csail"), &LogOptions::default()).unwrap();
     let from_clf = read_log(&data().join("carmen/mit-csail.clf"), &LogOptions::default()).unwrap();
@@ -187,4 +197,62 @@ fn gzip_and_plain_carmen_give_the_same_records() {
     }
     assert!(matches!(&a[2], LogRecord::GroundTruth(g) if g.world_from_robot.x == 1.0 && g.stamp_s == 10.7));
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bag_writer_round_trips_through_none_bz2_and_lz4_chunks() {
+    use slamcorr_io::log::bag::{BagLog, BagTopics, Compression};
+    use slamcorr_io::log::bag_write::encode_bag;
+    let mut records: Vec<LogRecord> =
+        LaserLog::open(&bag("mit-csail"), &LogOptions::default()).unwrap().take(300).map(Result::unwrap).collect();
+    records.push(LogRecord::GroundTruth(slamcorr_io::GroundTruth {
+        stamp_s: 1134864700.25,
+        world_from_robot: slamcorr_geom::Pose2::new(3.0, -1.0, 0.75),
+    }));
+    let topics = BagTopics { ground_truth: Some("/ground_truth".into()), ..BagTopics::default() };
+    for compression in [Compression::None, Compression::Bz2, Compression::Lz4] {
+        let bytes = encode_bag(&records, compression, 64).unwrap();
+        let back: Vec<LogRecord> = BagLog::from_reader(&bytes[..], Path::new("mem.bag"), bytes.len() as u64, &topics)
+            .unwrap()
+            .map(|r| r.unwrap())
+            .collect();
+        assert_eq!(back.len(), records.len(), "{compression:?}");
+        for (a, b) in records.iter().zip(&back) {
+            match (a, b) {
+                (LogRecord::Scan(x), LogRecord::Scan(y)) => {
+                    assert_eq!(x.ranges_m, y.ranges_m);
+                    assert!((x.stamp_s - y.stamp_s).abs() < 1e-6);
+                }
+                (LogRecord::Odometry(x), LogRecord::Odometry(y)) => {
+                    assert!((x.odom_from_robot.theta - y.odom_from_robot.theta).abs() < 1e-12);
+                }
+                (LogRecord::GroundTruth(x), LogRecord::GroundTruth(y)) => assert_eq!(x, y),
+                other => panic!("{compression:?}: record kinds differ: {other:?}"),
+            }
+        }
+    }
+}
+
+/// `tests/data/rosbags_{lz4,bz2}.bag` were written by the Python `rosbags` library (and
+/// python-lz4), not by this crate: `bench/make_rosbags_fixture.py`.
+#[test]
+fn bags_written_by_python_rosbags_decode_to_their_values() {
+    for name in ["lz4", "bz2"] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/data/rosbags_{name}.bag"));
+        let log = read_log(&path, &LogOptions::default()).unwrap();
+        assert_eq!((log.scans.len(), log.odometry.len()), (20, 20), "{name}");
+        for (i, s) in log.scans.iter().enumerate() {
+            let expected: Vec<f32> = (0..11).map(|k| (0.5 + 0.25 * ((i + k) % 7) as f64) as f32).collect();
+            assert_eq!(s.ranges_m, expected, "{name} scan {i}");
+            assert!((s.stamp_s - (1000.25 + i as f64)).abs() < 1e-6);
+            assert_eq!(s.angle_increment_rad, (std::f64::consts::PI / 10.0) as f32 as f64);
+            let t = s.time_offsets_s.as_ref().expect("time_increment 0.001 gives offsets");
+            assert!((t[10] - 0.010).abs() < 1e-6);
+        }
+        for (i, o) in log.odometry.iter().enumerate() {
+            assert!((o.odom_from_robot.theta - slamcorr_geom::wrap_angle(0.1 * i as f64)).abs() < 1e-12);
+            assert_eq!((o.odom_from_robot.x, o.odom_from_robot.y), (i as f64, -0.5 * i as f64));
+            assert_eq!((o.linear_mps, o.angular_radps), (Some(0.5), Some(0.1)));
+        }
+    }
 }

@@ -15,12 +15,16 @@
 //! The reader holds one decompressed chunk at a time and checks everything the format states:
 //! lengths against the file size, each index-data count against the chunk it follows, the chunk
 //! and connection counts of the bag header, and the declared type and md5sum of every topic it
-//! decodes. Messages are decoded from the chunks in file order; the stamp of a scan or an odometry
-//! sample is the one in its message header (the record time is the time it was written).
+//! decodes. Messages are decoded from the chunks in file order (not re-sorted by time: the intel
+//! bag's 631 backward scan steps are the original log's); the stamp of a scan or an odometry
+//! sample is the one in its message header (the record time is the time it was written). The
+//! mounting `robot_from_sensor` of a scan is the `/tf_static` transform whose child is the scan's
+//! `frame_id` (one level, the parent taken as the robot), when one came before it; else identity.
 
 use super::ros_msg::{self, MsgKind};
 use super::{GroundTruth, LogRecord};
 use crate::{Error, Result};
+use slamcorr_geom::Pose2;
 use std::collections::{BTreeMap, VecDeque};
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -213,6 +217,8 @@ enum Use {
     Scan,
     Odometry,
     GroundTruth,
+    /// `/tf_static`: the sensor mountings.
+    TfStatic,
     Ignored,
 }
 
@@ -225,6 +231,8 @@ pub struct BagLog<R> {
     topics: BagTopics,
     uses: BTreeMap<u32, Use>,
     connections: BTreeMap<u32, Connection>,
+    /// Static transforms by child frame: `parent_from_child`.
+    mountings: BTreeMap<String, Pose2>,
     pending: VecDeque<LogRecord>,
     index_pos: u64,
     conn_count: u32,
@@ -266,6 +274,7 @@ impl<R: Read> BagLog<R> {
             topics: topics.clone(),
             uses: BTreeMap::new(),
             connections: BTreeMap::new(),
+            mountings: BTreeMap::new(),
             pending: VecDeque::new(),
             index_pos: 0,
             conn_count: 0,
@@ -455,10 +464,12 @@ impl<R: Read> BagLog<R> {
             (Use::Scan, MsgKind::LaserScan)
         } else if self.topics.odometry.is_none() && is_type(MsgKind::Odometry) {
             (Use::Odometry, MsgKind::Odometry)
+        } else if c.topic == "/tf_static" && c.msg_type == ros_msg::TF_MESSAGE_TYPE {
+            (Use::TfStatic, MsgKind::Odometry)
         } else {
             (Use::Ignored, MsgKind::Odometry)
         };
-        if use_ != Use::Ignored {
+        if !matches!(use_, Use::Ignored | Use::TfStatic) {
             if !is_type(kind) {
                 return Err(self.err(at, format!(
                     "wrong message type: topic {:?} is {}, expected {}",
@@ -514,7 +525,21 @@ impl<R: Read> BagLog<R> {
                     *self.last_chunk_counts.entry(conn).or_insert(0) += 1;
                     let decoded = match use_ {
                         Use::Ignored => None,
-                        Use::Scan => Some(ros_msg::decode_laser_scan(data).map(LogRecord::Scan)),
+                        Use::Scan => Some(ros_msg::decode_laser_scan_in_frame(data).map(|(mut scan, frame)| {
+                            if let Some(m) = self.mountings.get(&frame) {
+                                scan.robot_from_sensor = *m;
+                            }
+                            LogRecord::Scan(scan)
+                        })),
+                        Use::TfStatic => match ros_msg::decode_tf_message(data) {
+                            Ok(transforms) => {
+                                for t in transforms {
+                                    self.mountings.insert(t.child, t.parent_from_child);
+                                }
+                                None
+                            }
+                            Err(e) => Some(Err(e)),
+                        },
                         Use::Odometry => Some(ros_msg::decode_odometry(data).map(LogRecord::Odometry)),
                         Use::GroundTruth => Some(ros_msg::decode_odometry(data).map(|o| {
                             LogRecord::GroundTruth(GroundTruth { stamp_s: o.stamp_s, world_from_robot: o.odom_from_robot })

@@ -21,6 +21,7 @@
 //! ```
 
 pub mod bag;
+pub mod bag_write;
 pub mod carmen;
 pub mod kitti_raw;
 pub mod ros_msg;

@@ -81,11 +81,14 @@ impl<'a> Cursor<'a> {
     }
     /// `std_msgs/Header`: seq, stamp, frame_id; returns the stamp in seconds.
     fn header(&mut self) -> Result<f64, MsgError> {
+        Ok(self.header_with_frame()?.0)
+    }
+    fn header_with_frame(&mut self) -> Result<(f64, &'a [u8]), MsgError> {
         self.u32("header.seq")?;
         let sec = self.u32("header.stamp")?;
         let nsec = self.u32("header.stamp")?;
-        self.string("header.frame_id")?;
-        Ok(stamp_s(sec, nsec))
+        let frame = self.string("header.frame_id")?;
+        Ok((stamp_s(sec, nsec), frame))
     }
     fn finish(&self, kind: MsgKind) -> Result<(), MsgError> {
         if self.pos != self.buf.len() {
@@ -107,8 +110,14 @@ pub fn stamp_s(sec: u32, nsec: u32) -> f64 {
 /// mounting is the identity, a bag carries it in `/tf`, which is not read). A non-zero
 /// `time_increment` gives per-beam time offsets `i · time_increment`.
 pub fn decode_laser_scan(data: &[u8]) -> Result<Scan, MsgError> {
+    Ok(decode_laser_scan_in_frame(data)?.0)
+}
+
+/// [`decode_laser_scan`], also returning the `header.frame_id` of the scan.
+pub fn decode_laser_scan_in_frame(data: &[u8]) -> Result<(Scan, String), MsgError> {
     let mut c = Cursor { buf: data, pos: 0 };
-    let stamp_s = c.header()?;
+    let (stamp_s, frame) = c.header_with_frame()?;
+    let frame = String::from_utf8_lossy(frame).into_owned();
     let angle_min = c.f32("angle_min")?;
     let _angle_max = c.f32("angle_max")?;
     let angle_increment = c.f32("angle_increment")?;
@@ -126,7 +135,7 @@ pub fn decode_laser_scan(data: &[u8]) -> Result<Scan, MsgError> {
     }
     let time_offsets_s = (time_increment != 0.0 && time_increment.is_finite())
         .then(|| (0..ranges.len()).map(|i| i as f32 * time_increment).collect());
-    Ok(Scan {
+    let scan = Scan {
         stamp_s,
         angle_min_rad: angle_min as f64,
         angle_increment_rad: angle_increment as f64,
@@ -135,7 +144,44 @@ pub fn decode_laser_scan(data: &[u8]) -> Result<Scan, MsgError> {
         ranges_m: ranges,
         time_offsets_s,
         robot_from_sensor: Pose2::identity(),
-    })
+    };
+    Ok((scan, frame))
+}
+
+pub const TF_MESSAGE_TYPE: &str = "tf2_msgs/TFMessage";
+
+/// One transform of a `tf2_msgs/TFMessage`, projected to the plane (yaw from the quaternion).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanarTransform {
+    pub parent: String,
+    pub child: String,
+    pub parent_from_child: Pose2,
+}
+
+/// Decodes a `tf2_msgs/TFMessage` (`geometry_msgs/TransformStamped[] transforms`).
+pub fn decode_tf_message(data: &[u8]) -> Result<Vec<PlanarTransform>, MsgError> {
+    let mut c = Cursor { buf: data, pos: 0 };
+    let n = c.u32("transforms")? as usize;
+    let mut out = Vec::with_capacity(n.min(1024));
+    for _ in 0..n {
+        let (_, parent) = c.header_with_frame()?;
+        let child = c.string("child_frame_id")?;
+        let mut v = [0.0; 7];
+        for x in &mut v {
+            *x = c.f64("transform")?;
+        }
+        let [x, y, _z, qx, qy, qz, qw] = v;
+        let yaw = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
+        out.push(PlanarTransform {
+            parent: String::from_utf8_lossy(parent).into_owned(),
+            child: String::from_utf8_lossy(child).into_owned(),
+            parent_from_child: Pose2::new(x, y, yaw),
+        });
+    }
+    if c.pos != data.len() {
+        return Err(MsgError { offset: c.pos, msg: format!("{} bytes left after a complete {TF_MESSAGE_TYPE}", data.len() - c.pos) });
+    }
+    Ok(out)
 }
 
 /// Decodes a `nav_msgs/Odometry`: the planar pose (yaw from the quaternion), forward speed
