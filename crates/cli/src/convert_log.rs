@@ -20,7 +20,7 @@ pub enum LogTarget {
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct ConvertLogArgs {
-    /// Input log: a ROS1 bag or a CARMEN log.
+    /// Input log: a ROS1 bag, a CARMEN log, a KITTI raw drive directory.
     pub input: PathBuf,
     /// Output: a CARMEN file, or a track directory.
     pub output: PathBuf,
@@ -35,11 +35,12 @@ pub struct ConvertLogArgs {
 }
 
 /// Whether a file is a laser log (a bag, or text starting like a CARMEN log) rather than a
-/// trajectory: bags by their magic, CARMEN by a `.log`, `.clf` or `.gz` name.
+/// trajectory: bags by their magic, CARMEN by a `.log`, `.clf` or `.gz` name, KITTI raw drives
+/// (directories) and Velodyne `.bin` files.
 #[allow(dead_code)] // for the dispatch in the lead's `convert` (trajectory or log)
 pub fn is_log(path: &Path) -> bool {
     let carmen_name = matches!(path.extension().and_then(|e| e.to_str()), Some("log" | "clf" | "gz"));
-    carmen_name || LogFormat::detect(path).is_ok_and(|f| f == LogFormat::RosBag)
+    carmen_name || LogFormat::detect(path).is_ok_and(|f| matches!(f, LogFormat::RosBag | LogFormat::KittiRaw))
 }
 
 pub fn run(args: &ConvertLogArgs) -> Result<()> {

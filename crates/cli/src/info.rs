@@ -47,13 +47,14 @@ impl LogInputArgs {
                 },
                 ..CarmenOptions::default()
             },
+            kitti: Default::default(),
         }
     }
 }
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct InfoArgs {
-    /// The log: a ROS1 bag, or a CARMEN log (plain or gzip).
+    /// The log: a ROS1 bag, a CARMEN log (plain or gzip), a KITTI raw drive directory or Velodyne `.bin`.
     pub log: PathBuf,
     /// Also write the summary as JSON to this file (`-` for standard output).
     #[arg(long, value_name = "OUT")]

@@ -115,3 +115,33 @@ fn truncated_velodyne_file_names_the_byte() {
     assert!(e.ends_with(": byte 32: 40 bytes is not a whole number of 16-byte points (x y z reflectance as f32): truncated"), "{e}");
     std::fs::remove_file(&path).unwrap();
 }
+
+#[test]
+fn a_kitti_drive_directory_streams_scans_and_oxts_in_time_order() {
+    use slamcorr_io::{read_log, LogFormat, LogOptions, LogRecord};
+    // A drive laid out like KITTI's *_sync, in a temporary directory, from the real files.
+    let src = kitti().join("raw_2011_09_26_drive_0001");
+    let drive = std::env::temp_dir().join(format!("slamcorr-kitti-drive-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&drive);
+    for d in ["oxts/data", "velodyne_points/data"] {
+        std::fs::create_dir_all(drive.join(d)).unwrap();
+    }
+    for f in ["oxts/timestamps.txt", "oxts/data/0000000000.txt", "velodyne_points/timestamps_start.txt", "velodyne_points/timestamps.txt"] {
+        std::fs::copy(src.join(f), drive.join(f)).unwrap();
+    }
+    for i in 0..2 {
+        std::fs::copy(kitti().join(format!("velodyne/00000{i}.bin")), drive.join(format!("velodyne_points/data/000000000{i}.bin"))).unwrap();
+    }
+    assert_eq!(LogFormat::detect(&drive).unwrap(), LogFormat::KittiRaw);
+    let records: Vec<LogRecord> = slamcorr_io::LaserLog::open(&drive, &LogOptions::default()).unwrap().map(Result::unwrap).collect();
+    // Sweep 0 starts 13:02:25.899635528, OXTS 0 at 25.964389445, sweep 1 at 26.002763147.
+    let kinds: Vec<&str> = records.iter().map(|r| match r { LogRecord::Scan(_) => "scan", LogRecord::GroundTruth(_) => "gt", LogRecord::Odometry(_) => "odom" }).collect();
+    assert_eq!(kinds, ["scan", "gt", "scan"]);
+    let t0 = 1_317_042_145.0 + 0.899_635_528; // 13:02:25.899635528
+    assert!((records[0].stamp_s() - t0).abs() < 1e-6, "{}", records[0].stamp_s());
+    let LogRecord::Scan(s) = &records[0] else { unreachable!() };
+    assert_eq!(s.ranges_m.iter().filter(|r| r.is_finite()).count(), 3359);
+    let data = read_log(&drive, &LogOptions::default()).unwrap();
+    assert!((data.ground_truth[0].world_from_robot.theta + 2.6087069803847).abs() < 1e-12);
+    std::fs::remove_dir_all(&drive).unwrap();
+}

@@ -334,3 +334,108 @@ mod tests {
         assert_eq!(Cutter::new(CutConfig::default()).unwrap().bins(), 4000);
     }
 }
+
+/// How a KITTI raw drive is read.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct KittiOptions {
+    pub cut: CutConfig,
+    pub oxts_frame: OxtsFrame,
+}
+
+/// A KITTI raw drive directory (`oxts/`, `velodyne_points/` of a `*_sync` drive) or a single
+/// Velodyne `.bin`, as a stream: OXTS poses as ground truth and cut Velodyne sweeps as scans,
+/// merged in time order. Sweep stamps are `velodyne_points/timestamps_start.txt`, or
+/// `timestamps.txt` − period/2 when only that exists; a lone `.bin` is stamped 0.
+pub struct KittiRawLog {
+    cutter: Cutter,
+    ground_truth: std::vec::IntoIter<GroundTruth>,
+    sweeps: std::vec::IntoIter<(f64, std::path::PathBuf)>,
+    next_gt: Option<GroundTruth>,
+    next_sweep: Option<(f64, std::path::PathBuf)>,
+    done: bool,
+}
+
+fn sorted_files(dir: &Path, ext: &str) -> Result<Vec<std::path::PathBuf>> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|e| read_err(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == ext))
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
+impl KittiRawLog {
+    pub fn open(path: &Path, options: &KittiOptions) -> Result<KittiRawLog> {
+        let cutter = Cutter::new(options.cut.clone()).map_err(|m| Error::file(path, format!("cut configuration: {m}")))?;
+        let mut ground_truth = Vec::new();
+        let mut sweeps = Vec::new();
+        if path.is_file() {
+            sweeps.push((0.0, path.to_path_buf()));
+        } else {
+            let oxts = path.join("oxts");
+            if oxts.is_dir() {
+                let files = sorted_files(&oxts.join("data"), "txt")?;
+                let stamps_path = oxts.join("timestamps.txt");
+                let stamps = read_kitti_stamps(&stamps_path)?;
+                if stamps.len() < files.len() {
+                    return Err(Error::file(&stamps_path, format!("{} stamps for {} OXTS files", stamps.len(), files.len())));
+                }
+                let packets = files.iter().map(|f| read_oxts(f)).collect::<Result<Vec<_>>>()?;
+                ground_truth = oxts_ground_truth(&stamps[..packets.len()], &packets, options.oxts_frame);
+            }
+            let velo = path.join("velodyne_points");
+            if velo.is_dir() {
+                let data = velo.join("data");
+                let files = if data.is_dir() { sorted_files(&data, "bin")? } else { Vec::new() };
+                let start = velo.join("timestamps_start.txt");
+                let (stamps_path, shift) = if start.exists() {
+                    (start, 0.0)
+                } else {
+                    (velo.join("timestamps.txt"), -0.5 * options.cut.period_s)
+                };
+                if !files.is_empty() {
+                    let stamps = read_kitti_stamps(&stamps_path)?;
+                    if stamps.len() < files.len() {
+                        return Err(Error::file(&stamps_path, format!("{} stamps for {} Velodyne files", stamps.len(), files.len())));
+                    }
+                    sweeps = stamps.iter().map(|t| t + shift).zip(files).collect();
+                }
+            }
+            if ground_truth.is_empty() && sweeps.is_empty() {
+                return Err(Error::file(path, "not a KITTI raw drive: no oxts/data/*.txt nor velodyne_points/data/*.bin"));
+            }
+        }
+        let mut ground_truth = ground_truth.into_iter();
+        let mut sweeps = sweeps.into_iter();
+        Ok(KittiRawLog { cutter, next_gt: ground_truth.next(), next_sweep: sweeps.next(), ground_truth, sweeps, done: false })
+    }
+}
+
+impl Iterator for KittiRawLog {
+    type Item = Result<super::LogRecord>;
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.done {
+            return None;
+        }
+        let gt_first = match (&self.next_gt, &self.next_sweep) {
+            (None, None) => return None,
+            (Some(g), Some((t, _))) => g.stamp_s <= *t,
+            (g, _) => g.is_some(),
+        };
+        if gt_first {
+            let g = self.next_gt.take();
+            self.next_gt = self.ground_truth.next();
+            return g.map(|g| Ok(super::LogRecord::GroundTruth(g)));
+        }
+        let (stamp_s, file) = self.next_sweep.take()?;
+        self.next_sweep = self.sweeps.next();
+        match read_velodyne(&file) {
+            Ok(points) => Some(Ok(super::LogRecord::Scan(self.cutter.cut(&points, stamp_s)))),
+            Err(e) => {
+                self.done = true;
+                Some(Err(e))
+            }
+        }
+    }
+}

@@ -1,5 +1,5 @@
-//! Laser logs (DESIGN §8): CARMEN text (plain or gzip), ROS1 bags (format 2.0) and the KITTI raw
-//! Velodyne cut, read as one stream of [`LogRecord`]s: scans, odometry and ground truth, in file
+//! Laser logs (DESIGN §8): CARMEN text (plain or gzip), ROS1 bags (format 2.0) and KITTI raw
+//! drives (Velodyne cut, OXTS), read as one stream of [`LogRecord`]s: scans, odometry and ground truth, in file
 //! order.
 //!
 //! [`LaserLog`] is an iterator that holds one line (CARMEN) or one chunk (bag) in memory at a
@@ -67,6 +67,8 @@ pub enum LogFormat {
     Carmen,
     /// ROS1 bag, format 2.0.
     RosBag,
+    /// KITTI raw: a drive directory (`oxts/`, `velodyne_points/`) or one Velodyne `.bin`.
+    KittiRaw,
 }
 
 impl LogFormat {
@@ -74,12 +76,16 @@ impl LogFormat {
         match self {
             LogFormat::Carmen => "carmen",
             LogFormat::RosBag => "rosbag",
+            LogFormat::KittiRaw => "kitti-raw",
         }
     }
 
-    /// Detects the format from the first bytes of the file (the bag magic `#ROSBAG V2.0`);
-    /// anything else is read as CARMEN text.
+    /// Detects the format: a directory or a `.bin` file is KITTI raw; a file starting with the
+    /// bag magic `#ROSBAG V` is a bag; anything else is read as CARMEN text.
     pub fn detect(path: &Path) -> Result<LogFormat> {
+        if path.is_dir() || path.extension().is_some_and(|e| e == "bin") {
+            return Ok(LogFormat::KittiRaw);
+        }
         let mut head = [0u8; 13];
         let mut file = open(path)?;
         let n = read_up_to(&mut file, &mut head).map_err(|source| read_err(path, source))?;
@@ -101,6 +107,7 @@ impl std::fmt::Display for LogFormat {
 pub struct LogOptions {
     pub bag: bag::BagTopics,
     pub carmen: carmen::CarmenOptions,
+    pub kitti: kitti_raw::KittiOptions,
 }
 
 /// A streaming laser log: an iterator over its records, in file order.
@@ -117,6 +124,7 @@ impl LaserLog {
         let inner: Box<dyn Iterator<Item = Result<LogRecord>> + Send> = match format {
             LogFormat::RosBag => Box::new(bag::BagLog::open(path, &options.bag)?),
             LogFormat::Carmen => Box::new(carmen::CarmenLog::open(path, &options.carmen)?),
+            LogFormat::KittiRaw => Box::new(kitti_raw::KittiRawLog::open(path, &options.kitti)?),
         };
         Ok(LaserLog { format, path: path.to_path_buf(), inner })
     }
