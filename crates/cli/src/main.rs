@@ -6,7 +6,9 @@
 
 mod common;
 mod convert;
+mod convert_log;
 mod eval;
+mod info;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -20,16 +22,20 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Summarise a laser log (ROS1 bag, CARMEN, KITTI raw), like `rosbag info`.
+    Info(info::InfoArgs),
     /// Score an estimate against ground truth: the paper's frame-level table, RPE, APE, KITTI
     /// segments, Freiburg relations.
     Eval(eval::EvalArgs),
-    /// Convert a trajectory between the TUM, KITTI and CSV formats.
+    /// Convert a trajectory (TUM, KITTI, CSV) or a laser log (bag, CARMEN, KITTI raw → CARMEN or a
+    /// track directory).
     Convert(convert::ConvertArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Info(args) => info::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Convert(args) => convert::run(args),
     };
