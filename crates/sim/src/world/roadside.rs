@@ -170,14 +170,34 @@ fn road(side: &Side, rng: &mut Rng, b: &mut WorldBuilder) {
     let mut s = side.s0;
     while s < side.s1 {
         let end = (s + rng.range(150.0, 400.0)).min(side.s1);
-        let pick = rng.uniform();
-        let (trees, rail, sheds) = match pick {
-            p if p < 0.25 => (false, false, false),
-            p if p < 0.6 => (true, false, false),
-            p if p < 0.8 => (false, true, false),
-            p if p < 0.9 => (true, true, false),
-            _ => (false, false, true),
+        // Stretches: tree lines, guard rails (below a roof sensor), hedgerows and bushes,
+        // sheds and noise walls, and a few with nothing at all (open fields).
+        let (trees, rail, sheds, bushes) = match rng.uniform() {
+            p if p < 0.08 => (false, false, false, false),
+            p if p < 0.33 => (true, false, false, false),
+            p if p < 0.48 => (false, true, false, true),
+            p if p < 0.63 => (true, true, false, false),
+            p if p < 0.85 => (false, false, false, true),
+            _ => (true, false, true, false),
         };
+        if bushes {
+            let d = front + rng.range(3.0, 10.0);
+            let mut t = s;
+            let mut last: Option<[f64; 2]> = None;
+            while t < end {
+                if rng.chance(0.04) {
+                    t += rng.range(3.0, 12.0); // a gap, a field entrance
+                    last = None;
+                    continue;
+                }
+                let p = side.at(t, d + rng.range(-0.7, 0.7));
+                if let Some(q) = last {
+                    b.add_segment(q, p, Band::Tall, Material::Vegetation);
+                }
+                last = Some(p);
+                t += rng.range(1.5, 3.0);
+            }
+        }
         if trees {
             let d = front + rng.range(3.0, 7.0);
             let spacing = rng.range(7.0, 14.0);
@@ -200,6 +220,17 @@ fn road(side: &Side, rng: &mut Rng, b: &mut WorldBuilder) {
             }
         }
         if sheds {
+            if rng.chance(0.4) {
+                // A noise wall or embankment face along the stretch.
+                let d = front + rng.range(5.0, 12.0);
+                let (a0, a1) = (s + rng.range(0.0, 30.0), end - rng.range(0.0, 30.0));
+                let mut t = a0;
+                while t < a1 {
+                    let t1 = (t + 10.0).min(a1);
+                    b.add_segment(side.at(t, d), side.at(t1, d), Band::Tall, Material::Facade);
+                    t = t1;
+                }
+            }
             for _ in 0..1 + rng.below(3) {
                 let sa = rng.range(s, end);
                 let da = front + rng.range(10.0, 50.0);
@@ -210,7 +241,7 @@ fn road(side: &Side, rng: &mut Rng, b: &mut WorldBuilder) {
     }
     let mut s = side.s0 + rng.range(0.0, 50.0);
     while s < side.s1 {
-        if rng.chance(0.4) {
+        if rng.chance(0.6) {
             b.add_circle(side.at(s, front + 1.5), 0.12, Band::Tall, Material::Metal);
         }
         s += 50.0;
