@@ -99,19 +99,25 @@ impl Simulation {
                 stops.push(Stop { s_m: s, dwell_s });
             }
         }
-        let stop_idx: Vec<usize> = stops.iter().map(|s| (s.s_m / DS_M).round() as usize).collect();
-        let profile_for = |cruise: f64| speed_profile(&route, cruise, &stop_idx, &limits, &mut rng.fork("profile"));
+        let stop_index = |stops: &[Stop]| -> Vec<usize> { stops.iter().map(|s| (s.s_m / DS_M).round() as usize).collect() };
+        let profile_for = |cruise: f64, stops: &[Stop]| speed_profile(&route, cruise, &stop_index(stops), &limits, &mut rng.fork("profile"));
+        let duration_at = |cruise: f64, stops: &[Stop]| estimated_duration_s(&profile_for(cruise, stops), stops, spec.length_m, vcfg.creep_mps);
         let mut cruise = world.cruise_mps;
         if let Some(target) = spec.duration_s {
-            let (mut lo, mut hi) = (1.5f64, 30.0f64);
+            // The fastest a driver would go here is twice the usual cruise speed; if even that
+            // is too slow for the target, the drive meets fewer red lights (last ones first).
+            let cap = 2.0 * world.cruise_mps;
+            while !stops.is_empty() && duration_at(cap, &stops) > target {
+                stops.pop();
+            }
+            let (mut lo, mut hi) = (1.5f64, cap);
             for _ in 0..40 {
                 let mid = 0.5 * (lo + hi);
-                let t = estimated_duration_s(&profile_for(mid), &stops, spec.length_m, vcfg.creep_mps);
-                if t > target { lo = mid } else { hi = mid }
+                if duration_at(mid, &stops) > target { lo = mid } else { hi = mid }
             }
             cruise = 0.5 * (lo + hi);
         }
-        let profile = profile_for(cruise);
+        let profile = profile_for(cruise, &stops);
         let drive = drive(&route, &profile, &stops, spec.length_m, &vcfg, &mut rng.fork("vehicle"));
         let period = 1.0 / sensor.rate_hz;
         let frames = ((drive.duration_s() - period) * sensor.rate_hz).floor().max(0.0) as usize + 1;
