@@ -1,0 +1,268 @@
+//! Configuration of the SLAM (DESIGN §4): one struct per component, each with `Default`, nested
+//! one-to-one like the `[grid]`, `[field]`, `[candidates]`, `[coarse]` and `[motion]` tables of
+//! `slam.toml`, validated once by [`SlamConfig::validate`] (called by `Slam::new`).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::ConfigError;
+
+/// Everything the SLAM can be told. `SlamConfig::default()` is the configuration used on the
+/// Freiburg benchmark and in the paper protocol.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct SlamConfig {
+    pub grid: GridConfig,
+    pub field: FieldConfig,
+    pub candidates: CandidateConfig,
+    pub coarse: CoarseConfig,
+    pub motion: MotionConfig,
+}
+
+/// The tiled log-odds occupancy grid and its map manager.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GridConfig {
+    /// Side of a cell, metres.
+    pub cell_size_m: f64,
+    /// Side of a tile, cells (tiles are the unit the map manager loads and evicts).
+    pub tile_cells: u32,
+    /// Beams are used (for scoring and mapping) up to this range; longer returns only clear
+    /// space up to it, like max-range readings.
+    pub max_range_m: f64,
+    /// Extra room between the farthest used beam and the edge of the in-memory window, metres.
+    pub window_margin_m: f64,
+    /// Log-odds added to a cell hit by a beam endpoint.
+    pub log_odds_hit: f64,
+    /// Log-odds added to a cell a beam passed through (negative).
+    pub log_odds_miss: f64,
+    /// Clamping bounds of the log-odds.
+    pub log_odds_min: f64,
+    pub log_odds_max: f64,
+}
+
+impl Default for GridConfig {
+    fn default() -> Self {
+        GridConfig {
+            cell_size_m: 0.05,
+            tile_cells: 64,
+            max_range_m: 30.0,
+            window_margin_m: 2.0,
+            log_odds_hit: 0.9,
+            log_odds_miss: -0.4,
+            log_odds_min: -2.0,
+            log_odds_max: 3.5,
+        }
+    }
+}
+
+/// The log-likelihood field the candidates are scored on.
+///
+/// `G(c) = max_n occ(n)·exp(−|n−c|²/2σ²)` over the cells `n` within `ceil(2σ)` cells of `c`, with
+/// `occ = clamp(l / l_max, 0, 1)` from the log-odds `l`; the field is `F = ln(z_rand + (1 −
+/// z_rand)·G)`, a per-beam log-likelihood in `[ln z_rand, 0]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FieldConfig {
+    /// Standard deviation of the hit model, metres.
+    pub sigma_m: f64,
+    /// Weight of the uniform ("random return") part of the beam model, in (0, 1).
+    pub z_rand: f64,
+    /// Temperature τ of the distribution: `p_k ∝ exp((s_k − s_max) / (τ · n))`, with `s_k` the
+    /// summed log-likelihood of candidate k and `n` the number of beams scored, i.e. τ is in units
+    /// of the mean per-beam log-likelihood.
+    pub temperature: f64,
+}
+
+impl Default for FieldConfig {
+    fn default() -> Self {
+        FieldConfig { sigma_m: 0.05, z_rand: 0.05, temperature: 0.02 }
+    }
+}
+
+/// Shape of the fine set of candidate positions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PositionLayout {
+    /// Offsets `(i, j)` with `|i| + |j| ≤ radius` (radius 2: 13 positions).
+    Diamond,
+    /// Offsets with `max(|i|, |j|) ≤ radius` (radius 2: 25 positions).
+    Square,
+}
+
+/// The fine candidate set: the likelihood distribution is always over these.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CandidateConfig {
+    pub layout: PositionLayout,
+    /// Radius of the layout in position steps.
+    pub radius: u32,
+    /// Distance between neighbouring positions, metres; a whole number of grid cells.
+    pub position_step_m: f64,
+    /// Number of headings, odd (symmetric around the prediction): 65 = ±32 steps.
+    pub heading_count: u32,
+    /// Angle between neighbouring headings, degrees.
+    pub heading_step_deg: f64,
+}
+
+impl Default for CandidateConfig {
+    fn default() -> Self {
+        CandidateConfig {
+            layout: PositionLayout::Diamond,
+            radius: 2,
+            position_step_m: 0.05,
+            heading_count: 65,
+            heading_step_deg: 0.1,
+        }
+    }
+}
+
+/// The optional coarse stage: a wider, coarser square of candidates scored first; the fine set is
+/// then centred on its best candidate. For robots that turn in place or have a poor motion prior.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CoarseConfig {
+    pub enabled: bool,
+    /// Half-width of the square of positions, in coarse position steps.
+    pub radius: u32,
+    pub position_step_m: f64,
+    /// Number of headings, odd.
+    pub heading_count: u32,
+    pub heading_step_deg: f64,
+    /// Score every `beam_stride`-th beam only.
+    pub beam_stride: u32,
+}
+
+impl Default for CoarseConfig {
+    fn default() -> Self {
+        CoarseConfig {
+            enabled: true,
+            radius: 3,
+            position_step_m: 0.1,
+            heading_count: 31,
+            heading_step_deg: 0.5,
+            beam_stride: 2,
+        }
+    }
+}
+
+/// Where the prediction around which the candidates are laid comes from (DESIGN §4.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MotionModel {
+    /// `x̂_t = x_{t−1} ⊕ δ_{t−1}·(dt_t / dt_{t−1})`: the last displacement, scaled by time.
+    ConstantVelocity,
+    /// `x̂_t = x_{t−1} ⊕ (o_t ⊖ o_{t−1})` with `o` the odometry pose at the scan stamps; falls
+    /// back to constant velocity on a scan without odometry.
+    Odometry,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MotionConfig {
+    pub model: MotionModel,
+}
+
+impl Default for MotionConfig {
+    fn default() -> Self {
+        MotionConfig { model: MotionModel::Odometry }
+    }
+}
+
+fn positive(field: &'static str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(field, format!("must be a positive number, got {value}")))
+    }
+}
+
+fn odd_count(field: &'static str, value: u32) -> Result<(), ConfigError> {
+    if value % 2 == 1 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            format!("must be odd (headings are symmetric around the prediction), got {value}"),
+        ))
+    }
+}
+
+impl SlamConfig {
+    /// Checks every field; the first problem is returned, naming the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let g = &self.grid;
+        positive("grid.cell_size_m", g.cell_size_m)?;
+        if g.tile_cells < 8 || g.tile_cells > 1024 {
+            return Err(ConfigError::new("grid.tile_cells", format!("must be in 8..=1024, got {}", g.tile_cells)));
+        }
+        positive("grid.max_range_m", g.max_range_m)?;
+        if !(g.window_margin_m.is_finite() && g.window_margin_m >= 0.0) {
+            return Err(ConfigError::new("grid.window_margin_m", format!("must be ≥ 0, got {}", g.window_margin_m)));
+        }
+        if g.max_range_m / g.cell_size_m > 20_000.0 {
+            return Err(ConfigError::new("grid.max_range_m", "more than 20000 cells: window too large"));
+        }
+        positive("grid.log_odds_hit", g.log_odds_hit)?;
+        if !(g.log_odds_miss.is_finite() && g.log_odds_miss < 0.0) {
+            return Err(ConfigError::new("grid.log_odds_miss", format!("must be negative, got {}", g.log_odds_miss)));
+        }
+        if !(g.log_odds_min.is_finite() && g.log_odds_min < 0.0) {
+            return Err(ConfigError::new("grid.log_odds_min", format!("must be negative, got {}", g.log_odds_min)));
+        }
+        positive("grid.log_odds_max", g.log_odds_max)?;
+        if g.log_odds_max > 30.0 || g.log_odds_min < -30.0 {
+            return Err(ConfigError::new("grid.log_odds_max", "log-odds bounds must lie within ±30"));
+        }
+
+        let f = &self.field;
+        positive("field.sigma_m", f.sigma_m)?;
+        if f.sigma_m / g.cell_size_m > 4.0 {
+            return Err(ConfigError::new("field.sigma_m", "must be at most 4 cells"));
+        }
+        if !(f.z_rand > 0.0 && f.z_rand < 1.0) {
+            return Err(ConfigError::new("field.z_rand", format!("must be in (0, 1), got {}", f.z_rand)));
+        }
+        positive("field.temperature", f.temperature)?;
+
+        let c = &self.candidates;
+        positive("candidates.position_step_m", c.position_step_m)?;
+        let cells = c.position_step_m / g.cell_size_m;
+        if (cells - cells.round()).abs() > 1e-6 || cells.round() < 1.0 {
+            return Err(ConfigError::new(
+                "candidates.position_step_m",
+                format!("must be a whole number of cells ({} m), got {} m", g.cell_size_m, c.position_step_m),
+            ));
+        }
+        if c.radius > 8 {
+            return Err(ConfigError::new("candidates.radius", format!("must be at most 8, got {}", c.radius)));
+        }
+        if c.heading_count == 0 {
+            return Err(ConfigError::new("candidates.heading_count", "must be at least 1, got 0"));
+        }
+        odd_count("candidates.heading_count", c.heading_count)?;
+        positive("candidates.heading_step_deg", c.heading_step_deg)?;
+        if c.heading_step_deg * f64::from(c.heading_count) >= 360.0 {
+            return Err(ConfigError::new("candidates.heading_count", "headings span 360° or more"));
+        }
+
+        let k = &self.coarse;
+        if k.enabled {
+            positive("coarse.position_step_m", k.position_step_m)?;
+            if k.radius > 50 {
+                return Err(ConfigError::new("coarse.radius", format!("must be at most 50, got {}", k.radius)));
+            }
+            if k.heading_count == 0 {
+                return Err(ConfigError::new("coarse.heading_count", "must be at least 1, got 0"));
+            }
+            odd_count("coarse.heading_count", k.heading_count)?;
+            positive("coarse.heading_step_deg", k.heading_step_deg)?;
+            if k.heading_step_deg * f64::from(k.heading_count) >= 360.0 {
+                return Err(ConfigError::new("coarse.heading_count", "headings span 360° or more"));
+            }
+            if k.beam_stride == 0 {
+                return Err(ConfigError::new("coarse.beam_stride", "must be at least 1, got 0"));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,238 @@
+//! The incremental maximum-likelihood SLAM loop (DESIGN §4; PML-SLAM, Alsayed et al. 2015):
+//! predict (motion model), optional coarse search, score the fine candidate set, keep the arg-max
+//! (paper §IV-C: "the simple choice of the candidate that has the maximum score"), expose the
+//! distribution, update the map at the estimate. No loop closure.
+
+use slamcorr_geom::{Pose2, Scan};
+
+use crate::candidates::CandidateSet;
+use crate::config::SlamConfig;
+use crate::error::{ConfigError, Error, Result};
+use crate::grid::{Grid, MapExport, Ray};
+use crate::matcher::{distribution, score_fine, score_generic, Centre, FieldView};
+use crate::motion::MotionState;
+use crate::tiles::TileStore;
+
+/// What the SLAM says about one scan.
+#[derive(Debug)]
+pub struct Frame<'a> {
+    pub stamp_s: f64,
+    /// The estimate: the best fine candidate.
+    pub world_from_robot: Pose2,
+    /// The motion model's prediction.
+    pub predicted: Pose2,
+    /// Centre of the fine set (the prediction, or the coarse stage's best).
+    pub centre: Pose2,
+    /// Index of the estimate in the candidate order.
+    pub best_index: usize,
+    /// Mean per-beam log-likelihood of the estimate (0 = every beam on a confirmed obstacle).
+    pub best_score: f32,
+    pub beams_scored: usize,
+    /// The distribution over the fine candidates, summing to 1, candidate order.
+    pub likelihoods: &'a [f32],
+}
+
+pub struct Slam {
+    cfg: SlamConfig,
+    grid: Grid,
+    fine: CandidateSet,
+    cells_per_step: i32,
+    coarse: Option<CandidateSet>,
+    motion: MotionState,
+    pool: Option<rayon::ThreadPool>,
+    points: Vec<[f32; 2]>,
+    coarse_points: Vec<[f32; 2]>,
+    beams: Vec<([f64; 2], bool)>,
+    rays: Vec<Ray>,
+    scores: Vec<f32>,
+    likelihoods: Vec<f32>,
+    coarse_scores: Vec<f32>,
+    frames: u64,
+}
+
+impl Slam {
+    /// A single-threaded SLAM with the in-memory compressed tile store.
+    pub fn new(cfg: SlamConfig) -> std::result::Result<Slam, ConfigError> {
+        Slam::with_threads(cfg, 1)
+    }
+
+    /// Scores the headings on `threads` threads (1 = the calling thread); results are identical
+    /// for any count.
+    pub fn with_threads(cfg: SlamConfig, threads: usize) -> std::result::Result<Slam, ConfigError> {
+        cfg.validate()?;
+        let grid = Grid::new(&cfg.grid, &cfg.field);
+        Slam::build(cfg, threads, grid)
+    }
+
+    /// Like [`Slam::with_threads`] with the evicted tiles going to `store` (e.g. files).
+    pub fn with_store(cfg: SlamConfig, threads: usize, store: Box<dyn TileStore>) -> std::result::Result<Slam, ConfigError> {
+        cfg.validate()?;
+        let grid = Grid::with_store(&cfg.grid, &cfg.field, store);
+        Slam::build(cfg, threads, grid)
+    }
+
+    fn build(cfg: SlamConfig, threads: usize, grid: Grid) -> std::result::Result<Slam, ConfigError> {
+        if threads == 0 {
+            return Err(ConfigError::new("threads", "must be at least 1, got 0"));
+        }
+        let pool = if threads > 1 {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build();
+            Some(pool.map_err(|e| ConfigError::new("threads", e.to_string()))?)
+        } else {
+            None
+        };
+        let fine = CandidateSet::new(&cfg.candidates);
+        let cells_per_step = (cfg.candidates.position_step_m / cfg.grid.cell_size_m).round() as i32;
+        let k = &cfg.coarse;
+        let coarse = k.enabled.then(|| {
+            CandidateSet::from_layout(crate::config::PositionLayout::Square, k.radius as i32, k.position_step_m, k.heading_count as usize, k.heading_step_deg.to_radians())
+        });
+        let n = fine.len();
+        let nc = coarse.as_ref().map_or(0, |c| c.len());
+        Ok(Slam {
+            cfg,
+            grid,
+            fine,
+            cells_per_step,
+            coarse,
+            motion: MotionState::default(),
+            pool,
+            points: Vec::new(),
+            coarse_points: Vec::new(),
+            beams: Vec::new(),
+            rays: Vec::new(),
+            scores: vec![0.0; n],
+            likelihoods: vec![0.0; n],
+            coarse_scores: vec![0.0; nc],
+            frames: 0,
+        })
+    }
+
+    pub fn config(&self) -> &SlamConfig {
+        &self.cfg
+    }
+
+    /// The fine candidate set (its order is the order of [`Frame::likelihoods`]).
+    pub fn candidates(&self) -> &CandidateSet {
+        &self.fine
+    }
+
+    pub fn grid(&self) -> &Grid {
+        &self.grid
+    }
+
+    /// Scans predicted by constant velocity because no odometry came with them.
+    pub fn odometry_fallbacks(&self) -> u64 {
+        self.motion.odometry_fallbacks
+    }
+
+    /// The whole map, downsampled by `every` cells.
+    pub fn export_map(&self, every: usize) -> Result<MapExport> {
+        self.grid.export(every)
+    }
+
+    /// Processes one scan; `odom_from_robot` is the odometry pose at the scan's stamp, if any.
+    /// The first scan defines the map frame (estimate = identity, uniform distribution).
+    pub fn process(&mut self, scan: &Scan, odom_from_robot: Option<&Pose2>) -> Result<Frame<'_>> {
+        let bad = |msg: &str| Error::BadScan { stamp_s: scan.stamp_s, msg: msg.to_string() };
+        if scan.ranges_m.is_empty() {
+            return Err(bad("no beams"));
+        }
+        if !(scan.stamp_s.is_finite() && scan.angle_min_rad.is_finite() && scan.angle_increment_rad.is_finite()) {
+            return Err(bad("non-finite stamp or angles"));
+        }
+        if !scan.robot_from_sensor.is_finite() {
+            return Err(bad("non-finite sensor mounting"));
+        }
+        if odom_from_robot.is_some_and(|o| !o.is_finite()) {
+            return Err(bad("non-finite odometry"));
+        }
+        self.collect_beams(scan);
+
+        let predicted = self.motion.predict(self.cfg.motion.model, scan.stamp_s, odom_from_robot).unwrap_or_else(Pose2::identity);
+        let (mut centre, mut pose, mut best, mut best_score) = (predicted, predicted, self.fine.index((self.fine.heading_count - 1) / 2, self.fine.offsets.iter().position(|&o| o == (0, 0)).unwrap_or(0)), 0.0);
+        if self.frames == 0 || self.points.is_empty() {
+            self.likelihoods.fill(1.0 / self.fine.len() as f32);
+        } else {
+            self.grid.recentre(predicted.x, predicted.y)?;
+            let view = field_view(&self.grid);
+            if let Some(coarse) = &self.coarse {
+                let c = Centre { x_m: predicted.x, y_m: predicted.y, theta_rad: predicted.theta };
+                score_generic(&view, coarse, &self.coarse_points, c, &mut self.coarse_scores, self.pool.as_ref());
+                let k = argmax(&self.coarse_scores);
+                let (dx, dy, dth) = coarse.offset(k);
+                centre = Pose2::new(predicted.x + dx, predicted.y + dy, predicted.theta + dth);
+            }
+            let c = Centre { x_m: centre.x, y_m: centre.y, theta_rad: centre.theta };
+            score_fine(&view, &self.fine, self.cells_per_step, &self.points, c, &mut self.scores, self.pool.as_ref());
+            best = distribution(&self.scores, self.cfg.field.temperature, self.points.len(), &mut self.likelihoods);
+            best_score = self.scores[best] / self.points.len() as f32;
+            let (dx, dy, dth) = self.fine.offset(best);
+            pose = Pose2::new(centre.x + dx, centre.y + dy, slamcorr_geom::wrap_angle(centre.theta + dth));
+        }
+        centre.theta = slamcorr_geom::wrap_angle(centre.theta);
+
+        // Map update at the estimate.
+        self.grid.recentre(pose.x, pose.y)?;
+        let world_from_sensor = pose.compose(&scan.robot_from_sensor);
+        self.rays.clear();
+        for &(p, hit) in &self.beams {
+            let [x, y] = pose.transform_point(p);
+            self.rays.push(Ray { end_x_m: x, end_y_m: y, hit });
+        }
+        self.grid.integrate(&world_from_sensor, &self.rays);
+        self.motion.update(scan.stamp_s, pose, odom_from_robot);
+        self.frames += 1;
+        Ok(Frame {
+            stamp_s: scan.stamp_s,
+            world_from_robot: pose,
+            predicted,
+            centre,
+            best_index: best,
+            best_score,
+            beams_scored: self.points.len(),
+            likelihoods: &self.likelihoods,
+        })
+    }
+
+    /// Fills the scoring points (hits within `max_range_m`, robot frame) and the map-update beams.
+    fn collect_beams(&mut self, scan: &Scan) {
+        let max_range = self.cfg.grid.max_range_m;
+        let stride = self.cfg.coarse.beam_stride.max(1) as usize;
+        self.points.clear();
+        self.coarse_points.clear();
+        self.beams.clear();
+        for i in 0..scan.beam_count() {
+            let r = f64::from(scan.ranges_m[i]);
+            if r.is_nan() || r < f64::from(scan.range_min_m) {
+                continue;
+            }
+            let hit = scan.is_hit(i) && r < max_range;
+            let (s, c) = scan.angle_rad(i).sin_cos();
+            let r_use = r.min(max_range);
+            let p = scan.robot_from_sensor.transform_point([r_use * c, r_use * s]);
+            if hit {
+                if self.points.len() % stride == 0 {
+                    self.coarse_points.push([p[0] as f32, p[1] as f32]);
+                }
+                self.points.push([p[0] as f32, p[1] as f32]);
+            }
+            self.beams.push((p, hit));
+        }
+    }
+}
+
+fn field_view(grid: &Grid) -> FieldView<'_> {
+    let (ox, oy) = grid.window_origin_m();
+    FieldView { field: &grid.field, width: grid.width, origin_x_m: ox, origin_y_m: oy, cell_m: grid.cell_m, floor: grid.kernel.floor }
+}
+
+fn argmax(v: &[f32]) -> usize {
+    let mut best = 0;
+    for (k, &s) in v.iter().enumerate() {
+        if s > v[best] {
+            best = k;
+        }
+    }
+    best
+}
