@@ -44,8 +44,6 @@ pub struct Grid {
     origin_tile: TileKey,
     pub(crate) log_odds: Vec<i16>,
     pub(crate) field: Vec<f32>,
-    /// Window tiles ever written (untouched ones are not stored when they leave).
-    touched: Vec<bool>,
     mark: Vec<u32>,
     generation: u32,
     dirty: Vec<u32>,
@@ -85,7 +83,6 @@ impl Grid {
             origin_tile: (-half_tiles, -half_tiles),
             log_odds: vec![0; width * width],
             field: vec![kernel.floor; width * width],
-            touched: vec![false; (side_tiles * side_tiles) as usize],
             mark: vec![0; width * width],
             generation: 0,
             dirty: Vec::new(),
@@ -145,8 +142,7 @@ impl Grid {
         for j in 0..n {
             for i in 0..n {
                 let key = (old.0 + i, old.1 + j);
-                if !inside(want, key) && self.touched[(j * n + i) as usize] {
-                    self.copy_tile_out(i as usize, j as usize);
+                if !inside(want, key) && self.copy_tile_out(i as usize, j as usize) {
                     let bytes = encode_tile(&self.scratch_tile);
                     self.store.put(key, bytes).map_err(|msg| Error::BadTile { tx: key.0, ty: key.1, msg })?;
                     self.evictions += 1;
@@ -156,7 +152,6 @@ impl Grid {
         // Move the arrays: new slot (i, j) holds world tile want + (i, j).
         let mut log_odds = vec![0i16; w * w];
         let mut field = vec![self.kernel.floor; w * w];
-        let mut touched = vec![false; (n * n) as usize];
         let mut loaded = Vec::new();
         for j in 0..n {
             for i in 0..n {
@@ -169,13 +164,11 @@ impl Grid {
                         log_odds[dst0 + r * w..dst0 + r * w + t].copy_from_slice(&self.log_odds[src0 + r * w..src0 + r * w + t]);
                         field[dst0 + r * w..dst0 + r * w + t].copy_from_slice(&self.field[src0 + r * w..src0 + r * w + t]);
                     }
-                    touched[(j * n + i) as usize] = self.touched[oj * n as usize + oi];
                 } else if let Some(bytes) = self.store.take(key).map_err(|msg| Error::BadTile { tx: key.0, ty: key.1, msg })? {
                     decode_tile(key, &bytes, &mut self.scratch_tile)?;
                     for r in 0..t {
                         log_odds[dst0 + r * w..dst0 + r * w + t].copy_from_slice(&self.scratch_tile[r * t..(r + 1) * t]);
                     }
-                    touched[(j * n + i) as usize] = true;
                     loaded.push((i as usize, j as usize));
                     self.reloads += 1;
                 }
@@ -183,7 +176,6 @@ impl Grid {
         }
         self.log_odds = log_odds;
         self.field = field;
-        self.touched = touched;
         self.mark = vec![0; w * w];
         self.generation = 0;
         self.origin_tile = want;
@@ -201,12 +193,15 @@ impl Grid {
         Ok(())
     }
 
-    fn copy_tile_out(&mut self, i: usize, j: usize) {
+    /// Copies window tile `(i, j)` into the scratch tile; `false` if it is all unknown (such
+    /// tiles are not stored).
+    fn copy_tile_out(&mut self, i: usize, j: usize) -> bool {
         let (t, w) = (self.tile as usize, self.width);
         let src0 = (j * t) * w + i * t;
         for r in 0..t {
             self.scratch_tile[r * t..(r + 1) * t].copy_from_slice(&self.log_odds[src0 + r * w..src0 + r * w + t]);
         }
+        self.scratch_tile.iter().any(|&v| v != 0)
     }
 
     fn next_generation(&mut self) -> u32 {
@@ -276,9 +271,6 @@ impl Grid {
             if old > 0 || new > 0 {
                 self.dirty.push(c as u32);
             }
-            let (cx, cy) = (c % self.width, c / self.width);
-            let t = self.tile as usize;
-            self.touched[(cy / t) * self.side_tiles as usize + cx / t] = true;
         }
     }
 
@@ -309,20 +301,15 @@ impl Grid {
     /// The whole map (window and stored tiles) as occupancy probabilities: returns the world
     /// cell index of the lower-left cell, the width and height in cells and the values
     /// (row-major from the bottom row; `NaN` = never observed), downsampled by `every` cells.
-    pub fn export(&self, every: usize) -> Result<MapExport> {
+    pub fn export(&mut self, every: usize) -> Result<MapExport> {
         let every = every.max(1);
         let t = self.tile as usize;
         let n = self.side_tiles;
         let mut tiles: Vec<(TileKey, Vec<i16>)> = Vec::new();
         for j in 0..n {
             for i in 0..n {
-                if self.touched[(j * n + i) as usize] {
-                    let mut tile = vec![0i16; t * t];
-                    let src0 = (j as usize * t) * self.width + i as usize * t;
-                    for r in 0..t {
-                        tile[r * t..(r + 1) * t].copy_from_slice(&self.log_odds[src0 + r * self.width..src0 + r * self.width + t]);
-                    }
-                    tiles.push(((self.origin_tile.0 + i, self.origin_tile.1 + j), tile));
+                if self.copy_tile_out(i as usize, j as usize) {
+                    tiles.push(((self.origin_tile.0 + i, self.origin_tile.1 + j), self.scratch_tile.clone()));
                 }
             }
         }

@@ -40,14 +40,17 @@ impl FieldView<'_> {
     /// Bilinear interpolation at continuous cell coordinates (cell centres at integers).
     #[inline]
     fn bilinear(&self, u: f32, v: f32) -> f32 {
-        let (iu, iv) = (u.floor(), v.floor());
-        let (fu, fv) = (u - iu, v - iv);
-        let (x, y) = (iu as isize, iv as isize);
-        let w = self.width as isize;
-        if x < 0 || y < 0 || x + 1 >= w || y + 1 >= w {
+        // Truncation is the floor for u, v ≥ 0 (and avoids a libm `floorf` call on baseline
+        // x86-64); negative coordinates are outside the window anyway.
+        if !(u >= 0.0 && v >= 0.0) {
             return self.floor;
         }
-        let b = (y * w + x) as usize;
+        let (x, y) = (u as usize, v as usize);
+        let (fu, fv) = (u - x as f32, v - y as f32);
+        if x + 1 >= self.width || y + 1 >= self.width {
+            return self.floor;
+        }
+        let b = y * self.width + x;
         let f = self.field;
         let (a0, a1, b0, b1) = (f[b], f[b + 1], f[b + self.width], f[b + self.width + 1]);
         let lo = a0 + fu * (a1 - a0);
@@ -71,13 +74,11 @@ pub fn score_fine(view: &FieldView, set: &CandidateSet, cells_per_step: i32, poi
     let p = set.position_count();
     assert_eq!(out.len(), set.len());
     let q = set.offsets.iter().map(|&(i, j)| i.abs().max(j.abs())).max().unwrap_or(0) * cells_per_step;
+    let avx = use_avx();
     let heading = |(h, row): (usize, &mut [f32])| {
         let theta = centre.theta_rad + set.heading_offset_rad(h);
         match q {
-            0 => fast_heading::<0>(view, set, cells_per_step, points, centre, theta, row),
-            1 => fast_heading::<1>(view, set, cells_per_step, points, centre, theta, row),
-            2 => fast_heading::<2>(view, set, cells_per_step, points, centre, theta, row),
-            3 => fast_heading::<3>(view, set, cells_per_step, points, centre, theta, row),
+            0..=3 => fast_dispatch(avx, q, view, set, cells_per_step, points, centre, theta, row),
             _ => generic_heading(view, set, points, centre, theta, row),
         }
     };
@@ -127,7 +128,63 @@ fn lerp_row(win: &[f32; LANES + 1], f: f32) -> [f32; LANES] {
     out
 }
 
+/// Whether the AVX build of the fast kernel runs. AVX only, without FMA: the same IEEE
+/// multiplies and adds in the same order as the SSE2 build, so results are bit-identical on any
+/// x86-64 machine (checked by a test).
+fn use_avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fast_dispatch(avx: bool, q: i32, view: &FieldView, set: &CandidateSet, cps: i32, points: &[[f32; 2]], centre: Centre, theta: f64, row: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if avx {
+        // SAFETY: `avx` is true only when the CPU reports AVX (`use_avx`).
+        unsafe {
+            match q {
+                0 => fast_heading_avx::<0>(view, set, cps, points, centre, theta, row),
+                1 => fast_heading_avx::<1>(view, set, cps, points, centre, theta, row),
+                2 => fast_heading_avx::<2>(view, set, cps, points, centre, theta, row),
+                _ => fast_heading_avx::<3>(view, set, cps, points, centre, theta, row),
+            }
+        }
+        return;
+    }
+    let _ = avx;
+    match q {
+        0 => fast_heading::<0>(view, set, cps, points, centre, theta, row),
+        1 => fast_heading::<1>(view, set, cps, points, centre, theta, row),
+        2 => fast_heading::<2>(view, set, cps, points, centre, theta, row),
+        _ => fast_heading::<3>(view, set, cps, points, centre, theta, row),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn fast_heading_avx<const Q: usize>(view: &FieldView, set: &CandidateSet, cps: i32, points: &[[f32; 2]], centre: Centre, theta: f64, row: &mut [f32]) {
+    fast_heading::<Q>(view, set, cps, points, centre, theta, row)
+}
+
+/// Test hook: the fine scores with the portable (SSE2) build, whatever the CPU.
+#[doc(hidden)]
+pub fn score_fine_portable(view: &FieldView, set: &CandidateSet, cells_per_step: i32, points: &[[f32; 2]], centre: Centre, out: &mut [f32]) {
+    let q = set.offsets.iter().map(|&(i, j)| i.abs().max(j.abs())).max().unwrap_or(0) * cells_per_step;
+    assert!(q <= FAST_MAX_CELLS);
+    for (h, row) in out.chunks_mut(set.position_count()).enumerate() {
+        fast_dispatch(false, q, view, set, cells_per_step, points, centre, centre.theta_rad + set.heading_offset_rad(h), row);
+    }
+}
+
 /// One heading of the fast kernel for a layout within `±Q` cells.
+#[inline(always)]
 fn fast_heading<const Q: usize>(view: &FieldView, set: &CandidateSet, cells_per_step: i32, points: &[[f32; 2]], centre: Centre, theta: f64, row: &mut [f32]) {
     let w = view.width;
     let inv = 1.0 / view.cell_m;
@@ -145,10 +202,11 @@ fn fast_heading<const Q: usize>(view: &FieldView, set: &CandidateSet, cells_per_
     for pt in points {
         let u = cu + (c * pt[0] - s * pt[1]) * inv;
         let v = cv + (s * pt[0] + c * pt[1]) * inv;
-        let (iu, iv) = (u.floor(), v.floor());
-        let (fu, fv) = (u - iu, v - iv);
-        let (x0, y0) = (iu as isize - Q as isize, iv as isize - Q as isize);
-        if x0 < 0 || y0 < 0 || x0 > limit || y0 + rows as isize >= w as isize {
+        // Truncation = floor for the non-negative coordinates that can be inside (no `floorf`).
+        let (iu, iv) = (u as isize, v as isize);
+        let (fu, fv) = (u - iu as f32, v - iv as f32);
+        let (x0, y0) = (iu - Q as isize, iv - Q as isize);
+        if !(u >= 0.0 && v >= 0.0) || x0 < 0 || y0 < 0 || x0 > limit || y0 + rows as isize >= w as isize {
             outside += 1;
             continue;
         }

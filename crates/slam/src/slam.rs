@@ -127,7 +127,7 @@ impl Slam {
     }
 
     /// The whole map, downsampled by `every` cells.
-    pub fn export_map(&self, every: usize) -> Result<MapExport> {
+    pub fn export_map(&mut self, every: usize) -> Result<MapExport> {
         self.grid.export(every)
     }
 

@@ -115,3 +115,15 @@ fn bad_configuration_is_a_clear_error() {
     cfg.candidates.heading_count = 64;
     assert!(Slam::new(cfg).err().unwrap().msg.contains("odd"));
 }
+
+#[test]
+fn the_avx_build_of_the_kernel_gives_the_same_bits_as_the_portable_one() {
+    let truth = Pose2::new(0.41, 0.33, 0.25);
+    let (grid, pts) = l_shaped_map(&truth);
+    let set = CandidateSet::new(&CandidateConfig::default());
+    let centre = Centre { x_m: 0.437, y_m: 0.291, theta_rad: 0.23 };
+    let (mut a, mut b) = (vec![0.0; set.len()], vec![0.0; set.len()]);
+    score_fine(&view(&grid), &set, 1, &pts, centre, &mut a, None);
+    slamcorr_slam::matcher::score_fine_portable(&view(&grid), &set, 1, &pts, centre, &mut b);
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+}
