@@ -1,11 +1,13 @@
-// Minimal entry point so that `slamcorr slam` and `slamcorr bench slam` run; the lead's main.rs
-// replaces this file (keep the `Slam` variant, the `Bench` sub-variant and their match arms).
-use clap::{Parser, Subcommand};
+//! `slamcorr`: the command-line program (the lead's main.rs replaces this minimal one).
 
 mod bench_slam;
+mod info;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "slamcorr", version, about = "Predict and correct the per-frame errors of a 2D SLAM")]
+#[command(name = "slamcorr", version, about = "2D SLAM correction prediction")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -13,6 +15,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Summarise a laser log (ROS1 bag, CARMEN), like `rosbag info`.
+    Info(info::InfoArgs),
     /// Performance figures (DESIGN §9).
     #[command(subcommand)]
     Bench(Bench),
@@ -24,16 +28,18 @@ enum Bench {
     Slam(bench_slam::BenchSlamArgs),
 }
 
-fn main() -> std::process::ExitCode {
+fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Info(args) => info::run(args),
         Command::Bench(Bench::Slam(args)) => bench_slam::run(args),
     };
     match result {
-        Ok(()) => std::process::ExitCode::SUCCESS,
+        Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            std::process::ExitCode::from(2)
+            eprintln!("slamcorr: {e:#}");
+            let bad_input = e.downcast_ref::<slamcorr_io::Error>().is_some_and(|e| e.is_bad_input());
+            ExitCode::from(if bad_input { 2 } else { 1 })
         }
     }
 }
