@@ -1,7 +1,14 @@
-//! `slamcorr`: the command-line program (the lead's main.rs replaces this minimal one).
+//! `slamcorr`: the command-line program. It parses arguments, loads inputs through
+//! `slamcorr-io`, calls the pure library functions and renders their results; nothing more.
+//!
+//! Exit codes: 0 on success, 2 on bad input (a message naming the file, line and field) or bad
+//! usage, 1 when an output cannot be written or an internal step fails.
 
 mod bench_sim;
-mod convert_log;
+mod bench_slam;
+mod common;
+mod convert;
+mod eval;
 mod info;
 mod simulate;
 
@@ -9,7 +16,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "slamcorr", version, about = "2D SLAM correction prediction")]
+#[command(name = "slamcorr", version, about = "Predict and correct the per-frame errors of a 2D SLAM")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -19,8 +26,11 @@ struct Cli {
 enum Command {
     /// Summarise a laser log (ROS1 bag, CARMEN), like `rosbag info`.
     Info(info::InfoArgs),
-    /// Convert a laser log (bag, CARMEN) to CARMEN or to a track directory.
-    Convert(convert_log::ConvertLogArgs),
+    /// Score an estimate against ground truth: the paper's frame-level table, RPE, APE, KITTI
+    /// segments, Freiburg relations.
+    Eval(eval::EvalArgs),
+    /// Convert a trajectory between the TUM, KITTI and CSV formats.
+    Convert(convert::ConvertArgs),
     /// Simulate a track, or the paper's protocol, as track directories.
     Simulate(simulate::SimulateArgs),
     /// Performance figures (DESIGN §9).
@@ -30,6 +40,8 @@ enum Command {
 
 #[derive(Subcommand)]
 enum Bench {
+    /// Scans per second of the SLAM.
+    Slam(bench_slam::BenchSlamArgs),
     /// Scans per second of the simulator.
     Sim(bench_sim::BenchSimArgs),
 }
@@ -38,17 +50,17 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Info(args) => info::run(args),
-        Command::Convert(args) => convert_log::run(args),
+        Command::Eval(args) => eval::run(args),
+        Command::Convert(args) => convert::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Bench(Bench::Slam(args)) => bench_slam::run(args),
         Command::Bench(Bench::Sim(args)) => bench_sim::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("slamcorr: {e:#}");
-            let bad_input = e.downcast_ref::<slamcorr_io::Error>().is_some_and(|e| e.is_bad_input())
-                || e.downcast_ref::<slamcorr_sim::Error>().is_some();
-            ExitCode::from(if bad_input { 2 } else { 1 })
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            ExitCode::from(common::exit_code(&err))
         }
     }
 }
