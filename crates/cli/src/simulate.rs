@@ -3,7 +3,7 @@
 //!
 //! ```text
 //! slamcorr simulate --world city --sensor hdl64-cut --length-m 500 --seed 7 --out DIR
-//! slamcorr simulate --protocol paper --scale quick|paper --out DIR [--jobs N] [--dry-run]
+//! slamcorr simulate --protocol paper --scale quick|paper --out DIR [--split S] [--jobs N] [--dry-run]
 //! ```
 //! A protocol run writes `DIR/{train,test,validation}/NAME/` and `DIR/protocol.csv` (one line
 //! per track: split, name, world, sensor, seed, frames, length, duration).
@@ -43,6 +43,9 @@ pub struct SimulateArgs {
     /// Tracks simulated at once (protocol only); the output does not depend on it.
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
+    /// Protocol only: simulate just this split (train, test, validation).
+    #[arg(long)]
+    pub split: Option<String>,
     /// Plan the tracks and print their frames and lengths without ray casting or writing.
     #[arg(long)]
     pub dry_run: bool,
@@ -142,7 +145,13 @@ fn run_protocol(args: &SimulateArgs) -> Result<()> {
     if args.jobs == 0 {
         Err(slamcorr_sim::Error::Invalid { field: "jobs", value: 0.0, why: "must be at least 1".into() })?
     }
-    let tracks = paper_protocol(scale, args.seed)?;
+    let mut tracks = paper_protocol(scale, args.seed)?;
+    if let Some(only) = &args.split {
+        let split = [Split::Train, Split::Test, Split::Validation].into_iter().find(|s| s.name() == only).ok_or_else(|| {
+            slamcorr_sim::Error::Unknown { field: "split", value: only.clone(), expected: "train, test, validation" }
+        })?;
+        tracks.retain(|t| t.split == split);
+    }
     // Plan every track first (cheap): frame counts for the progress bar and the summary.
     let sims: Vec<(usize, f64, f64)> = tracks
         .iter()
@@ -152,7 +161,11 @@ fn run_protocol(args: &SimulateArgs) -> Result<()> {
         let (n, f, l) = tracks.iter().zip(&sims).filter(|(t, _)| t.split == split).fold((0, 0, 0.0), |a, (_, s)| (a.0 + 1, a.1 + s.0, a.2 + s.1));
         format!("{}: {n} tracks, {f} frames, {:.2} km", split.name(), l / 1000.0)
     };
-    let lines = [summary(Split::Train), summary(Split::Test), summary(Split::Validation)];
+    let lines: Vec<String> = [Split::Train, Split::Test, Split::Validation]
+        .into_iter()
+        .filter(|&s| tracks.iter().any(|t| t.split == s))
+        .map(summary)
+        .collect();
     if args.dry_run {
         for (t, s) in tracks.iter().zip(&sims) {
             println!("{:10} {:26} {:12} {:6} frames (target {:6}) {:7.0} m {:7.1} s", t.split.name(), t.spec.name, t.spec.sensor, s.0, t.target_frames, s.1, s.2);
