@@ -207,6 +207,27 @@ impl World {
     }
 }
 
+impl World {
+    /// A hand-built world (tests, users' own scenes): the given obstacles and movers, a straight
+    /// route along `route_m`, no intersections. `kind` is only a label here.
+    pub fn hand_built(kind: WorldKind, segments: Vec<Segment>, movers: Vec<Mover>, route_m: Vec<[f64; 2]>) -> World {
+        let geometry = Geometry::new(&segments);
+        World {
+            kind,
+            seed: 0,
+            graph: StreetGraph::default(),
+            segments,
+            geometry,
+            movers,
+            route_m,
+            corner_radius_m: 10.0,
+            cruise_mps: 10.0,
+            stop_probability: 0.0,
+            intersections_m: Vec::new(),
+        }
+    }
+}
+
 /// What a generator hands back besides the obstacles.
 pub(crate) struct Plan {
     pub graph: StreetGraph,
