@@ -46,6 +46,7 @@ impl Side<'_> {
     }
 
     /// A rectangle `s ∈ [sa, sb]`, `d ∈ [da, db]`.
+    #[allow(clippy::too_many_arguments)]
     fn rect(&self, b: &mut WorldBuilder, sa: f64, sb: f64, da: f64, db: f64, band: Band, m: Material) {
         self.polygon(b, &[[sa, da], [sb, da], [sb, db], [sa, db]], band, m);
     }
