@@ -12,7 +12,7 @@
 //! a few metres from a car, so it is rare, and documented rather than modelled.
 
 use parry2d::math::Vector;
-use parry2d::query::Ray;
+use parry2d::query::{Ray, RayCast};
 use parry2d::shape::{CompositeShapeRef, Polyline};
 
 use crate::world::{Band, Material, Segment};
@@ -110,13 +110,22 @@ impl Geometry {
 
     /// The first static obstacle or ground point the beam hits within `beam.max_distance_m`.
     pub fn cast(&self, beam: &Beam) -> Option<Hit> {
+        self.cast_coherent(beam, &mut CastCache::default())
+    }
+
+    /// [`Geometry::cast`] for a sweep of neighbouring beams: the segment that the previous beam
+    /// hit in each band is tested first, and its distance bounds the BVH query, which then only
+    /// visits nodes nearer than that hit. Same result as `cast`, about twice as fast on scans
+    /// (measured: `slamcorr bench sim`).
+    pub fn cast_coherent(&self, beam: &Beam, cache: &mut CastCache) -> Option<Hit> {
         let mut best: Option<Hit> = beam.ground_distance(beam.max_distance_m).map(|d| Hit {
             distance_m: d,
             material: Material::Ground,
             cos_incidence: (-beam.tan_elevation).atan().sin(),
         });
         let dir = Vector::new(beam.dir[0] as f32, beam.dir[1] as f32);
-        for bi in &self.bands {
+        // Tall first: it is hit by almost every beam and bounds the casts in the low bands.
+        for bi in self.bands.iter().rev() {
             let Some(shape) = &bi.shape else { continue };
             let limit = best.map_or(beam.max_distance_m, |h| h.distance_m);
             let Some((lo, hi)) = beam.interval_below(bi.band.top_m(), limit) else { continue };
@@ -125,9 +134,24 @@ impl Geometry {
                 (beam.origin[1] + lo * beam.dir[1]) as f32,
             );
             let ray = Ray::new(origin, dir);
-            if let Some((seg, hit)) =
-                CompositeShapeRef(shape).cast_local_ray_and_get_normal(&ray, (hi - lo) as f32, true)
-            {
+            let slot = &mut cache.last[bi.band as usize];
+            let mut bound = (hi - lo) as f32;
+            let mut found: Option<(u32, parry2d::query::RayIntersection)> = None;
+            if let Some(seg) = *slot {
+                if let Some(h) = shape.segment(seg).cast_local_ray_and_get_normal(&ray, bound, true) {
+                    bound = h.time_of_impact;
+                    found = Some((seg, h));
+                }
+            }
+            // Anything nearer than the cached hit (a hair beyond it, so ties keep the BVH's pick).
+            let query = if found.is_some() { bound * (1.0 + 1e-6) + 1e-6 } else { bound };
+            if let Some((seg, h)) = CompositeShapeRef(shape).cast_local_ray_and_get_normal(&ray, query, true) {
+                if found.is_none_or(|(_, f)| h.time_of_impact < f.time_of_impact) {
+                    found = Some((seg, h));
+                }
+            }
+            *slot = found.map(|f| f.0);
+            if let Some((seg, hit)) = found {
                 let n = hit.normal;
                 let cos_inc = (n.x as f64 * beam.dir[0] + n.y as f64 * beam.dir[1]).abs();
                 best = Some(Hit {
@@ -139,6 +163,12 @@ impl Geometry {
         }
         best
     }
+}
+
+/// The segment each band's previous beam hit (see [`Geometry::cast_coherent`]).
+#[derive(Clone, Debug, Default)]
+pub struct CastCache {
+    last: [Option<u32>; 4],
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@
 use slamcorr_geom::{Pose2, Scan};
 
 use crate::movers::{self, ActiveMover};
-use crate::raycast::Beam;
+use crate::raycast::{Beam, CastCache};
 use crate::rng::Rng;
 use crate::sensor::{Head, Layout, SensorConfig};
 use crate::vehicle::Drive;
@@ -116,6 +116,7 @@ impl Scanner {
         self.material.clear();
         self.cos_incidence.clear();
         let max_d = self.cfg.range_max_m;
+        let mut cache = CastCache::default();
         for j in 0..head.beams {
             let t = t0_s + j as f64 * head.beam_dt_s;
             let st = drive.at(t);
@@ -132,7 +133,7 @@ impl Scanner {
                 tan_elevation: elevation.tan(),
                 max_distance_m: max_d,
             };
-            let mut hit = world.geometry.cast(&beam);
+            let mut hit = world.geometry.cast_coherent(&beam, &mut cache);
             let limit = hit.map_or(max_d, |h| h.distance_m);
             if let Some(m) = movers::cast(&self.active, &beam, t, limit) {
                 hit = Some(m);

@@ -136,3 +136,26 @@ fn bad_settings_are_clear_errors() {
     assert!(e.to_string().contains("not a finite number"));
     assert!(World::generate(WorldKind::Road, 1, 1e9).is_err());
 }
+
+#[test]
+fn coherent_casting_gives_the_same_hits_as_independent_casts() {
+    use slamcorr_sim::raycast::{Beam, CastCache};
+    let world = World::generate(WorldKind::City, 3, 300.0).unwrap();
+    let (p, q) = (world.route_m[0], world.route_m[1]);
+    let o = [0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])];
+    let mut cache = CastCache::default();
+    let mut hits = 0;
+    for i in 0..4000 {
+        let a = i as f64 * std::f64::consts::TAU / 4000.0;
+        for tan_elevation in [0.0, -0.02] {
+            let beam = Beam { origin: o, dir: [a.cos(), a.sin()], height_m: 1.0, tan_elevation, max_distance_m: 80.0 };
+            let (x, y) = (world.geometry.cast(&beam), world.geometry.cast_coherent(&beam, &mut cache));
+            assert_eq!(x.is_some(), y.is_some(), "beam {i}");
+            if let (Some(x), Some(y)) = (x, y) {
+                assert!((x.distance_m - y.distance_m).abs() < 1e-5, "beam {i}: {} vs {}", x.distance_m, y.distance_m);
+                hits += 1;
+            }
+        }
+    }
+    assert!(hits > 4000, "{hits}");
+}
