@@ -43,7 +43,7 @@ pub mod world;
 
 pub use error::{Error, Result};
 pub use protocol::{paper_protocol, ProtocolTrack, Scale, Split};
-pub use render::render_png;
+pub use render::{render_png, render_scan_png};
 pub use sensor::{SensorConfig, SensorPreset};
 pub use track::{simulate, Simulation, Track, TrackMeta, TrackSpec};
 pub use world::{World, WorldKind};

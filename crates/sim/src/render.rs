@@ -59,13 +59,44 @@ pub fn render_png(world: &World, path: &Trajectory, max_px: u32) -> Result<Vec<u
         root.draw(&PathElement::new(vec![(bx, by), (bx + bar, by)], BLACK.stroke_width(3))).map_err(|e| draw_err(e.to_string()))?;
         root.present().map_err(|e| draw_err(e.to_string()))?;
     }
+    encode(&buf, w, h)
+}
+
+/// Renders one scan's returns in the robot frame (robot at the centre, x up the picture),
+/// `half_width_m` metres around it, `px` pixels square: returns black, max-range directions as
+/// faint grey rays' ends, the sensor origin red.
+pub fn render_scan_png(scan: &slamcorr_geom::Scan, half_width_m: f64, px: u32) -> Result<Vec<u8>> {
+    let mut buf = vec![255u8; (px * px * 3) as usize];
+    let scale = px as f64 / (2.0 * half_width_m);
+    // Robot x (forward) points up, y (left) points left.
+    let to_px = |p: [f64; 2]| ((px as f64 / 2.0 - p[1] * scale) as i32, (px as f64 / 2.0 - p[0] * scale) as i32);
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (px, px)).into_drawing_area();
+        for i in 0..scan.beam_count() {
+            let r = scan.ranges_m[i];
+            if !r.is_finite() {
+                continue;
+            }
+            let a = scan.angle_rad(i);
+            let p = scan.robot_from_sensor.transform_point([r as f64 * a.cos(), r as f64 * a.sin()]);
+            let color = if scan.is_hit(i) { RGBColor(0, 0, 0) } else { RGBColor(200, 200, 200) };
+            root.draw_pixel(to_px(p), &color).map_err(|e| Error::Render(e.to_string()))?;
+        }
+        let o = scan.robot_from_sensor;
+        root.draw(&Circle::new(to_px([o.x, o.y]), 3, RGBColor(220, 20, 20).filled())).map_err(|e| Error::Render(e.to_string()))?;
+        root.present().map_err(|e| Error::Render(e.to_string()))?;
+    }
+    encode(&buf, px, px)
+}
+
+fn encode(buf: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     {
         let mut enc = png::Encoder::new(&mut out, w, h);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().map_err(|e| draw_err(e.to_string()))?;
-        writer.write_image_data(&buf).map_err(|e| draw_err(e.to_string()))?;
+        let mut writer = enc.write_header().map_err(|e| Error::Render(e.to_string()))?;
+        writer.write_image_data(buf).map_err(|e| Error::Render(e.to_string()))?;
     }
     Ok(out)
 }
