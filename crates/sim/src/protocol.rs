@@ -115,7 +115,8 @@ pub fn paper_protocol(scale: Scale, seed: u64) -> Result<Vec<ProtocolTrack>> {
 #[allow(clippy::too_many_arguments)]
 fn track(split: Split, i: usize, kind: WorldKind, sensor: SensorPreset, length_m: f64, frames: usize, rate_hz: f64, seed: u64) -> Result<ProtocolTrack> {
     let name = format!("{}-{:02}-{}", split.name(), i + 1, kind.name());
-    let track_seed = Rng::new(seed).fork(&name).next_u64();
+    // 52 bits: exact in TOML (signed 64-bit), JSON and f64.
+    let track_seed = Rng::new(seed).fork(&name).next_u64() >> 12;
     let spec = TrackSpec::new(&name, kind, sensor, length_m, track_seed, Some(frames as f64 / rate_hz))?;
     Ok(ProtocolTrack { split, spec, target_frames: frames })
 }

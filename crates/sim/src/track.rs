@@ -31,9 +31,14 @@ pub struct TrackSpec {
 }
 
 impl TrackSpec {
-    /// A validated spec: `length_m` in [10 m, 100 km], `duration_s` positive and finite.
+    /// A validated spec: `length_m` in [10 m, 100 km], `seed` at most `i64::MAX`, `duration_s`
+    /// in [1 s, 10⁶ s].
     pub fn new(name: &str, world: WorldKind, sensor: SensorPreset, length_m: f64, seed: u64, duration_s: Option<f64>) -> Result<TrackSpec> {
         check_range("length_m", length_m, 10.0, 100_000.0)?;
+        if seed > i64::MAX as u64 {
+            // track.toml stores the seed, and TOML integers are signed 64-bit.
+            return Err(crate::Error::Invalid { field: "seed", value: seed as f64, why: format!("must be at most {}", i64::MAX) });
+        }
         if let Some(d) = duration_s {
             check_range("duration_s", d, 1.0, 1.0e6)?;
         }
