@@ -4,11 +4,14 @@
 //! Exit codes: 0 on success, 2 on bad input (a message naming the file, line and field) or bad
 //! usage, 1 when an output cannot be written or an internal step fails.
 
+mod bench_sim;
+mod bench_slam;
 mod common;
 mod convert;
 mod convert_log;
 mod eval;
 mod info;
+mod simulate;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -30,6 +33,19 @@ enum Command {
     /// Convert a trajectory (TUM, KITTI, CSV) or a laser log (bag, CARMEN, KITTI raw → CARMEN or a
     /// track directory).
     Convert(convert::ConvertArgs),
+    /// Simulate a track, or the paper's protocol, as track directories.
+    Simulate(simulate::SimulateArgs),
+    /// Performance figures (DESIGN §9).
+    #[command(subcommand)]
+    Bench(Bench),
+}
+
+#[derive(Subcommand)]
+enum Bench {
+    /// Scans per second of the SLAM.
+    Slam(bench_slam::BenchSlamArgs),
+    /// Scans per second of the simulator.
+    Sim(bench_sim::BenchSimArgs),
 }
 
 fn main() -> ExitCode {
@@ -38,6 +54,9 @@ fn main() -> ExitCode {
         Command::Info(args) => info::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Convert(args) => convert::run(args),
+        Command::Simulate(args) => simulate::run(args),
+        Command::Bench(Bench::Slam(args)) => bench_slam::run(args),
+        Command::Bench(Bench::Sim(args)) => bench_sim::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
