@@ -9,6 +9,7 @@ mod common;
 mod convert;
 mod eval;
 mod info;
+mod slam_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -29,6 +30,8 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Convert a trajectory between the TUM, KITTI and CSV formats.
     Convert(convert::ConvertArgs),
+    /// Run the PML-style SLAM on a laser log or a track: trajectory, likelihoods, map.
+    Slam(slam_cmd::SlamArgs),
     /// Performance figures (DESIGN §9).
     #[command(subcommand)]
     Bench(Bench),
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
         Command::Info(args) => info::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Convert(args) => convert::run(args),
+        Command::Slam(args) => slam_cmd::run(args),
         Command::Bench(Bench::Slam(args)) => bench_slam::run(args),
     };
     match result {

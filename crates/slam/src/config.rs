@@ -160,11 +160,19 @@ pub enum MotionModel {
 #[serde(default, deny_unknown_fields)]
 pub struct MotionConfig {
     pub model: MotionModel,
+    /// Standard deviation of the motion prior on position, metres (0 = no prior: the estimate is
+    /// the plain arg-max of the likelihood). The estimate maximises `L_k − |Δp_k|²/2σ² −
+    /// Δθ_k²/2σ_θ²`, with `L_k = (s_k − s_max)/(τ n)` the log of the reported distribution and
+    /// `Δ` the candidate's offset from the prediction; the reported distribution stays the
+    /// likelihood's.
+    pub prior_sigma_m: f64,
+    /// Standard deviation of the motion prior on heading, degrees (0 = none).
+    pub prior_sigma_deg: f64,
 }
 
 impl Default for MotionConfig {
     fn default() -> Self {
-        MotionConfig { model: MotionModel::Odometry }
+        MotionConfig { model: MotionModel::Odometry, prior_sigma_m: 0.05, prior_sigma_deg: 1.0 }
     }
 }
 
@@ -243,6 +251,14 @@ impl SlamConfig {
         positive("candidates.heading_step_deg", c.heading_step_deg)?;
         if c.heading_step_deg * f64::from(c.heading_count) >= 360.0 {
             return Err(ConfigError::new("candidates.heading_count", "headings span 360° or more"));
+        }
+
+        let m = &self.motion;
+        if !(m.prior_sigma_m.is_finite() && m.prior_sigma_m >= 0.0) {
+            return Err(ConfigError::new("motion.prior_sigma_m", format!("must be ≥ 0, got {}", m.prior_sigma_m)));
+        }
+        if !(m.prior_sigma_deg.is_finite() && m.prior_sigma_deg >= 0.0) {
+            return Err(ConfigError::new("motion.prior_sigma_deg", format!("must be ≥ 0, got {}", m.prior_sigma_deg)));
         }
 
         let k = &self.coarse;

@@ -166,6 +166,7 @@ impl Slam {
             let c = Centre { x_m: centre.x, y_m: centre.y, theta_rad: centre.theta };
             score_fine(&view, &self.fine, self.cells_per_step, &self.points, c, &mut self.scores, self.pool.as_ref());
             best = distribution(&self.scores, self.cfg.field.temperature, self.points.len(), &mut self.likelihoods);
+            best = self.with_prior(best, &predicted, &centre);
             best_score = self.scores[best] / self.points.len() as f32;
             let (dx, dy, dth) = self.fine.offset(best);
             pose = Pose2::new(centre.x + dx, centre.y + dy, slamcorr_geom::wrap_angle(centre.theta + dth));
@@ -219,6 +220,35 @@ impl Slam {
             }
             self.beams.push((p, hit));
         }
+    }
+}
+
+impl Slam {
+    /// The arg-max of likelihood × motion prior (`motion.prior_sigma_*`); `best` (the likelihood's
+    /// arg-max) when there is no prior.
+    fn with_prior(&self, best: usize, predicted: &Pose2, centre: &Pose2) -> usize {
+        let m = &self.cfg.motion;
+        if m.prior_sigma_m == 0.0 && m.prior_sigma_deg == 0.0 {
+            return best;
+        }
+        let wp = if m.prior_sigma_m > 0.0 { 0.5 / (m.prior_sigma_m * m.prior_sigma_m) } else { 0.0 };
+        let sr = m.prior_sigma_deg.to_radians();
+        let wr = if sr > 0.0 { 0.5 / (sr * sr) } else { 0.0 };
+        let (cx, cy) = (centre.x - predicted.x, centre.y - predicted.y);
+        let ct = slamcorr_geom::wrap_angle(centre.theta - predicted.theta);
+        let mut arg = best;
+        let mut top = f64::NEG_INFINITY;
+        for (k, &p) in self.likelihoods.iter().enumerate() {
+            // ln p_k = L_k − ln Z: the constant does not move the arg-max.
+            let (dx, dy, dth) = self.fine.offset(k);
+            let (ex, ey, et) = (cx + dx, cy + dy, ct + dth);
+            let v = f64::from(p.max(f32::MIN_POSITIVE)).ln() - wp * (ex * ex + ey * ey) - wr * et * et;
+            if v > top {
+                top = v;
+                arg = k;
+            }
+        }
+        arg
     }
 }
 
