@@ -3,7 +3,9 @@
 //! (DESIGN §8) `trajectory.tum`, `likelihoods.npy` (f32, frames × candidates, streamed to disk so
 //! memory stays flat), `slam.toml` (candidate layout, steps, order, the full configuration),
 //! `map.png` (final map with the path in red), `memory.csv` (resident memory along the run) and
-//! `odometry.tum` (the odometry paired with each scan, when every scan has one).
+//! `odometry.tum` (the odometry paired with each scan, when every scan has one). TUM needs strictly
+//! increasing stamps: when the log's are not (intel), `trajectory.tum` is sorted by stamp and
+//! `frame_stamps.txt` lists the stamp of each `likelihoods.npy` row (file order).
 //!
 //! Odometry is paired with each scan by file order: the odometry records just before and just
 //! after the scan in the file are interpolated at the scan stamp when they bracket it, else the
@@ -216,6 +218,21 @@ impl NpyStream {
     }
 }
 
+/// The trajectory sorted by stamp (stable), keeping the first pose of equal stamps; and how many
+/// were dropped.
+fn by_stamp(traj: &Trajectory) -> (Trajectory, usize) {
+    let mut idx: Vec<usize> = (0..traj.len()).collect();
+    idx.sort_by(|&a, &b| traj.stamps()[a].total_cmp(&traj.stamps()[b]));
+    let mut keep = Vec::with_capacity(idx.len());
+    for i in idx {
+        if keep.last().is_none_or(|&j: &usize| traj.stamps()[j] < traj.stamps()[i]) {
+            keep.push(i);
+        }
+    }
+    let dropped = traj.len() - keep.len();
+    (traj.select(&keep), dropped)
+}
+
 /// Resident set size of this process, kB (Linux `/proc/self/statm`), if readable.
 pub fn rss_kb() -> Option<u64> {
     let text = std::fs::read_to_string("/proc/self/statm").ok()?;
@@ -294,9 +311,17 @@ pub fn run(args: &SlamArgs) -> Result<()> {
     bar.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
     npy.finish()?;
-    slamcorr_io::write_trajectory(&args.out.join("trajectory.tum"), TrajectoryFormat::Tum, &traj)?;
+    let (sorted, dropped) = by_stamp(&traj);
+    if dropped > 0 || sorted.stamps() != traj.stamps() {
+        // The log's stamps are not strictly increasing (intel): TUM needs them to be, so the
+        // trajectory is written sorted; `frame_stamps.txt` gives the stamp of each likelihoods row.
+        let text: String = traj.stamps().iter().map(|t| format!("{t:.6}\n")).collect();
+        slamcorr_io::write_bytes_atomic(&args.out.join("frame_stamps.txt"), text.as_bytes())?;
+        eprintln!("slam: stamps not strictly increasing: trajectory.tum sorted by stamp, {dropped} duplicate stamps dropped; rows of likelihoods.npy are in file order (frame_stamps.txt)");
+    }
+    slamcorr_io::write_trajectory(&args.out.join("trajectory.tum"), TrajectoryFormat::Tum, &sorted)?;
     if odom_traj.len() == frames {
-        slamcorr_io::write_trajectory(&args.out.join("odometry.tum"), TrajectoryFormat::Tum, &odom_traj)?;
+        slamcorr_io::write_trajectory(&args.out.join("odometry.tum"), TrajectoryFormat::Tum, &by_stamp(&odom_traj).0)?;
     }
     slamcorr_io::write_bytes_atomic(&args.out.join("slam.toml"), slam_toml(&slam, &input.source, frames)?.as_bytes())?;
     slamcorr_io::write_bytes_atomic(&args.out.join("memory.csv"), memory.as_bytes())?;

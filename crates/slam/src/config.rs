@@ -29,6 +29,10 @@ pub struct GridConfig {
     /// Beams are used (for scoring and mapping) up to this range; longer returns only clear
     /// space up to it, like max-range readings.
     pub max_range_m: f64,
+    /// How far a beam without return (at or beyond the sensor's `range_max`) clears space,
+    /// metres (0 = such beams are ignored). Many laser logs use the maximum value for errors
+    /// (dazzle, glass) as well as for "nothing within range".
+    pub no_return_clear_m: f64,
     /// Extra room between the farthest used beam and the edge of the in-memory window, metres.
     pub window_margin_m: f64,
     /// Log-odds added to a cell hit by a beam endpoint.
@@ -46,6 +50,7 @@ impl Default for GridConfig {
             cell_size_m: 0.05,
             tile_cells: 64,
             max_range_m: 30.0,
+            no_return_clear_m: 0.0,
             window_margin_m: 2.0,
             log_odds_hit: 0.9,
             log_odds_miss: -0.4,
@@ -204,6 +209,9 @@ impl SlamConfig {
             return Err(ConfigError::new("grid.tile_cells", format!("must be in 8..=1024, got {}", g.tile_cells)));
         }
         positive("grid.max_range_m", g.max_range_m)?;
+        if !(g.no_return_clear_m.is_finite() && g.no_return_clear_m >= 0.0 && g.no_return_clear_m <= g.max_range_m) {
+            return Err(ConfigError::new("grid.no_return_clear_m", format!("must be in [0, grid.max_range_m], got {}", g.no_return_clear_m)));
+        }
         if !(g.window_margin_m.is_finite() && g.window_margin_m >= 0.0) {
             return Err(ConfigError::new("grid.window_margin_m", format!("must be ≥ 0, got {}", g.window_margin_m)));
         }

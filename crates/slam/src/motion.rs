@@ -6,13 +6,21 @@ use slamcorr_geom::{Odometry, Pose2};
 use crate::config::MotionModel;
 
 /// What the predictor remembers between scans.
+///
+/// Odometry model: the prediction is anchored at the last scan whose odometry was *fresh*,
+/// `x̂_t = x_a ⊕ (o_t ⊖ o_a)`; a scan whose odometry pose equals the anchor's exactly (no new
+/// reading: a stopped robot, or an odometry that stalls and later jumps, as mit-csail's does for
+/// up to four scans while the robot turns at 50°/s) is predicted by constant velocity and keeps
+/// the anchor, so the jump that follows is not counted twice.
 #[derive(Clone, Debug, Default)]
 pub struct MotionState {
     /// `(stamp, world_from_robot)` of the last two estimates, newest last.
     last: Option<(f64, Pose2)>,
     prev: Option<(f64, Pose2)>,
-    last_odom: Option<Pose2>,
-    /// Scans predicted by constant velocity although the model is odometry (no odometry given).
+    /// `(world_from_robot, odom_from_robot)` at the last scan with fresh odometry.
+    anchor: Option<(Pose2, Pose2)>,
+    /// Scans predicted by constant velocity although the model is odometry (no odometry given,
+    /// or the same odometry pose as the anchor).
     pub odometry_fallbacks: u64,
 }
 
@@ -21,9 +29,11 @@ impl MotionState {
     pub fn predict(&mut self, model: MotionModel, stamp_s: f64, odom_from_robot: Option<&Pose2>) -> Option<Pose2> {
         let (t1, x1) = self.last?;
         if model == MotionModel::Odometry {
-            if let (Some(o_now), Some(o_last)) = (odom_from_robot, self.last_odom.as_ref()) {
-                // x̂_t = x_{t−1} ⊕ (o_t ⊖ o_{t−1})
-                return Some(x1.compose(&o_now.relative_to(o_last)));
+            if let (Some(o_now), Some((x_a, o_a))) = (odom_from_robot, self.anchor.as_ref()) {
+                if o_now != o_a {
+                    // x̂_t = x_a ⊕ (o_t ⊖ o_a)
+                    return Some(x_a.compose(&o_now.relative_to(o_a)));
+                }
             }
             self.odometry_fallbacks += 1;
         }
@@ -39,10 +49,11 @@ impl MotionState {
     pub fn update(&mut self, stamp_s: f64, world_from_robot: Pose2, odom_from_robot: Option<&Pose2>) {
         self.prev = self.last;
         self.last = Some((stamp_s, world_from_robot));
-        self.last_odom = odom_from_robot.copied().or(self.last_odom);
-        if odom_from_robot.is_none() {
+        match (odom_from_robot, self.anchor) {
+            (Some(o), Some((_, o_a))) if *o == o_a => {} // stale: keep the anchor
+            (Some(o), _) => self.anchor = Some((world_from_robot, *o)),
             // Without odometry for this scan the next odometry delta would span two scans.
-            self.last_odom = None;
+            (None, _) => self.anchor = None,
         }
     }
 }
@@ -89,6 +100,24 @@ mod tests {
         // Odometry model without odometry falls back and counts it.
         let _ = m.predict(MotionModel::Odometry, 0.3, None);
         assert_eq!(m.odometry_fallbacks, 1);
+    }
+
+    #[test]
+    fn a_stalled_odometry_is_not_counted_twice_when_it_jumps() {
+        let mut m = MotionState::default();
+        let o0 = Pose2::new(0.0, 0.0, 0.0);
+        m.update(0.0, Pose2::identity(), Some(&o0));
+        // Odometry stalls for two scans while the SLAM (by scan matching) moves 0.1 m each.
+        for k in 1..=2 {
+            let p = m.predict(MotionModel::Odometry, 0.1 * k as f64, Some(&o0)).unwrap();
+            assert!(p.x.abs() < 1e-12 || k == 2, "first stalled scan: constant velocity from rest");
+            m.update(0.1 * k as f64, Pose2::new(0.1 * k as f64, 0.0, 0.0), Some(&o0));
+        }
+        assert_eq!(m.odometry_fallbacks, 2);
+        // Then it reports the whole 0.3 m at once: the prediction is 0.3 m from the anchor, not
+        // 0.3 m on top of the 0.2 m already matched.
+        let p = m.predict(MotionModel::Odometry, 0.3, Some(&Pose2::new(0.3, 0.0, 0.0))).unwrap();
+        assert!((p.x - 0.3).abs() < 1e-12, "{p:?}");
     }
 
     #[test]

@@ -159,14 +159,14 @@ impl Slam {
             if let Some(coarse) = &self.coarse {
                 let c = Centre { x_m: predicted.x, y_m: predicted.y, theta_rad: predicted.theta };
                 score_generic(&view, coarse, &self.coarse_points, c, &mut self.coarse_scores, self.pool.as_ref());
-                let k = argmax(&self.coarse_scores);
+                let k = argmax_with_prior(&self.coarse_scores, coarse, &predicted, &predicted, self.coarse_points.len(), &self.cfg);
                 let (dx, dy, dth) = coarse.offset(k);
                 centre = Pose2::new(predicted.x + dx, predicted.y + dy, predicted.theta + dth);
             }
             let c = Centre { x_m: centre.x, y_m: centre.y, theta_rad: centre.theta };
             score_fine(&view, &self.fine, self.cells_per_step, &self.points, c, &mut self.scores, self.pool.as_ref());
-            best = distribution(&self.scores, self.cfg.field.temperature, self.points.len(), &mut self.likelihoods);
-            best = self.with_prior(best, &predicted, &centre);
+            distribution(&self.scores, self.cfg.field.temperature, self.points.len(), &mut self.likelihoods);
+            best = argmax_with_prior(&self.scores, &self.fine, &predicted, &centre, self.points.len(), &self.cfg);
             best_score = self.scores[best] / self.points.len() as f32;
             let (dx, dy, dth) = self.fine.offset(best);
             pose = Pose2::new(centre.x + dx, centre.y + dy, slamcorr_geom::wrap_angle(centre.theta + dth));
@@ -199,6 +199,7 @@ impl Slam {
     /// Fills the scoring points (hits within `max_range_m`, robot frame) and the map-update beams.
     fn collect_beams(&mut self, scan: &Scan) {
         let max_range = self.cfg.grid.max_range_m;
+        let no_return_clear = self.cfg.grid.no_return_clear_m;
         let stride = self.cfg.coarse.beam_stride.max(1) as usize;
         self.points.clear();
         self.coarse_points.clear();
@@ -208,9 +209,13 @@ impl Slam {
             if r.is_nan() || r < f64::from(scan.range_min_m) {
                 continue;
             }
+            let no_return = r >= f64::from(scan.range_max_m);
+            if no_return && no_return_clear == 0.0 {
+                continue;
+            }
             let hit = scan.is_hit(i) && r < max_range;
             let (s, c) = scan.angle_rad(i).sin_cos();
-            let r_use = r.min(max_range);
+            let r_use = if no_return { no_return_clear } else { r.min(max_range) };
             let p = scan.robot_from_sensor.transform_point([r_use * c, r_use * s]);
             if hit {
                 if self.points.len() % stride == 0 {
@@ -223,33 +228,33 @@ impl Slam {
     }
 }
 
-impl Slam {
-    /// The arg-max of likelihood × motion prior (`motion.prior_sigma_*`); `best` (the likelihood's
-    /// arg-max) when there is no prior.
-    fn with_prior(&self, best: usize, predicted: &Pose2, centre: &Pose2) -> usize {
-        let m = &self.cfg.motion;
-        if m.prior_sigma_m == 0.0 && m.prior_sigma_deg == 0.0 {
-            return best;
-        }
-        let wp = if m.prior_sigma_m > 0.0 { 0.5 / (m.prior_sigma_m * m.prior_sigma_m) } else { 0.0 };
-        let sr = m.prior_sigma_deg.to_radians();
-        let wr = if sr > 0.0 { 0.5 / (sr * sr) } else { 0.0 };
-        let (cx, cy) = (centre.x - predicted.x, centre.y - predicted.y);
-        let ct = slamcorr_geom::wrap_angle(centre.theta - predicted.theta);
-        let mut arg = best;
-        let mut top = f64::NEG_INFINITY;
-        for (k, &p) in self.likelihoods.iter().enumerate() {
-            // ln p_k = L_k − ln Z: the constant does not move the arg-max.
-            let (dx, dy, dth) = self.fine.offset(k);
-            let (ex, ey, et) = (cx + dx, cy + dy, ct + dth);
-            let v = f64::from(p.max(f32::MIN_POSITIVE)).ln() - wp * (ex * ex + ey * ey) - wr * et * et;
-            if v > top {
-                top = v;
-                arg = k;
-            }
-        }
-        arg
+/// The arg-max over `set` (centred at `centre`) of `(s_k − s_max)/(τ n) − |Δp|²/2σ² − Δθ²/2σ_θ²`,
+/// the log of likelihood × motion prior, `Δ` the candidate's offset from the prediction. With
+/// no prior (both σ = 0) the plain arg-max of the scores.
+fn argmax_with_prior(scores: &[f32], set: &CandidateSet, predicted: &Pose2, centre: &Pose2, beams: usize, cfg: &SlamConfig) -> usize {
+    let m = &cfg.motion;
+    let best = argmax(scores);
+    if m.prior_sigma_m == 0.0 && m.prior_sigma_deg == 0.0 {
+        return best;
     }
+    let scale = 1.0 / (cfg.field.temperature * beams.max(1) as f64);
+    let wp = if m.prior_sigma_m > 0.0 { 0.5 / (m.prior_sigma_m * m.prior_sigma_m) } else { 0.0 };
+    let sr = m.prior_sigma_deg.to_radians();
+    let wr = if sr > 0.0 { 0.5 / (sr * sr) } else { 0.0 };
+    let (cx, cy) = (centre.x - predicted.x, centre.y - predicted.y);
+    let ct = slamcorr_geom::wrap_angle(centre.theta - predicted.theta);
+    let s_max = f64::from(scores[best]);
+    let (mut arg, mut top) = (best, f64::NEG_INFINITY);
+    for (k, &s) in scores.iter().enumerate() {
+        let (dx, dy, dth) = set.offset(k);
+        let (ex, ey, et) = (cx + dx, cy + dy, ct + dth);
+        let v = (f64::from(s) - s_max) * scale - wp * (ex * ex + ey * ey) - wr * et * et;
+        if v > top {
+            top = v;
+            arg = k;
+        }
+    }
+    arg
 }
 
 fn field_view(grid: &Grid) -> FieldView<'_> {
