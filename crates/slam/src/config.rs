@@ -6,8 +6,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
 
-/// Everything the SLAM can be told. `SlamConfig::default()` is the configuration used on the
-/// Freiburg benchmark and in the paper protocol.
+/// Everything the SLAM can be told. `SlamConfig::default()` is the one configuration used on all
+/// four Freiburg logs (README, "SLAM on the Freiburg benchmark"): 5 cm cells, 30 m beams, field
+/// σ 0.1 m, coarse stage on (±0.3 m, ±7.5°), odometry motion model with a 0.1 m / 2° prior.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct SlamConfig {
@@ -80,7 +81,7 @@ pub struct FieldConfig {
 
 impl Default for FieldConfig {
     fn default() -> Self {
-        FieldConfig { sigma_m: 0.05, z_rand: 0.05, temperature: 0.02 }
+        FieldConfig { sigma_m: 0.1, z_rand: 0.05, temperature: 0.02 }
     }
 }
 
@@ -177,7 +178,7 @@ pub struct MotionConfig {
 
 impl Default for MotionConfig {
     fn default() -> Self {
-        MotionConfig { model: MotionModel::Odometry, prior_sigma_m: 0.05, prior_sigma_deg: 1.0 }
+        MotionConfig { model: MotionModel::Odometry, prior_sigma_m: 0.1, prior_sigma_deg: 2.0 }
     }
 }
 
