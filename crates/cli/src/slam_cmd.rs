@@ -47,6 +47,10 @@ pub struct SlamArgs {
     /// the memory figures.
     #[arg(long, default_value_t = 1)]
     pub repeat: usize,
+    /// Spill the map tiles that leave the in-memory window to files under OUT/.tiles (removed at
+    /// the end) instead of keeping them compressed in memory: memory flat on unbounded drives.
+    #[arg(long)]
+    pub spill_tiles: bool,
     /// Use only the first N scans of the input.
     #[arg(long, value_name = "N")]
     pub max_scans: Option<usize>,
@@ -233,6 +237,50 @@ fn by_stamp(traj: &Trajectory) -> (Trajectory, usize) {
     (traj.select(&keep), dropped)
 }
 
+/// A [`TileStore`](slamcorr_slam::TileStore) over files: one `TX_TY.lz4` per evicted tile.
+struct DirStore {
+    dir: PathBuf,
+    keys: std::collections::BTreeSet<slamcorr_slam::TileKey>,
+}
+
+impl DirStore {
+    fn path(&self, key: slamcorr_slam::TileKey) -> PathBuf {
+        self.dir.join(format!("{}_{}.lz4", key.0, key.1))
+    }
+}
+
+impl slamcorr_slam::TileStore for DirStore {
+    fn put(&mut self, key: slamcorr_slam::TileKey, bytes: Vec<u8>) -> std::result::Result<(), String> {
+        slamcorr_io::write_bytes_atomic(&self.path(key), &bytes).map_err(|e| e.to_string())?;
+        self.keys.insert(key);
+        Ok(())
+    }
+
+    fn take(&mut self, key: slamcorr_slam::TileKey) -> std::result::Result<Option<Vec<u8>>, String> {
+        let bytes = self.get(key)?;
+        if bytes.is_some() {
+            std::fs::remove_file(self.path(key)).map_err(|e| format!("{}: {e}", self.path(key).display()))?;
+            self.keys.remove(&key);
+        }
+        Ok(bytes)
+    }
+
+    fn get(&self, key: slamcorr_slam::TileKey) -> std::result::Result<Option<Vec<u8>>, String> {
+        if !self.keys.contains(&key) {
+            return Ok(None);
+        }
+        std::fs::read(self.path(key)).map(Some).map_err(|e| format!("{}: {e}", self.path(key).display()))
+    }
+
+    fn keys(&self) -> Vec<slamcorr_slam::TileKey> {
+        self.keys.iter().copied().collect()
+    }
+
+    fn bytes_in_memory(&self) -> usize {
+        self.keys.len() * std::mem::size_of::<slamcorr_slam::TileKey>() * 3
+    }
+}
+
 /// Resident set size of this process, kB (Linux `/proc/self/statm`), if readable.
 pub fn rss_kb() -> Option<u64> {
     let text = std::fs::read_to_string("/proc/self/statm").ok()?;
@@ -260,11 +308,18 @@ pub fn run(args: &SlamArgs) -> Result<()> {
     if input.scans.is_empty() {
         bail_input!("{}: no scans", input.source);
     }
-    let mut slam = match Slam::with_threads(cfg, args.threads) {
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let spill_dir = args.out.join(".tiles");
+    let built = if args.spill_tiles {
+        std::fs::create_dir_all(&spill_dir).with_context(|| format!("creating {}", spill_dir.display()))?;
+        Slam::with_store(cfg, args.threads, Box::new(DirStore { dir: spill_dir.clone(), keys: Default::default() }))
+    } else {
+        Slam::with_threads(cfg, args.threads)
+    };
+    let mut slam = match built {
         Ok(s) => s,
         Err(e) => bail_input!("{}: {e}", args.config.as_ref().map_or("built-in config".to_string(), |p| p.display().to_string())),
     };
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
 
     let n = input.scans.len();
     let frames = n * args.repeat;
@@ -327,6 +382,9 @@ pub fn run(args: &SlamArgs) -> Result<()> {
     slamcorr_io::write_bytes_atomic(&args.out.join("memory.csv"), memory.as_bytes())?;
     let png = render_map(&mut slam, &traj, args.map_max_px.max(16))?;
     slamcorr_io::write_bytes_atomic(&args.out.join("map.png"), &png)?;
+    if args.spill_tiles {
+        std::fs::remove_dir_all(&spill_dir).with_context(|| format!("removing {}", spill_dir.display()))?;
+    }
     println!(
         "slam: {frames} scans in {elapsed:.1} s ({:.0} scans/s), {} odometry fallbacks, map {:.1} MB in memory ({} tile evictions, {} reloads) -> {}",
         frames as f64 / elapsed,

@@ -36,9 +36,15 @@ fn one_and_two_threads_write_identical_bytes_and_the_documented_order() {
     assert_eq!(code, 0, "{msg}");
     let (code, msg) = slam(&b, &["--threads", "2"]);
     assert_eq!(code, 0, "{msg}");
+    // Spilling the evicted tiles to files changes where they live, not the result.
+    let c = tmp("spill");
+    let (code, msg) = slam(&c, &["--spill-tiles"]);
+    assert_eq!(code, 0, "{msg}");
+    assert!(!c.join(".tiles").exists(), "the spill directory is removed at the end");
     for f in ["trajectory.tum", "likelihoods.npy", "slam.toml", "map.png"] {
-        let (x, y) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap());
+        let (x, y, z) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap(), std::fs::read(c.join(f)).unwrap());
         assert!(x == y, "{f} differs between 1 and 2 threads");
+        assert!(x == z, "{f} differs with --spill-tiles");
     }
     // likelihoods.npy: frames × 845, each row a distribution.
     let (shape, data) = slamcorr_io::npy::read::<f32>(&a.join("likelihoods.npy")).unwrap();
