@@ -12,6 +12,7 @@ mod convert_log;
 mod eval;
 mod info;
 mod simulate;
+mod slam_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -35,6 +36,8 @@ enum Command {
     Convert(convert::ConvertArgs),
     /// Simulate a track, or the paper's protocol, as track directories.
     Simulate(simulate::SimulateArgs),
+    /// Run the PML-style SLAM on a laser log or a track: trajectory, likelihoods, map.
+    Slam(slam_cmd::SlamArgs),
     /// Performance figures (DESIGN §9).
     #[command(subcommand)]
     Bench(Bench),
@@ -55,6 +58,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => eval::run(args),
         Command::Convert(args) => convert::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Slam(args) => slam_cmd::run(args),
         Command::Bench(Bench::Slam(args)) => bench_slam::run(args),
         Command::Bench(Bench::Sim(args)) => bench_sim::run(args),
     };

@@ -6,8 +6,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::ConfigError;
 
-/// Everything the SLAM can be told. `SlamConfig::default()` is the configuration used on the
-/// Freiburg benchmark and in the paper protocol.
+/// Everything the SLAM can be told. `SlamConfig::default()` is the one configuration used on all
+/// four Freiburg logs (README, "SLAM on the Freiburg benchmark"): 5 cm cells, 30 m beams, field
+/// σ 0.1 m, coarse stage on (±0.3 m, ±7.5°), odometry motion model with a 0.1 m / 2° prior.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct SlamConfig {
@@ -29,6 +30,10 @@ pub struct GridConfig {
     /// Beams are used (for scoring and mapping) up to this range; longer returns only clear
     /// space up to it, like max-range readings.
     pub max_range_m: f64,
+    /// How far a beam without return (at or beyond the sensor's `range_max`) clears space,
+    /// metres (0 = such beams are ignored). Many laser logs use the maximum value for errors
+    /// (dazzle, glass) as well as for "nothing within range".
+    pub no_return_clear_m: f64,
     /// Extra room between the farthest used beam and the edge of the in-memory window, metres.
     pub window_margin_m: f64,
     /// Log-odds added to a cell hit by a beam endpoint.
@@ -46,6 +51,7 @@ impl Default for GridConfig {
             cell_size_m: 0.05,
             tile_cells: 64,
             max_range_m: 30.0,
+            no_return_clear_m: 0.0,
             window_margin_m: 2.0,
             log_odds_hit: 0.9,
             log_odds_miss: -0.4,
@@ -75,7 +81,7 @@ pub struct FieldConfig {
 
 impl Default for FieldConfig {
     fn default() -> Self {
-        FieldConfig { sigma_m: 0.05, z_rand: 0.05, temperature: 0.02 }
+        FieldConfig { sigma_m: 0.1, z_rand: 0.05, temperature: 0.02 }
     }
 }
 
@@ -160,11 +166,19 @@ pub enum MotionModel {
 #[serde(default, deny_unknown_fields)]
 pub struct MotionConfig {
     pub model: MotionModel,
+    /// Standard deviation of the motion prior on position, metres (0 = no prior: the estimate is
+    /// the plain arg-max of the likelihood). The estimate maximises `L_k − |Δp_k|²/2σ² −
+    /// Δθ_k²/2σ_θ²`, with `L_k = (s_k − s_max)/(τ n)` the log of the reported distribution and
+    /// `Δ` the candidate's offset from the prediction; the reported distribution stays the
+    /// likelihood's.
+    pub prior_sigma_m: f64,
+    /// Standard deviation of the motion prior on heading, degrees (0 = none).
+    pub prior_sigma_deg: f64,
 }
 
 impl Default for MotionConfig {
     fn default() -> Self {
-        MotionConfig { model: MotionModel::Odometry }
+        MotionConfig { model: MotionModel::Odometry, prior_sigma_m: 0.1, prior_sigma_deg: 2.0 }
     }
 }
 
@@ -196,6 +210,9 @@ impl SlamConfig {
             return Err(ConfigError::new("grid.tile_cells", format!("must be in 8..=1024, got {}", g.tile_cells)));
         }
         positive("grid.max_range_m", g.max_range_m)?;
+        if !(g.no_return_clear_m.is_finite() && g.no_return_clear_m >= 0.0 && g.no_return_clear_m <= g.max_range_m) {
+            return Err(ConfigError::new("grid.no_return_clear_m", format!("must be in [0, grid.max_range_m], got {}", g.no_return_clear_m)));
+        }
         if !(g.window_margin_m.is_finite() && g.window_margin_m >= 0.0) {
             return Err(ConfigError::new("grid.window_margin_m", format!("must be ≥ 0, got {}", g.window_margin_m)));
         }
@@ -243,6 +260,14 @@ impl SlamConfig {
         positive("candidates.heading_step_deg", c.heading_step_deg)?;
         if c.heading_step_deg * f64::from(c.heading_count) >= 360.0 {
             return Err(ConfigError::new("candidates.heading_count", "headings span 360° or more"));
+        }
+
+        let m = &self.motion;
+        if !(m.prior_sigma_m.is_finite() && m.prior_sigma_m >= 0.0) {
+            return Err(ConfigError::new("motion.prior_sigma_m", format!("must be ≥ 0, got {}", m.prior_sigma_m)));
+        }
+        if !(m.prior_sigma_deg.is_finite() && m.prior_sigma_deg >= 0.0) {
+            return Err(ConfigError::new("motion.prior_sigma_deg", format!("must be ≥ 0, got {}", m.prior_sigma_deg)));
         }
 
         let k = &self.coarse;
