@@ -1,0 +1,61 @@
+//! Correction models of the seed paper's section IV (DESIGN §6): predict the per-frame error of
+//! a 2D SLAM from its own raw output, and apply the correction a posteriori (eq. 3).
+//!
+//! - Features ([`features`]): `dS` (last n displacements), `ML` (likelihoods on k principal
+//!   components, [`pca`]), `dSML` (both), standardised with training statistics ([`Scaler`]).
+//! - Predictors: the Ensemble MLP ([`ensemble`], base learner [`mlp`], optimisers [`optim`]) and
+//!   the baselines ([`baselines`]: constant bias, ridge).
+//! - [`Trainer`] (`Trainer::new(cfg)?.fit(&tracks)? -> Model`),
+//!   the model file (safetensors + JSON metadata).
+//! - Correction: offline [`correct`] and the online [`Corrector`], equal bit for bit; the
+//!   [`DriftGuard`] keeps the correction's low frequencies from turning into drift ([`guard`]).
+//!
+//! ```
+//! use slamcorr_geom::Pose2;
+//! use slamcorr_learn::{correct, Corrector, Frame, TrainConfig, TrainTrack, Trainer};
+//!
+//! // A toy SLAM on a straight road that under-estimates every step by 2 %.
+//! let step_m = |i: usize| 1.0 + 0.5 * (i as f64 / 20.0).sin();
+//! let (mut reference, mut estimate) = (vec![Pose2::identity()], vec![Pose2::identity()]);
+//! for i in 1..2000 {
+//!     reference.push(reference[i - 1].compose(&Pose2::new(step_m(i), 0.0, 0.0)));
+//!     estimate.push(estimate[i - 1].compose(&Pose2::new(0.98 * step_m(i), 0.0, 0.0)));
+//! }
+//! let track = TrainTrack { name: "toy".into(), reference, estimate: estimate.clone(), likelihoods: None };
+//! let model = Trainer::new(TrainConfig::default())?.fit(&[track])?; // +dS, 5 × [6 × 4 × 2]
+//!
+//! let offline = correct(&model, "toy", &estimate, None)?;
+//! let mut online = Corrector::new(model);
+//! for (pose, expected) in estimate.iter().zip(&offline) {
+//!     let out = online.push(Frame { pose: *pose, likelihoods: None })?;
+//!     assert_eq!(out.pose, expected.pose);
+//! }
+//! // the corrected path is ~10 times closer to the true length than the raw estimate
+//! let (truth_m, raw_m) = (estimate[1999].x / 0.98, estimate[1999].x);
+//! assert!((offline[1999].pose.x - truth_m).abs() < 0.1 * (raw_m - truth_m).abs());
+//! # Ok::<(), slamcorr_learn::Error>(())
+//! ```
+
+pub mod baselines;
+mod correct;
+pub mod ensemble;
+mod error;
+pub mod features;
+pub mod guard;
+pub mod layout;
+pub mod mlp;
+mod model;
+pub mod optim;
+pub mod pca;
+pub mod rng;
+mod trainer;
+
+pub use correct::{correct, CorrectedPose, Corrector, Frame};
+pub use ensemble::{Ensemble, EnsembleConfig};
+pub use error::{Error, Result};
+pub use features::{FeatureSpec, Features, Outputs, Scaler};
+pub use guard::{DriftGuard, Filter};
+pub use layout::{CandidateLayout, CandidateOrder};
+pub use model::{Model, ModelKind, Predictor, TrainInfo, Workspace};
+pub use optim::{OptimConfig, Optimizer};
+pub use trainer::{check_frames, check_likelihoods, check_track, Likelihoods, TrainConfig, TrainTrack, Trainer};

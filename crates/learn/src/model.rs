@@ -1,0 +1,183 @@
+//! A trained correction model and its per-frame prediction (DESIGN §6): feature extraction from
+//! the raw SLAM output, standardisation, the predictor (Ensemble MLP or a baseline), and the
+//! de-standardised mean and spread. Shared, call for call, by the offline [`crate::correct`] and
+//! the online [`crate::Corrector`], which is what makes them agree bit for bit.
+
+use crate::ensemble::Ensemble;
+use crate::features::{ds_inputs, FeatureSpec, Outputs, Scaler};
+use crate::guard::DriftGuard;
+use crate::layout::CandidateLayout;
+use crate::pca::Pca;
+use serde::{Deserialize, Serialize};
+use slamcorr_geom::Pose2;
+
+/// What maps standardised inputs to standardised outputs.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Predictor {
+    /// The paper's Ensemble MLP.
+    Ensemble(Ensemble),
+    /// Baseline: the training mean error (0 in standardised units).
+    Bias,
+    /// Baseline: ridge regression on the same inputs; `weights` is `O × (I + 1)` row-major, the
+    /// intercept last.
+    Ridge { weights: Vec<f64> },
+}
+
+/// Which predictor to train.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ModelKind {
+    Ensemble,
+    Bias,
+    Ridge,
+}
+
+impl Predictor {
+    pub fn kind(&self) -> ModelKind {
+        match self {
+            Predictor::Ensemble(_) => ModelKind::Ensemble,
+            Predictor::Bias => ModelKind::Bias,
+            Predictor::Ridge { .. } => ModelKind::Ridge,
+        }
+    }
+}
+
+/// Provenance kept in the model file.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrainInfo {
+    pub seed: u64,
+    pub tracks: Vec<String>,
+    pub frames: usize,
+    pub mirror: bool,
+    /// Per member: epochs run, best epoch, best validation loss.
+    pub members: Vec<crate::optim::MemberReport>,
+}
+
+/// A trained model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Model {
+    pub spec: FeatureSpec,
+    pub outputs: Outputs,
+    /// Candidate layout of the likelihoods (models with ML features only).
+    pub layout: Option<CandidateLayout>,
+    pub pca: Option<Pca>,
+    pub x_scaler: Scaler,
+    pub y_scaler: Scaler,
+    pub predictor: Predictor,
+    pub guard: DriftGuard,
+    /// Mean prediction over the training frames (the drift guard's starting point).
+    pub train_mean_prediction: Vec<f64>,
+    pub info: TrainInfo,
+}
+
+/// Scratch buffers for one prediction (allocated once per corrector).
+#[derive(Clone, Debug)]
+pub struct Workspace {
+    raw: Vec<f64>,
+    projected: Vec<f32>,
+    x: Vec<f32>,
+    hidden: Vec<f32>,
+    out: Vec<f32>,
+    members: Vec<f64>,
+}
+
+impl Model {
+    pub fn workspace(&self) -> Workspace {
+        let hidden = match &self.predictor {
+            Predictor::Ensemble(e) => e.shape().hidden,
+            _ => 0,
+        };
+        let no = self.outputs.count();
+        let nm = match &self.predictor {
+            Predictor::Ensemble(e) => e.members.len(),
+            _ => 1,
+        };
+        Workspace {
+            raw: vec![0.0; self.spec.inputs()],
+            projected: vec![0.0; self.spec.k],
+            x: vec![0.0; self.spec.inputs()],
+            hidden: vec![0.0; hidden],
+            out: vec![0.0; no],
+            members: vec![0.0; nm * no],
+        }
+    }
+
+    /// Number of likelihood values a frame must carry (0 for dS models).
+    pub fn candidates(&self) -> usize {
+        self.pca.as_ref().map_or(0, |p| p.dim)
+    }
+
+    /// Raw (unstandardised) inputs of pose index `t` of `estimate` (`t ≥ first_frame`), with
+    /// that frame's likelihoods for ML models.
+    pub fn raw_inputs(&self, estimate: &[Pose2], t: usize, likelihoods: Option<&[f32]>, ws: &mut Workspace) {
+        let mut at = 0;
+        if self.spec.features.uses_displacements() {
+            ds_inputs(estimate, t, self.spec.n, &mut ws.raw[..2 * self.spec.n]);
+            at = 2 * self.spec.n;
+        }
+        if let Some(pca) = &self.pca {
+            let l = likelihoods.expect("an ML model needs the frame's likelihoods (checked by the caller)");
+            pca.project(l, &mut ws.projected);
+            for j in 0..pca.k {
+                ws.raw[at + j] = ws.projected[j] as f64;
+            }
+        }
+    }
+
+    /// Predicts from the raw inputs in `ws`: the mean error `mean` and the members' spread
+    /// `spread` (population standard deviation; 0 for the baselines), both de-standardised.
+    pub fn predict(&self, ws: &mut Workspace, mean: &mut [f64], spread: &mut [f64]) {
+        let no = self.outputs.count();
+        self.x_scaler.apply(&ws.raw, &mut ws.x);
+        match &self.predictor {
+            Predictor::Ensemble(e) => {
+                let nm = e.members.len();
+                for (m, mlp) in e.members.iter().enumerate() {
+                    mlp.predict_into(&ws.x, &mut ws.hidden, &mut ws.out);
+                    for o in 0..no {
+                        ws.members[m * no + o] = self.y_scaler.invert(o, ws.out[o] as f64);
+                    }
+                }
+                for o in 0..no {
+                    let mut s = 0.0;
+                    for m in 0..nm {
+                        s += ws.members[m * no + o];
+                    }
+                    let mu = s / nm as f64;
+                    let mut v = 0.0;
+                    for m in 0..nm {
+                        v += (ws.members[m * no + o] - mu).powi(2);
+                    }
+                    mean[o] = mu;
+                    spread[o] = (v / nm as f64).sqrt();
+                }
+            }
+            Predictor::Bias => {
+                for o in 0..no {
+                    mean[o] = self.y_scaler.mean[o];
+                    spread[o] = 0.0;
+                }
+            }
+            Predictor::Ridge { weights } => {
+                let ni = ws.x.len();
+                for o in 0..no {
+                    let w = &weights[o * (ni + 1)..(o + 1) * (ni + 1)];
+                    let mut z = w[ni];
+                    for i in 0..ni {
+                        z += w[i] * ws.x[i] as f64;
+                    }
+                    mean[o] = self.y_scaler.invert(o, z);
+                    spread[o] = 0.0;
+                }
+            }
+        }
+    }
+}
+
+impl Workspace {
+    pub(crate) fn raw_slice(&self) -> &[f64] {
+        &self.raw
+    }
+    pub(crate) fn raw_slice_mut(&mut self) -> &mut [f64] {
+        &mut self.raw
+    }
+}

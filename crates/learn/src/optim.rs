@@ -1,0 +1,279 @@
+//! Training of one perceptron with early stopping on a validation set (DESIGN §6): Adam
+//! (Kingma & Ba 2015, minibatches) or L-BFGS (Nocedal 1980, full batch, Armijo backtracking).
+//! Which one the ensemble uses is chosen by measurement (BENCHMARKS.md, "learn").
+
+use crate::mlp::{loss, loss_grad, Mlp, MlpShape};
+use crate::rng::SplitMix64;
+use serde::{Deserialize, Serialize};
+
+/// The optimiser of each ensemble member.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Optimizer {
+    /// Minibatch Adam; one epoch = one pass over the fitting rows.
+    Adam,
+    /// Full-batch L-BFGS; one epoch = one iteration.
+    Lbfgs,
+}
+
+/// Optimiser settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OptimConfig {
+    pub optimizer: Optimizer,
+    /// Epochs (Adam) or iterations (L-BFGS) at most.
+    pub max_epochs: usize,
+    /// Stop after this many epochs without a new best validation loss.
+    pub patience: usize,
+    /// Adam step size.
+    pub learning_rate: f32,
+    /// Adam minibatch size.
+    pub batch_size: usize,
+    /// L2 penalty on the weights (scikit-learn's `alpha`).
+    pub l2: f32,
+    /// L-BFGS history length.
+    pub lbfgs_memory: usize,
+}
+
+impl Default for OptimConfig {
+    fn default() -> Self {
+        OptimConfig {
+            optimizer: Optimizer::Adam,
+            max_epochs: 200,
+            patience: 10,
+            learning_rate: 1e-3,
+            batch_size: 200,
+            l2: 1e-4,
+            lbfgs_memory: 10,
+        }
+    }
+}
+
+/// What training did, for logs and the model file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MemberReport {
+    pub epochs: usize,
+    pub best_epoch: usize,
+    pub best_val_loss: f64,
+}
+
+/// Trains one perceptron from `init` on `fit_rows`, keeping the parameters with the lowest loss
+/// on `val_rows` (or the last ones when `val_rows` is empty).
+pub fn train(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig, rng: &mut SplitMix64) -> (Mlp, MemberReport) {
+    match cfg.optimizer {
+        Optimizer::Adam => adam(init, x, y, fit_rows, val_rows, cfg, rng),
+        Optimizer::Lbfgs => lbfgs(init, x, y, fit_rows, val_rows, cfg),
+    }
+}
+
+struct Stopper {
+    best: Vec<f32>,
+    best_loss: f64,
+    best_epoch: usize,
+    since: usize,
+}
+
+impl Stopper {
+    fn new(params: &[f32]) -> Self {
+        Stopper { best: params.to_vec(), best_loss: f64::INFINITY, best_epoch: 0, since: 0 }
+    }
+    /// Returns true when training should stop.
+    fn check(&mut self, shape: &MlpShape, params: &[f32], x: &[f32], y: &[f32], val: &[u32], fit: &[u32], epoch: usize, patience: usize) -> bool {
+        let l = if val.is_empty() { loss(shape, params, x, y, fit) } else { loss(shape, params, x, y, val) };
+        if !l.is_finite() {
+            return true;
+        }
+        // A new best must improve by a relative 1e-5 (scikit-learn's tol is 1e-4 absolute).
+        if l < self.best_loss * (1.0 - 1e-5) {
+            self.best_loss = l;
+            self.best.copy_from_slice(params);
+            self.best_epoch = epoch;
+            self.since = 0;
+        } else {
+            self.since += 1;
+        }
+        self.since >= patience
+    }
+}
+
+fn adam(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig, rng: &mut SplitMix64) -> (Mlp, MemberReport) {
+    let shape = init.shape;
+    let mut p = init.params;
+    let np = p.len();
+    let (mut m, mut v, mut g) = (vec![0f32; np], vec![0f32; np], vec![0f32; np]);
+    let (b1, b2, eps) = (0.9f32, 0.999f32, 1e-8f32);
+    let mut order = fit_rows.to_vec();
+    let mut stop = Stopper::new(&p);
+    let mut step = 0i32;
+    let batch = cfg.batch_size.clamp(1, order.len().max(1));
+    let mut epochs = 0;
+    for epoch in 1..=cfg.max_epochs {
+        epochs = epoch;
+        rng.shuffle(&mut order);
+        for rows in order.chunks(batch) {
+            loss_grad(&shape, &p, x, y, rows, cfg.l2 * rows.len() as f32 / fit_rows.len() as f32, &mut g);
+            step += 1;
+            let c1 = 1.0 - b1.powi(step);
+            let c2 = 1.0 - b2.powi(step);
+            let lr = cfg.learning_rate * c2.sqrt() / c1;
+            for i in 0..np {
+                m[i] = b1 * m[i] + (1.0 - b1) * g[i];
+                v[i] = b2 * v[i] + (1.0 - b2) * g[i] * g[i];
+                p[i] -= lr * m[i] / (v[i].sqrt() + eps);
+            }
+        }
+        if stop.check(&shape, &p, x, y, val_rows, fit_rows, epoch, cfg.patience) {
+            break;
+        }
+    }
+    let report = MemberReport { epochs, best_epoch: stop.best_epoch, best_val_loss: stop.best_loss };
+    (Mlp { shape, params: stop.best }, report)
+}
+
+fn dot(a: &[f32], b: &[f32]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| *x as f64 * *y as f64).sum()
+}
+
+fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig) -> (Mlp, MemberReport) {
+    let shape = init.shape;
+    let mut p = init.params;
+    let np = p.len();
+    let mut g = vec![0f32; np];
+    let mut f = loss_grad(&shape, &p, x, y, fit_rows, cfg.l2, &mut g);
+    let mut s_hist: Vec<Vec<f32>> = Vec::new();
+    let mut y_hist: Vec<Vec<f32>> = Vec::new();
+    let mut rho: Vec<f64> = Vec::new();
+    let mut stop = Stopper::new(&p);
+    let (mut trial, mut g_new, mut dir) = (vec![0f32; np], vec![0f32; np], vec![0f32; np]);
+    let mut epochs = 0;
+    for iter in 1..=cfg.max_epochs {
+        epochs = iter;
+        // Two-loop recursion: dir = −H g.
+        let mut q: Vec<f64> = g.iter().map(|&v| v as f64).collect();
+        let mut alpha = vec![0f64; s_hist.len()];
+        for k in (0..s_hist.len()).rev() {
+            alpha[k] = rho[k] * s_hist[k].iter().zip(&q).map(|(s, q)| *s as f64 * q).sum::<f64>();
+            for (qi, yi) in q.iter_mut().zip(&y_hist[k]) {
+                *qi -= alpha[k] * *yi as f64;
+            }
+        }
+        let gamma = match (s_hist.last(), y_hist.last()) {
+            (Some(s), Some(yv)) => dot(s, yv) / dot(yv, yv).max(1e-300),
+            _ => 1.0 / dot(&g, &g).sqrt().max(1e-12),
+        };
+        for qi in q.iter_mut() {
+            *qi *= gamma;
+        }
+        for k in 0..s_hist.len() {
+            let beta = rho[k] * y_hist[k].iter().zip(&q).map(|(yv, q)| *yv as f64 * q).sum::<f64>();
+            for (qi, si) in q.iter_mut().zip(&s_hist[k]) {
+                *qi += (alpha[k] - beta) * *si as f64;
+            }
+        }
+        for (d, qi) in dir.iter_mut().zip(&q) {
+            *d = -*qi as f32;
+        }
+        let mut slope = dot(&g, &dir);
+        if slope >= 0.0 {
+            // Not a descent direction (round-off): restart from steepest descent.
+            s_hist.clear();
+            y_hist.clear();
+            rho.clear();
+            let scale = 1.0 / dot(&g, &g).sqrt().max(1e-12);
+            for (d, gi) in dir.iter_mut().zip(&g) {
+                *d = -(*gi as f64 * scale) as f32;
+            }
+            slope = dot(&g, &dir);
+        }
+        // Armijo backtracking from the unit step.
+        let mut step = 1.0f32;
+        let mut accepted = None;
+        for _ in 0..30 {
+            for i in 0..np {
+                trial[i] = p[i] + step * dir[i];
+            }
+            let f_new = loss_grad(&shape, &trial, x, y, fit_rows, cfg.l2, &mut g_new);
+            if f_new.is_finite() && f_new <= f + 1e-4 * step as f64 * slope {
+                accepted = Some(f_new);
+                break;
+            }
+            step *= 0.5;
+        }
+        let Some(f_new) = accepted else { break };
+        let s: Vec<f32> = trial.iter().zip(&p).map(|(a, b)| a - b).collect();
+        let yv: Vec<f32> = g_new.iter().zip(&g).map(|(a, b)| a - b).collect();
+        let sy = dot(&s, &yv);
+        if sy > 1e-12 {
+            if s_hist.len() == cfg.lbfgs_memory.max(1) {
+                s_hist.remove(0);
+                y_hist.remove(0);
+                rho.remove(0);
+            }
+            s_hist.push(s);
+            y_hist.push(yv);
+            rho.push(1.0 / sy);
+        }
+        std::mem::swap(&mut p, &mut trial);
+        std::mem::swap(&mut g, &mut g_new);
+        let converged = (f - f_new).abs() <= 1e-9 * f.abs().max(1e-12);
+        f = f_new;
+        if stop.check(&shape, &p, x, y, val_rows, fit_rows, iter, cfg.patience) || converged {
+            break;
+        }
+    }
+    let report = MemberReport { epochs, best_epoch: stop.best_epoch, best_val_loss: stop.best_loss };
+    (Mlp { shape, params: stop.best }, report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A smooth target an [2 × 8 × 1] net can fit: y = sin(x0) · x1.
+    fn problem(n: usize) -> (Vec<f32>, Vec<f32>) {
+        let mut r = SplitMix64::new(9);
+        let mut x = Vec::new();
+        let mut y = Vec::new();
+        for _ in 0..n {
+            let a = (4.0 * r.next_f64() - 2.0) as f32;
+            let b = (2.0 * r.next_f64() - 1.0) as f32;
+            x.extend([a, b]);
+            y.push(a.sin() * b);
+        }
+        (x, y)
+    }
+
+    fn fit(opt: Optimizer) -> f64 {
+        let shape = MlpShape { inputs: 2, hidden: 8, outputs: 1 };
+        let (x, y) = problem(1200);
+        let fit_rows: Vec<u32> = (0..1000).collect();
+        let val_rows: Vec<u32> = (1000..1200).collect();
+        let cfg = OptimConfig { optimizer: opt, max_epochs: 400, patience: 30, learning_rate: 1e-2, ..Default::default() };
+        let mut rng = SplitMix64::new(1);
+        let init = Mlp::init(shape, &mut rng);
+        let (mlp, rep) = train(init, &x, &y, &fit_rows, &val_rows, &cfg, &mut rng);
+        assert!(rep.best_epoch > 0);
+        loss(&shape, &mlp.params, &x, &y, &val_rows)
+    }
+
+    #[test]
+    fn both_optimisers_fit_a_smooth_function() {
+        // The target variance is ~0.15 (half of it 0.075): both must do far better than the mean.
+        let adam = fit(Optimizer::Adam);
+        let lbfgs = fit(Optimizer::Lbfgs);
+        assert!(adam < 0.005, "adam val loss {adam}");
+        assert!(lbfgs < 0.005, "lbfgs val loss {lbfgs}");
+    }
+
+    #[test]
+    fn training_is_deterministic_for_a_seed() {
+        let shape = MlpShape { inputs: 2, hidden: 4, outputs: 1 };
+        let (x, y) = problem(300);
+        let rows: Vec<u32> = (0..250).collect();
+        let val: Vec<u32> = (250..300).collect();
+        let run = || {
+            let mut rng = SplitMix64::new(5);
+            let init = Mlp::init(shape, &mut rng);
+            train(init, &x, &y, &rows, &val, &OptimConfig { max_epochs: 20, ..Default::default() }, &mut rng).0
+        };
+        assert_eq!(run().params, run().params);
+    }
+}

@@ -1,0 +1,321 @@
+//! Training a correction model (DESIGN §6): frames of the training tracks → features → PCA
+//! (training frames only) → scalers → predictor (Ensemble MLP or a baseline) → drift guard.
+//! `Trainer::new(cfg)` validates the configuration once; `fit(&tracks)` is pure and
+//! deterministic for `cfg.seed`.
+
+use crate::baselines::fit_ridge;
+use crate::ensemble::{Ensemble, EnsembleConfig};
+use crate::features::{frame_error, FeatureSpec, Features, Outputs, Scaler};
+use crate::guard::DriftGuard;
+use crate::layout::CandidateLayout;
+use crate::model::{Model, ModelKind, Predictor, TrainInfo};
+use crate::pca::Pca;
+use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+use slamcorr_geom::Pose2;
+
+/// Likelihood distributions of a run: `frames × candidates` values, row-major.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Likelihoods {
+    pub candidates: usize,
+    pub values: Vec<f32>,
+}
+
+impl Likelihoods {
+    pub fn frames(&self) -> usize {
+        self.values.len() / self.candidates.max(1)
+    }
+    pub fn row(&self, t: usize) -> &[f32] {
+        &self.values[t * self.candidates..(t + 1) * self.candidates]
+    }
+}
+
+/// One training track: the raw SLAM estimate, its ground truth (same frames) and, for ML models,
+/// the SLAM's likelihoods per frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainTrack {
+    pub name: String,
+    pub reference: Vec<Pose2>,
+    pub estimate: Vec<Pose2>,
+    pub likelihoods: Option<Likelihoods>,
+}
+
+/// Everything that defines a model before it sees data.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainConfig {
+    pub spec: FeatureSpec,
+    pub outputs: Outputs,
+    pub kind: ModelKind,
+    pub ensemble: EnsembleConfig,
+    /// Ridge penalty λ (standardised units) for [`ModelKind::Ridge`].
+    pub ridge_lambda: f64,
+    /// Add the mirror image of every track (DESIGN §6 turn balance).
+    pub mirror: bool,
+    /// Candidate layout of the likelihoods (required for ML features).
+    pub layout: Option<CandidateLayout>,
+    pub guard: DriftGuard,
+    pub seed: u64,
+}
+
+impl Default for TrainConfig {
+    /// The paper's +dS module (Table VI: 5 × [6 × 4 × 2]) with the measured drift guard.
+    fn default() -> Self {
+        TrainConfig {
+            spec: FeatureSpec { features: Features::DS, n: 3, k: 24 },
+            outputs: Outputs::Two,
+            kind: ModelKind::Ensemble,
+            ensemble: EnsembleConfig::default(),
+            ridge_lambda: 1.0,
+            mirror: false,
+            layout: None,
+            guard: DriftGuard::default(),
+            seed: 0,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// The paper's Table VI sizes for a feature set (n = 3, k = 24; λ = 4, 9, 25; ξ = 5).
+    pub fn paper(features: Features) -> TrainConfig {
+        let mut cfg = TrainConfig::default();
+        cfg.spec.features = features;
+        cfg.ensemble.hidden = match features {
+            Features::DS => 4,
+            Features::ML => 9,
+            Features::DSML => 25,
+        };
+        if features.uses_likelihoods() {
+            cfg.layout = Some(CandidateLayout::paper());
+        }
+        cfg
+    }
+}
+
+/// A validated configuration.
+#[derive(Clone, Debug)]
+pub struct Trainer {
+    cfg: TrainConfig,
+}
+
+impl Trainer {
+    pub fn new(cfg: TrainConfig) -> Result<Trainer> {
+        let bad = |m: String| Err(Error::Config(m));
+        let s = &cfg.spec;
+        if s.features.uses_displacements() && !(1..=64).contains(&s.n) {
+            return bad(format!("n = {} displacements (expected 1..=64)", s.n));
+        }
+        if s.features.uses_likelihoods() {
+            let Some(layout) = &cfg.layout else { return bad("ML features need the candidate layout".into()) };
+            if s.k == 0 || s.k > layout.len() {
+                return bad(format!("k = {} components of {} candidates", s.k, layout.len()));
+            }
+        }
+        let e = &cfg.ensemble;
+        if cfg.kind == ModelKind::Ensemble && (e.hidden == 0 || e.members == 0) {
+            return bad(format!("ensemble of {} × {} hidden units", e.members, e.hidden));
+        }
+        if !(0.0..0.9).contains(&e.val_fraction) {
+            return bad(format!("validation fraction {} (expected 0 ≤ f < 0.9)", e.val_fraction));
+        }
+        if e.optim.max_epochs == 0 || e.optim.batch_size == 0 || !(e.optim.learning_rate > 0.0) || e.optim.l2 < 0.0 {
+            return bad(format!("optimiser settings {:?}", e.optim));
+        }
+        if !(cfg.ridge_lambda >= 0.0) {
+            return bad(format!("ridge penalty {}", cfg.ridge_lambda));
+        }
+        cfg.guard.validate().map_err(Error::Config)?;
+        if cfg.mirror {
+            if let Some(l) = &cfg.layout {
+                l.mirror_permutation()?;
+            }
+        }
+        Ok(Trainer { cfg })
+    }
+
+    pub fn config(&self) -> &TrainConfig {
+        &self.cfg
+    }
+
+    /// Trains on `tracks` (each with at least `n + 1` frames).
+    pub fn fit(&self, tracks: &[TrainTrack]) -> Result<Model> {
+        let cfg = &self.cfg;
+        let spec = cfg.spec;
+        let no = cfg.outputs.count();
+        let first = spec.first_frame();
+        let layout = if spec.features.uses_likelihoods() { cfg.layout.clone() } else { None };
+        let perm = match (&layout, cfg.mirror) {
+            (Some(l), true) => Some(l.mirror_permutation()?),
+            _ => None,
+        };
+        // 1. check the tracks, add mirror images
+        let mut all: Vec<TrainTrack> = Vec::new();
+        for tr in tracks {
+            check_track(tr, &spec, layout.as_ref())?;
+            all.push(tr.clone());
+        }
+        if all.is_empty() {
+            return Err(Error::TooFew("no training tracks".into()));
+        }
+        if cfg.mirror {
+            for tr in tracks {
+                all.push(TrainTrack {
+                    name: format!("{} (mirrored)", tr.name),
+                    reference: tr.reference.iter().map(Pose2::mirrored).collect(),
+                    estimate: tr.estimate.iter().map(Pose2::mirrored).collect(),
+                    likelihoods: tr.likelihoods.as_ref().map(|l| mirror_likelihoods(l, perm.as_deref().unwrap_or(&[]))),
+                });
+            }
+        }
+        // 2. PCA on the training frames' likelihoods
+        let pca = if spec.features.uses_likelihoods() {
+            let cands = layout.as_ref().map_or(0, |l| l.len());
+            let mut rows = Vec::new();
+            for tr in &all {
+                let l = tr.likelihoods.as_ref().expect("checked");
+                for t in first..tr.estimate.len() {
+                    rows.extend_from_slice(l.row(t));
+                }
+            }
+            Some(Pca::fit(&rows, cands, spec.k)?)
+        } else {
+            None
+        };
+        // 3. raw inputs and targets; groups = tracks (a track and its mirror image share one),
+        //    or ten contiguous blocks per track when there are fewer than three tracks.
+        let mut model = Model {
+            spec,
+            outputs: cfg.outputs,
+            layout,
+            pca,
+            x_scaler: Scaler { mean: vec![], std: vec![] },
+            y_scaler: Scaler { mean: vec![], std: vec![] },
+            predictor: Predictor::Bias,
+            guard: cfg.guard,
+            train_mean_prediction: vec![0.0; no],
+            info: TrainInfo { seed: cfg.seed, tracks: tracks.iter().map(|t| t.name.clone()).collect(), frames: 0, mirror: cfg.mirror, members: vec![] },
+        };
+        let ni = spec.inputs();
+        let mut ws = model.workspace();
+        let (mut raw_x, mut raw_y, mut groups) = (Vec::new(), Vec::new(), Vec::new());
+        let blocks = tracks.len() < 3;
+        let mut target = vec![0f64; no];
+        for (i, tr) in all.iter().enumerate() {
+            let base = i % tracks.len();
+            let frames = tr.estimate.len() - first;
+            for t in first..tr.estimate.len() {
+                model.raw_inputs(&tr.estimate, t, tr.likelihoods.as_ref().map(|l| l.row(t)), &mut ws);
+                raw_x.extend_from_slice(ws_raw(&ws));
+                cfg.outputs.target(&frame_error(&tr.reference, &tr.estimate, t), &mut target);
+                raw_y.extend_from_slice(&target);
+                let g = if blocks { base * 10 + ((t - first) * 10 / frames.max(1)).min(9) } else { base };
+                groups.push(g as u32);
+            }
+        }
+        if let Some(bad) = raw_x.iter().chain(&raw_y).position(|v| !v.is_finite()) {
+            return Err(Error::Numeric(format!("non-finite training value at row {}", bad / ni.max(1))));
+        }
+        let rows = groups.len();
+        model.info.frames = rows;
+        model.x_scaler = Scaler::fit(&raw_x, ni, 1.0);
+        model.y_scaler = Scaler::fit(&raw_y, no, 1e-12);
+        let mut x = vec![0f32; rows * ni];
+        let mut y = vec![0f32; rows * no];
+        for r in 0..rows {
+            model.x_scaler.apply(&raw_x[r * ni..(r + 1) * ni], &mut x[r * ni..(r + 1) * ni]);
+            model.y_scaler.apply(&raw_y[r * no..(r + 1) * no], &mut y[r * no..(r + 1) * no]);
+        }
+        // 4. predictor
+        model.predictor = match cfg.kind {
+            ModelKind::Bias => Predictor::Bias,
+            ModelKind::Ridge => Predictor::Ridge { weights: fit_ridge(&x, &y, ni, no, cfg.ridge_lambda)? },
+            ModelKind::Ensemble => {
+                let e = Ensemble::fit(&cfg.ensemble, ni, no, &x, &y, &groups, cfg.seed);
+                model.info.members = e.reports.clone();
+                Predictor::Ensemble(e)
+            }
+        };
+        // 5. the guard's starting point: the mean prediction over the training frames
+        let mut ws = model.workspace();
+        let mut sum = vec![0f64; no];
+        let (mut mean, mut spread) = (vec![0f64; no], vec![0f64; no]);
+        for r in 0..rows {
+            ws_raw_mut(&mut ws).copy_from_slice(&raw_x[r * ni..(r + 1) * ni]);
+            model.predict(&mut ws, &mut mean, &mut spread);
+            for o in 0..no {
+                sum[o] += mean[o];
+            }
+        }
+        model.train_mean_prediction = sum.iter().map(|s| s / rows as f64).collect();
+        Ok(model)
+    }
+}
+
+fn ws_raw(ws: &crate::model::Workspace) -> &[f64] {
+    ws.raw_slice()
+}
+fn ws_raw_mut(ws: &mut crate::model::Workspace) -> &mut [f64] {
+    ws.raw_slice_mut()
+}
+
+fn mirror_likelihoods(l: &Likelihoods, perm: &[usize]) -> Likelihoods {
+    let mut values = vec![0f32; l.values.len()];
+    for (src, dst) in l.values.chunks_exact(l.candidates).zip(values.chunks_exact_mut(l.candidates)) {
+        for (i, &p) in perm.iter().enumerate() {
+            dst[p] = src[i];
+        }
+    }
+    Likelihoods { candidates: l.candidates, values }
+}
+
+/// Checks one track against the feature spec: matching lengths, enough frames, finite values,
+/// likelihoods of the layout's size when needed.
+pub fn check_track(tr: &TrainTrack, spec: &FeatureSpec, layout: Option<&CandidateLayout>) -> Result<()> {
+    if tr.reference.len() != tr.estimate.len() {
+        return Err(Error::Shape(format!(
+            "{}: {} ground-truth poses for {} estimated poses (they must be frame-aligned)",
+            tr.name,
+            tr.reference.len(),
+            tr.estimate.len()
+        )));
+    }
+    check_frames(&tr.name, tr.estimate.len(), spec)?;
+    if let Some(i) = tr.estimate.iter().chain(&tr.reference).position(|p| !p.is_finite()) {
+        return Err(Error::Numeric(format!("{}: non-finite pose at frame {}", tr.name, i % tr.estimate.len())));
+    }
+    check_likelihoods(&tr.name, tr.estimate.len(), tr.likelihoods.as_ref(), spec, layout.map(|l| l.len()))
+}
+
+/// Enough frames for the spec's inputs (`n + 1` poses for dS).
+pub fn check_frames(name: &str, frames: usize, spec: &FeatureSpec) -> Result<()> {
+    if frames <= spec.first_frame() {
+        return Err(Error::TooFew(format!(
+            "{name}: {frames} frames, but {} features with n = {} need at least {}",
+            spec.features,
+            spec.n,
+            spec.first_frame() + 1
+        )));
+    }
+    Ok(())
+}
+
+/// Likelihoods present, of the right size, one row per frame, finite.
+pub fn check_likelihoods(name: &str, frames: usize, l: Option<&Likelihoods>, spec: &FeatureSpec, candidates: Option<usize>) -> Result<()> {
+    if !spec.features.uses_likelihoods() {
+        return Ok(());
+    }
+    let Some(l) = l else {
+        return Err(Error::Shape(format!("{name}: {} features need the SLAM's likelihoods, and this run has none", spec.features)));
+    };
+    let want = candidates.unwrap_or(l.candidates);
+    if l.candidates != want || l.values.len() != frames * want {
+        return Err(Error::Shape(format!(
+            "{name}: likelihoods of {} frames × {} candidates, expected {frames} × {want}",
+            l.values.len() / l.candidates.max(1),
+            l.candidates
+        )));
+    }
+    if let Some(i) = l.values.iter().position(|v| !v.is_finite()) {
+        return Err(Error::Numeric(format!("{name}: non-finite likelihood at frame {}, candidate {}", i / want, i % want)));
+    }
+    Ok(())
+}
