@@ -25,6 +25,8 @@ use serde::{Deserialize, Serialize};
 pub enum Filter {
     /// Applied as predicted.
     Off,
+    /// Not applied at all (the component is left to the SLAM).
+    Zero,
     /// Minus the training-set mean prediction.
     Center,
     /// Causal high-pass with time constant `frames` (see the module doc).
@@ -89,6 +91,7 @@ impl GuardState {
         for i in 0..n {
             match guard.filter(i, n) {
                 Filter::Off => {}
+                Filter::Zero => pred[i] = 0.0,
                 Filter::Center => pred[i] -= train_mean[i],
                 Filter::HighPass { frames } => {
                     let p = pred[i];

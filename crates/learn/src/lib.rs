@@ -41,6 +41,7 @@ mod correct;
 pub mod ensemble;
 mod error;
 pub mod features;
+pub mod file;
 pub mod guard;
 pub mod layout;
 pub mod mlp;

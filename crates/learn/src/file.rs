@@ -1,0 +1,240 @@
+//! The model file (DESIGN §6): one self-describing, versioned file, loadable from Python.
+//!
+//! It is a [safetensors](https://github.com/huggingface/safetensors) file: the tensors are the
+//! numbers (f32 weights and PCA basis, f64 scalers), and its `__metadata__` holds a single key,
+//! `slamcorr`, whose value is a JSON document ([`Header`]): format name and version, feature spec,
+//! outputs, predictor kind and sizes, candidate layout, drift guard, and provenance. Tensors:
+//!
+//! | name | dtype | shape |
+//! |---|---|---|
+//! | `x_mean`, `x_std` | F64 | `[I]` |
+//! | `y_mean`, `y_std`, `train_mean_prediction` | F64 | `[O]` |
+//! | `pca_mean` / `pca_basis` (ML features) | F32 | `[D]` / `[k, D]` |
+//! | `member{m}_w1`, `_b1`, `_w2`, `_b2` (ensemble) | F32 | `[λ, I]`, `[λ]`, `[O, λ]`, `[O]` |
+//! | `ridge_weights` (ridge) | F64 | `[O, I + 1]` (intercept last) |
+//!
+//! Loading checks the format, the version and the shape of every tensor against the header, and
+//! [`Model::check_compatible`] refuses a model for other features or another candidate layout.
+//! Bytes only: the CLI reads and writes the file (atomically).
+
+use crate::ensemble::Ensemble;
+use crate::features::{FeatureSpec, Outputs, Scaler};
+use crate::guard::DriftGuard;
+use crate::layout::CandidateLayout;
+use crate::mlp::{Mlp, MlpShape};
+use crate::model::{Model, ModelKind, Predictor, TrainInfo};
+use crate::pca::Pca;
+use crate::{Error, Features, Result};
+use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+
+/// Format name in the header.
+pub const FORMAT: &str = "slamcorr-correction-model";
+/// Current format version; loading refuses any other.
+pub const VERSION: u32 = 1;
+
+/// The JSON metadata of a model file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    pub format: String,
+    pub version: u32,
+    pub spec: FeatureSpec,
+    pub inputs: usize,
+    pub outputs: Outputs,
+    pub kind: ModelKind,
+    /// Ensemble size ξ and hidden units λ (0 for the baselines).
+    pub members: usize,
+    pub hidden: usize,
+    /// Likelihood candidates D (0 without ML features).
+    pub candidates: usize,
+    pub layout: Option<CandidateLayout>,
+    pub pca_variances: Vec<f64>,
+    pub pca_explained: f64,
+    pub guard: DriftGuard,
+    pub info: TrainInfo,
+}
+
+fn f32_bytes(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+fn f64_bytes(v: &[f64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+impl Model {
+    /// Serialises to the bytes of a model file (deterministic: the same model gives the same
+    /// bytes).
+    pub fn to_bytes(&self) -> Result<Vec<u8>> {
+        let no = self.outputs.count();
+        let (members, hidden) = match &self.predictor {
+            Predictor::Ensemble(e) => (e.members.len(), e.shape().hidden),
+            _ => (0, 0),
+        };
+        let header = Header {
+            format: FORMAT.into(),
+            version: VERSION,
+            spec: self.spec,
+            inputs: self.spec.inputs(),
+            outputs: self.outputs,
+            kind: self.predictor.kind(),
+            members,
+            hidden,
+            candidates: self.candidates(),
+            layout: self.layout.clone(),
+            pca_variances: self.pca.as_ref().map_or(vec![], |p| p.variances.clone()),
+            pca_explained: self.pca.as_ref().map_or(0.0, |p| p.explained),
+            guard: self.guard,
+            info: self.info.clone(),
+        };
+        let ni = self.spec.inputs();
+        let mut owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = vec![
+            ("x_mean".into(), Dtype::F64, vec![ni], f64_bytes(&self.x_scaler.mean)),
+            ("x_std".into(), Dtype::F64, vec![ni], f64_bytes(&self.x_scaler.std)),
+            ("y_mean".into(), Dtype::F64, vec![no], f64_bytes(&self.y_scaler.mean)),
+            ("y_std".into(), Dtype::F64, vec![no], f64_bytes(&self.y_scaler.std)),
+            ("train_mean_prediction".into(), Dtype::F64, vec![no], f64_bytes(&self.train_mean_prediction)),
+        ];
+        if let Some(p) = &self.pca {
+            owned.push(("pca_mean".into(), Dtype::F32, vec![p.dim], f32_bytes(&p.mean)));
+            owned.push(("pca_basis".into(), Dtype::F32, vec![p.k, p.dim], f32_bytes(&p.basis)));
+        }
+        match &self.predictor {
+            Predictor::Ensemble(e) => {
+                for (m, mlp) in e.members.iter().enumerate() {
+                    let s = mlp.shape;
+                    let (a, b, c) = (s.hidden * s.inputs, s.hidden * s.inputs + s.hidden, s.hidden * s.inputs + s.hidden + s.outputs * s.hidden);
+                    owned.push((format!("member{m}_w1"), Dtype::F32, vec![s.hidden, s.inputs], f32_bytes(&mlp.params[..a])));
+                    owned.push((format!("member{m}_b1"), Dtype::F32, vec![s.hidden], f32_bytes(&mlp.params[a..b])));
+                    owned.push((format!("member{m}_w2"), Dtype::F32, vec![s.outputs, s.hidden], f32_bytes(&mlp.params[b..c])));
+                    owned.push((format!("member{m}_b2"), Dtype::F32, vec![s.outputs], f32_bytes(&mlp.params[c..])));
+                }
+            }
+            Predictor::Ridge { weights } => owned.push(("ridge_weights".into(), Dtype::F64, vec![no, ni + 1], f64_bytes(weights))),
+            Predictor::Bias => {}
+        }
+        let views: Vec<(String, TensorView<'_>)> = owned
+            .iter()
+            .map(|(n, d, s, b)| Ok((n.clone(), TensorView::new(*d, s.clone(), b).map_err(|e| Error::Model(format!("{n}: {e}")))?)))
+            .collect::<Result<_>>()?;
+        let json = serde_json::to_string(&header).map_err(|e| Error::Model(e.to_string()))?;
+        let meta = HashMap::from([("slamcorr".to_string(), json)]); // one key: deterministic order
+        safetensors::tensor::serialize(views, Some(meta)).map_err(|e| Error::Model(e.to_string()))
+    }
+
+    /// Parses the bytes of a model file, checking the format, the version and every shape.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Model> {
+        let st = SafeTensors::deserialize(bytes).map_err(|e| Error::Model(format!("not a readable safetensors file ({e}); truncated or not a model?")))?;
+        let (_, meta) = SafeTensors::read_metadata(bytes).map_err(|e| Error::Model(e.to_string()))?;
+        let json = meta
+            .metadata()
+            .as_ref()
+            .and_then(|m| m.get("slamcorr"))
+            .ok_or_else(|| Error::Model("no \"slamcorr\" metadata: a safetensors file, but not a slamcorr model".into()))?;
+        let h: Header = serde_json::from_str(json).map_err(|e| Error::Model(format!("metadata: {e}")))?;
+        if h.format != FORMAT {
+            return Err(Error::Model(format!("format {:?}, expected {FORMAT:?}", h.format)));
+        }
+        if h.version != VERSION {
+            return Err(Error::Model(format!("format version {} (this slamcorr reads version {VERSION})", h.version)));
+        }
+        let (ni, no) = (h.spec.inputs(), h.outputs.count());
+        if h.inputs != ni {
+            return Err(Error::Model(format!("header says {} inputs, the feature spec gives {ni}", h.inputs)));
+        }
+        let get = |name: &str, dtype: Dtype, shape: &[usize]| -> Result<Vec<u8>> {
+            let t = st.tensor(name).map_err(|_| Error::Model(format!("tensor {name} is missing")))?;
+            if t.dtype() != dtype || t.shape() != shape {
+                return Err(Error::Model(format!("tensor {name}: {:?} {:?}, expected {dtype:?} {shape:?}", t.dtype(), t.shape())));
+            }
+            Ok(t.data().to_vec())
+        };
+        let f64s = |name: &str, shape: &[usize]| -> Result<Vec<f64>> {
+            Ok(get(name, Dtype::F64, shape)?.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect())
+        };
+        let f32s = |name: &str, shape: &[usize]| -> Result<Vec<f32>> {
+            Ok(get(name, Dtype::F32, shape)?.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes"))).collect())
+        };
+        let x_scaler = Scaler { mean: f64s("x_mean", &[ni])?, std: f64s("x_std", &[ni])? };
+        let y_scaler = Scaler { mean: f64s("y_mean", &[no])?, std: f64s("y_std", &[no])? };
+        if x_scaler.std.iter().chain(&y_scaler.std).any(|s| !(*s > 0.0 && s.is_finite())) {
+            return Err(Error::Model("a scaler has a non-positive standard deviation".into()));
+        }
+        let train_mean_prediction = f64s("train_mean_prediction", &[no])?;
+        let pca = if h.spec.features.uses_likelihoods() {
+            let layout = h.layout.as_ref().ok_or_else(|| Error::Model("ML features without a candidate layout".into()))?;
+            if layout.len() != h.candidates || h.spec.k == 0 || h.spec.k > h.candidates || h.pca_variances.len() != h.spec.k {
+                return Err(Error::Model(format!("PCA of {} components over {} candidates (layout has {})", h.spec.k, h.candidates, layout.len())));
+            }
+            let d = h.candidates;
+            Some(Pca::from_parts(d, h.spec.k, f32s("pca_mean", &[d])?, f32s("pca_basis", &[h.spec.k, d])?, h.pca_variances.clone(), h.pca_explained))
+        } else {
+            None
+        };
+        let predictor = match h.kind {
+            ModelKind::Bias => Predictor::Bias,
+            ModelKind::Ridge => Predictor::Ridge { weights: f64s("ridge_weights", &[no, ni + 1])? },
+            ModelKind::Ensemble => {
+                if h.members == 0 || h.hidden == 0 {
+                    return Err(Error::Model(format!("ensemble of {} × {} hidden units", h.members, h.hidden)));
+                }
+                let shape = MlpShape { inputs: ni, hidden: h.hidden, outputs: no };
+                let mut members = Vec::with_capacity(h.members);
+                for m in 0..h.members {
+                    let mut params = f32s(&format!("member{m}_w1"), &[h.hidden, ni])?;
+                    params.extend(f32s(&format!("member{m}_b1"), &[h.hidden])?);
+                    params.extend(f32s(&format!("member{m}_w2"), &[no, h.hidden])?);
+                    params.extend(f32s(&format!("member{m}_b2"), &[no])?);
+                    members.push(Mlp { shape, params });
+                }
+                let reports = h.info.members.clone();
+                Predictor::Ensemble(Ensemble { members, reports })
+            }
+        };
+        h.guard.validate().map_err(Error::Model)?;
+        Ok(Model {
+            spec: h.spec,
+            outputs: h.outputs,
+            layout: h.layout,
+            pca,
+            x_scaler,
+            y_scaler,
+            predictor,
+            guard: h.guard,
+            train_mean_prediction,
+            info: h.info,
+        })
+    }
+
+    /// Refuses to use the model on data of other features or another candidate layout.
+    pub fn check_compatible(&self, features: Features, layout: Option<&CandidateLayout>) -> Result<()> {
+        if features != self.spec.features {
+            return Err(Error::Model(format!(
+                "this model was trained on {} features; it cannot correct with {} features",
+                self.spec.features, features
+            )));
+        }
+        if self.spec.features.uses_likelihoods() {
+            match (self.layout.as_ref(), layout) {
+                (Some(mine), Some(theirs)) if mine == theirs => {}
+                (Some(mine), Some(theirs)) => {
+                    return Err(Error::Model(format!(
+                        "candidate layout differs: the model has {} positions × {} headings ({:?}, {} m, {:.4}°), the run {} × {} ({:?}, {} m, {:.4}°)",
+                        mine.positions.len(),
+                        mine.headings.len(),
+                        mine.order,
+                        mine.position_step_m,
+                        mine.heading_step_rad.to_degrees(),
+                        theirs.positions.len(),
+                        theirs.headings.len(),
+                        theirs.order,
+                        theirs.position_step_m,
+                        theirs.heading_step_rad.to_degrees()
+                    )))
+                }
+                _ => return Err(Error::Model("the run does not describe its candidate layout".into())),
+            }
+        }
+        Ok(())
+    }
+}
