@@ -6,7 +6,9 @@
 
 mod common;
 mod convert;
+mod correct;
 mod eval;
+mod train;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -25,6 +27,10 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Convert a trajectory between the TUM, KITTI and CSV formats.
     Convert(convert::ConvertArgs),
+    /// Train a correction model (+dS, +ML, +dSML) on ground truth and raw SLAM output.
+    Train(train::TrainArgs),
+    /// Apply a correction model to a raw SLAM output.
+    Correct(correct::CorrectArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +38,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Eval(args) => eval::run(args),
         Command::Convert(args) => convert::run(args),
+        Command::Train(args) => train::run(args),
+        Command::Correct(args) => correct::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

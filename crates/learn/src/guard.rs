@@ -41,10 +41,11 @@ pub struct DriftGuard {
 }
 
 impl Default for DriftGuard {
-    /// The measured default (BENCHMARKS.md, "learn"): the heading correction high-passed with
-    /// τ = 100 frames, the along-track one as predicted.
+    /// The measured default (BENCHMARKS.md, "learn"; chosen by leave-one-sequence-out
+    /// cross-validation on KITTI 00–07): along-track high-passed with τ = 5 frames, heading with
+    /// τ = 3 frames.
     fn default() -> Self {
-        DriftGuard { lin: Filter::Off, rot: Filter::HighPass { frames: 100.0 } }
+        DriftGuard { lin: Filter::HighPass { frames: 5.0 }, rot: Filter::HighPass { frames: 3.0 } }
     }
 }
 

@@ -5,14 +5,14 @@
 //!   components, [`pca`]), `dSML` (both), standardised with training statistics ([`Scaler`]).
 //! - Predictors: the Ensemble MLP ([`ensemble`], base learner [`mlp`], optimisers [`optim`]) and
 //!   the baselines ([`baselines`]: constant bias, ridge).
-//! - [`Trainer`] (`Trainer::new(cfg)?.fit(&tracks)? -> Model`),
+//! - [`Trainer`] (`Trainer::new(cfg)?.fit(&tracks)? -> Model`), model selection ([`select()`]),
 //!   the model file (safetensors + JSON metadata).
 //! - Correction: offline [`correct`] and the online [`Corrector`], equal bit for bit; the
 //!   [`DriftGuard`] keeps the correction's low frequencies from turning into drift ([`guard`]).
 //!
 //! ```
 //! use slamcorr_geom::Pose2;
-//! use slamcorr_learn::{correct, Corrector, Frame, TrainConfig, TrainTrack, Trainer};
+//! use slamcorr_learn::{correct, Corrector, DriftGuard, Frame, TrainConfig, TrainTrack, Trainer};
 //!
 //! // A toy SLAM on a straight road that under-estimates every step by 2 %.
 //! let step_m = |i: usize| 1.0 + 0.5 * (i as f64 / 20.0).sin();
@@ -22,7 +22,11 @@
 //!     estimate.push(estimate[i - 1].compose(&Pose2::new(0.98 * step_m(i), 0.0, 0.0)));
 //! }
 //! let track = TrainTrack { name: "toy".into(), reference, estimate: estimate.clone(), likelihoods: None };
-//! let model = Trainer::new(TrainConfig::default())?.fit(&[track])?; // +dS, 5 × [6 × 4 × 2]
+//! let mut cfg = TrainConfig::default(); // +dS, 5 × [6 × 4 × 2]
+//! // The default drift guard high-passes the corrections, which would (by design) drop a constant
+//! // scale error like this toy's; switch it off to see the raw model at work.
+//! cfg.guard = DriftGuard::OFF;
+//! let model = Trainer::new(cfg)?.fit(&[track])?;
 //!
 //! let offline = correct(&model, "toy", &estimate, None)?;
 //! let mut online = Corrector::new(model);
@@ -49,6 +53,7 @@ mod model;
 pub mod optim;
 pub mod pca;
 pub mod rng;
+pub mod select;
 mod trainer;
 
 pub use correct::{correct, CorrectedPose, Corrector, Frame};
@@ -59,4 +64,5 @@ pub use guard::{DriftGuard, Filter};
 pub use layout::{CandidateLayout, CandidateOrder};
 pub use model::{Model, ModelKind, Predictor, TrainInfo, Workspace};
 pub use optim::{OptimConfig, Optimizer};
+pub use select::{select, SelectConfig, Scored};
 pub use trainer::{check_frames, check_likelihoods, check_track, Likelihoods, TrainConfig, TrainTrack, Trainer};

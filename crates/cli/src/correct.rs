@@ -1,0 +1,73 @@
+//! `slamcorr correct`: applies a trained model to a raw SLAM output (paper eq. 3, DESIGN §3) and
+//! writes the corrected trajectory in the input's format, one pose per input pose (the first
+//! frames, before the model's inputs exist, are passed through uncorrected).
+
+use crate::bail_input;
+use crate::common::{load, resolve_format, BadInput};
+use crate::train::load_run;
+use anyhow::Result;
+use clap::Args;
+use slamcorr_geom::Trajectory;
+use slamcorr_io::{write_trajectory, TrajectoryFormat};
+use slamcorr_learn::{self as learn, Features, Model};
+use std::path::{Path, PathBuf};
+
+#[derive(Args)]
+pub struct CorrectArgs {
+    /// Model file written by `slamcorr train`.
+    #[arg(long, value_name = "MODEL")]
+    model: PathBuf,
+    /// Format of the estimate (default: from its extension); also the output's format.
+    #[arg(long, value_name = "F")]
+    format: Option<TrajectoryFormat>,
+    /// Raw SLAM estimate (dS models).
+    #[arg(long, value_name = "FILE", conflicts_with = "run", required_unless_present = "run")]
+    est: Option<PathBuf>,
+    /// `slamcorr slam` output directory (any model; ML models need its likelihoods).
+    #[arg(long, value_name = "DIR")]
+    run: Option<PathBuf>,
+    /// Corrected trajectory to write.
+    #[arg(long, value_name = "FILE")]
+    out: PathBuf,
+}
+
+/// Reads and checks a model file; every problem is bad input (exit 2).
+pub(crate) fn load_model(path: &Path) -> Result<Model> {
+    let bytes = std::fs::read(path).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
+    Model::from_bytes(&bytes).map_err(|e| BadInput(format!("{}: {e}", path.display())).into())
+}
+
+pub fn run(args: &CorrectArgs) -> Result<()> {
+    let model = load_model(&args.model)?;
+    let (name, est, format, likelihoods, layout) = match (&args.est, &args.run) {
+        (Some(est), None) => {
+            let f = resolve_format(est, None, args.format, "--format")?;
+            (est.clone(), load(est, f, None)?.trajectory, f, None, None)
+        }
+        (None, Some(dir)) => {
+            let r = load_run(dir, model.spec.features.uses_likelihoods())?;
+            (dir.join("trajectory.tum"), r.trajectory, args.format.unwrap_or(TrajectoryFormat::Tum), r.likelihoods, r.layout)
+        }
+        _ => bail_input!("give --est FILE or --run DIR"),
+    };
+    // The data offers dS always, and ML when it carries likelihoods: refuse what the model
+    // cannot use with a message naming both.
+    let offered = if model.spec.features.uses_likelihoods() && likelihoods.is_some() { model.spec.features } else { Features::DS };
+    model
+        .check_compatible(offered, layout.as_ref())
+        .map_err(|e| BadInput(format!("{}: {e} (input {})", args.model.display(), name.display())))?;
+    let out = learn::correct(&model, &name.display().to_string(), est.poses(), likelihoods.as_ref()).map_err(|e| BadInput(e.to_string()))?;
+    let corrected = Trajectory::new(est.stamps().to_vec(), out.iter().map(|c| c.pose).collect());
+    write_trajectory(&args.out, format, &corrected)?;
+    let n = out.iter().filter(|c| c.corrected).count();
+    let spread_rad = out.iter().filter(|c| c.corrected).map(|c| c.uncertainty.theta).sum::<f64>() / n.max(1) as f64;
+    println!(
+        "corrected {n} of {} frames of {} with the {} model (mean ensemble spread of the heading correction {:.2e} rad) -> {}",
+        out.len(),
+        name.display(),
+        model.spec.features,
+        spread_rad,
+        args.out.display()
+    );
+    Ok(())
+}
