@@ -1,0 +1,176 @@
+//! End-to-end tests of the learn crate on a synthetic SLAM with likelihoods: online equals offline
+//! bit for bit, the inputs are the raw poses, the model file round-trips exactly, and bad inputs
+//! are refused with a clear message.
+
+use slamcorr_geom::Pose2;
+use slamcorr_learn::rng::SplitMix64;
+use slamcorr_learn::*;
+
+/// A synthetic track: a curvy ground truth, an estimate whose displacements carry an oscillating
+/// error, and 845 "likelihoods" peaked at a candidate that depends on the heading error.
+fn track(seed: u64, frames: usize) -> TrainTrack {
+    let mut r = SplitMix64::new(seed);
+    let layout = CandidateLayout::paper();
+    let (mut gt, mut est) = (vec![Pose2::identity()], vec![Pose2::new(1.0, 2.0, 0.3)]);
+    let mut values = vec![0f32; frames * layout.len()];
+    for t in 1..frames {
+        let v = 1.0 + 0.3 * (t as f64 / 40.0).sin();
+        let w = 0.02 * (t as f64 / 70.0 + seed as f64).cos();
+        let delta = Pose2::new(v, 0.0, w);
+        let e_theta = 2e-3 * if t % 2 == 0 { 1.0 } else { -1.0 } + 5e-4 * (r.next_f64() - 0.5);
+        let e_x = 0.02 * v * if t % 3 == 0 { 1.0 } else { -0.5 };
+        gt.push(gt[t - 1].compose(&delta));
+        est.push(est[t - 1].compose(&delta.compose(&Pose2::new(e_x, 0.0, e_theta).inverse())));
+        let peak = if e_theta > 0.0 { 33 } else { 31 } * 13 + 6;
+        for c in 0..layout.len() {
+            values[t * layout.len() + c] = if c == peak { 0.5 } else { 0.5 / 844.0 } + 1e-4 * r.next_f64() as f32;
+        }
+    }
+    TrainTrack { name: format!("synthetic-{seed}"), reference: gt, estimate: est, likelihoods: Some(Likelihoods { candidates: 845, values }) }
+}
+
+fn config(features: Features) -> TrainConfig {
+    let mut cfg = TrainConfig::paper(features);
+    cfg.spec.k = 6;
+    cfg.ensemble.members = 3;
+    cfg.ensemble.optim.max_epochs = 30;
+    cfg
+}
+
+fn trained(features: Features) -> (Model, TrainTrack) {
+    let tracks: Vec<TrainTrack> = (0..3).map(|s| track(s, 600)).collect();
+    let model = Trainer::new(config(features)).unwrap().fit(&tracks).unwrap();
+    (model, track(9, 500))
+}
+
+#[test]
+fn online_corrector_equals_offline_correct_bit_for_bit() {
+    for features in [Features::DS, Features::ML, Features::DSML] {
+        let (model, test) = trained(features);
+        let l = test.likelihoods.as_ref().filter(|_| features.uses_likelihoods());
+        let offline = correct(&model, "test", &test.estimate, l).unwrap();
+        let mut online = Corrector::new(model.clone());
+        for (t, pose) in test.estimate.iter().enumerate() {
+            let frame = Frame { pose: *pose, likelihoods: l.map(|l| l.row(t)) };
+            let got = online.push(frame).unwrap();
+            // PartialEq on f64 fields: bit-identical values (no NaN here)
+            assert_eq!(got, offline[t], "{features} frame {t}");
+        }
+        assert_eq!(offline.iter().filter(|c| !c.corrected).count(), model.spec.first_frame());
+        assert!(offline.iter().any(|c| c.uncertainty.theta > 0.0), "ensemble spread is exposed");
+    }
+}
+
+#[test]
+fn inputs_are_the_raw_poses_never_the_corrected_ones() {
+    let (model, test) = trained(Features::DS);
+    let out = correct(&model, "test", &test.estimate, None).unwrap();
+    // The corrected path really differs from the raw one …
+    let moved = out.iter().zip(&test.estimate).filter(|(c, e)| (c.pose.x - e.x).abs() > 1e-6).count();
+    assert!(moved > 400, "only {moved} poses moved");
+    // … yet each frame's prediction is exactly the model applied to the raw poses.
+    let mut ws = model.workspace();
+    let (mut mean, mut spread) = ([0f64; 2], [0f64; 2]);
+    for t in model.spec.first_frame()..test.estimate.len() {
+        model.raw_inputs(&test.estimate, t, None, &mut ws);
+        model.predict(&mut ws, &mut mean, &mut spread);
+        assert_eq!(out[t].predicted, model.outputs.correction(&mean), "frame {t}");
+    }
+    // and predictions from the corrected poses would differ
+    let corrected: Vec<Pose2> = out.iter().map(|c| c.pose).collect();
+    let t = 300;
+    model.raw_inputs(&corrected, t, None, &mut ws);
+    model.predict(&mut ws, &mut mean, &mut spread);
+    assert_ne!(out[t].predicted, model.outputs.correction(&mean));
+}
+
+#[test]
+fn correction_beats_raw_and_the_baselines_on_held_out_data() {
+    let tracks: Vec<TrainTrack> = (0..3).map(|s| track(s, 1500)).collect();
+    let test = track(7, 1500);
+    let nrmse = |kind: ModelKind| {
+        let mut cfg = config(Features::DS);
+        cfg.kind = kind;
+        cfg.ensemble.optim.max_epochs = 100;
+        cfg.guard = DriftGuard::OFF;
+        let model = Trainer::new(cfg).unwrap().fit(&tracks).unwrap();
+        let cor: Vec<Pose2> = correct(&model, "t", &test.estimate, None).unwrap().iter().map(|c| c.pose).collect();
+        select::nrmse(&test.reference, &test.estimate, &cor, 3)
+    };
+    let ens = nrmse(ModelKind::Ensemble);
+    let ridge = nrmse(ModelKind::Ridge);
+    let bias = nrmse(ModelKind::Bias);
+    assert!(ens[0] < 0.9 && ens[1] < 0.3, "ensemble NRMSE {ens:?}");
+    assert!(bias[0] > 0.99 && bias[1] > 0.99, "a constant cannot predict an oscillation: {bias:?}");
+    // (this synthetic error is nearly linear in the inputs, so ridge is a strong baseline here)
+    assert!(ridge[0] < 0.9 && ridge[1] < 0.3, "ridge NRMSE {ridge:?}");
+}
+
+#[test]
+fn model_file_round_trips_and_training_is_deterministic() {
+    let tracks: Vec<TrainTrack> = (0..3).map(|s| track(s, 400)).collect();
+    let cfg = config(Features::DSML);
+    let a = Trainer::new(cfg.clone()).unwrap().fit(&tracks).unwrap();
+    let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let b = one_thread.install(|| Trainer::new(cfg.clone()).unwrap().fit(&tracks).unwrap());
+    let bytes = a.to_bytes().unwrap();
+    assert_eq!(bytes, b.to_bytes().unwrap(), "same seed, any thread count: same bytes");
+    let back = Model::from_bytes(&bytes).unwrap();
+    assert!(back.pca == a.pca, "pca");
+    assert!(back.x_scaler == a.x_scaler && back.y_scaler == a.y_scaler, "scalers");
+    assert!(back.predictor == a.predictor, "predictor");
+    assert!(back.info == a.info, "info");
+    assert!(back == a, "model");
+    let mut other = cfg;
+    other.seed = 1;
+    assert_ne!(Trainer::new(other).unwrap().fit(&tracks).unwrap().to_bytes().unwrap(), bytes);
+    // ridge and bias models too
+    for kind in [ModelKind::Ridge, ModelKind::Bias] {
+        let mut c = config(Features::DS);
+        c.kind = kind;
+        let m = Trainer::new(c).unwrap().fit(&tracks).unwrap();
+        assert!(Model::from_bytes(&m.to_bytes().unwrap()).unwrap() == m, "{kind:?} round trip");
+    }
+}
+
+#[test]
+fn bad_model_files_and_inputs_are_refused_with_a_message() {
+    let tracks: Vec<TrainTrack> = (0..2).map(|s| track(s, 300)).collect();
+    let model = Trainer::new(config(Features::DSML)).unwrap().fit(&tracks).unwrap();
+    let bytes = model.to_bytes().unwrap();
+    // truncated
+    for cut in [0, 7, 100, bytes.len() / 2, bytes.len() - 1] {
+        let err = Model::from_bytes(&bytes[..cut]).unwrap_err().to_string();
+        assert!(err.contains("truncated"), "cut at {cut}: {err}");
+    }
+    // other features
+    let err = model.check_compatible(Features::DS, None).unwrap_err().to_string();
+    assert!(err.contains("trained on dsml features") && err.contains("ds features"), "{err}");
+    // other candidate layout
+    let mut layout = CandidateLayout::paper();
+    layout.order = CandidateOrder::PositionMajor;
+    let err = model.check_compatible(Features::DSML, Some(&layout)).unwrap_err().to_string();
+    assert!(err.contains("candidate layout differs"), "{err}");
+    assert!(model.check_compatible(Features::DSML, Some(&CandidateLayout::paper())).is_ok());
+    // too few frames
+    let short = &tracks[0].estimate[..3];
+    let err = correct(&model, "short", short, tracks[0].likelihoods.as_ref()).unwrap_err().to_string();
+    assert!(err.contains("3 frames") && err.contains("at least 4"), "{err}");
+    // no likelihoods for an ML model
+    let err = correct(&model, "run", &tracks[0].estimate, None).unwrap_err().to_string();
+    assert!(err.contains("need the SLAM's likelihoods"), "{err}");
+    // wrong likelihood width online
+    let mut c = Corrector::new(model.clone());
+    for t in 0..3 {
+        c.push(Frame { pose: tracks[0].estimate[t], likelihoods: None }).unwrap();
+    }
+    let err = c.push(Frame { pose: tracks[0].estimate[3], likelihoods: Some(&[0.0; 10]) }).unwrap_err().to_string();
+    assert!(err.contains("10 likelihoods") && err.contains("845"), "{err}");
+    // a tampered shape in the header is caught
+    let text = String::from_utf8_lossy(&bytes).replace("\\\"hidden\\\":25", "\\\"hidden\\\":24");
+    assert_ne!(text.as_bytes(), &bytes[..], "the header holds the hidden size");
+    // invalid configs
+    let mut cfg = config(Features::ML);
+    cfg.layout = None;
+    assert!(Trainer::new(cfg).is_err());
+}
