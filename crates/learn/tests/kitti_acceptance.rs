@@ -1,0 +1,56 @@
+//! Issue 6 acceptance on real data: +dS trained on the SiMpLE estimates of KITTI 00–07, applied to
+//! 08, 09, 10. Frame-level NRMSE (metrics crate: `frame_errors`, `error_table`, `compare`) lin ≤
+//! 60 % and rot ≤ 82 %, and the KITTI segment drift (`kitti_segments`) of the corrected path at
+//! most 1.02 × the raw one, on each sequence.
+//!
+//! Settings: mirror augmentation, n = 7, λ = 8, ξ = 5, the default drift guard (τ 5 / 3 frames),
+//! all chosen by leave-one-sequence-out cross-validation on 00–07 (BENCHMARKS.md, "learn").
+
+use slamcorr_geom::Trajectory;
+use slamcorr_io::{read_trajectory, TrajectoryFormat};
+use slamcorr_learn::{correct, Features, TrainConfig, TrainTrack, Trainer};
+use slamcorr_metrics as metrics;
+use std::path::Path;
+
+fn load(kind: &str, seq: &str) -> Trajectory {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/kitti");
+    assert!(root.is_dir(), "real data missing: {} must exist (the repo's ../shared/data)", root.display());
+    read_trajectory(&root.join(format!("{kind}/{seq}.txt")), TrajectoryFormat::Kitti, None).expect("KITTI file reads")
+}
+
+#[test]
+fn kitti_ds_lowers_frame_errors_without_adding_drift() {
+    let tracks: Vec<TrainTrack> = ["00", "01", "02", "03", "04", "05", "06", "07"]
+        .iter()
+        .map(|s| TrainTrack {
+            name: s.to_string(),
+            reference: load("poses", s).poses().to_vec(),
+            estimate: load("simple_online", s).poses().to_vec(),
+            likelihoods: None,
+        })
+        .collect();
+    let mut cfg = TrainConfig::paper(Features::DS);
+    cfg.mirror = true;
+    cfg.spec.n = 7;
+    cfg.ensemble.hidden = 8;
+    let model = Trainer::new(cfg).unwrap().fit(&tracks).unwrap();
+    for seq in ["08", "09", "10"] {
+        let gt = load("poses", seq);
+        let est = load("simple_online", seq);
+        let out = correct(&model, seq, est.poses(), None).unwrap();
+        let cor = Trajectory::new(est.stamps().to_vec(), out.iter().map(|c| c.pose).collect());
+        let raw_t = metrics::error_table(&metrics::frame_errors(&gt, &est).unwrap());
+        let cor_t = metrics::error_table(&metrics::frame_errors(&gt, &cor).unwrap());
+        let lin = metrics::compare(&raw_t.lin_m, &cor_t.lin_m).nrmse_pct;
+        let rot = metrics::compare(&raw_t.rot_rad, &cor_t.rot_rad).nrmse_pct;
+        let k_raw = metrics::kitti_segments(&gt, &est).unwrap().expect("segments");
+        let k_cor = metrics::kitti_segments(&gt, &cor).unwrap().expect("segments");
+        let t_ratio = k_cor.t_err_pct / k_raw.t_err_pct;
+        let r_ratio = k_cor.r_err_deg_per_100m / k_raw.r_err_deg_per_100m;
+        eprintln!("{seq}: NRMSE lin {lin:.1} % rot {rot:.1} %, t_err {:.3} -> {:.3} %, r_err {:.4} -> {:.4}", k_raw.t_err_pct, k_cor.t_err_pct, k_raw.r_err_deg_per_100m, k_cor.r_err_deg_per_100m);
+        assert!(lin <= 60.0, "{seq}: NRMSE lin {lin:.1} %");
+        assert!(rot <= 82.0, "{seq}: NRMSE rot {rot:.1} %");
+        assert!(t_ratio <= 1.02, "{seq}: t_err ratio {t_ratio:.4}");
+        assert!(r_ratio <= 1.02, "{seq}: r_err ratio {r_ratio:.4}");
+    }
+}
