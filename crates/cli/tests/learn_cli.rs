@@ -1,0 +1,133 @@
+//! End-to-end tests of `slamcorr train` and `slamcorr correct` (issue 6): a real KITTI run, the
+//! determinism of the model file, and exit code 2 with a clear message for each bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn kitti(rel: &str) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/kitti");
+    assert!(root.is_dir(), "real data missing: {} must exist (the repo's ../shared/data)", root.display());
+    root.join(rel).display().to_string()
+}
+
+fn slamcorr(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_slamcorr")).args(args).output().expect("the slamcorr binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("slamcorr-learn-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A run directory: `trajectory.tum` (a gentle curve) and, if asked, `likelihoods.npy`.
+fn run_dir(dir: &Path, frames: usize, likelihoods: bool) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let mut tum = String::new();
+    let mut gt = String::new();
+    for i in 0..frames {
+        let t = i as f64 * 0.1;
+        let th: f64 = 0.01 * i as f64;
+        let (qz, qw) = (0.5 * th).sin_cos();
+        let wobble = if i % 2 == 0 { 0.01 } else { -0.01 };
+        tum.push_str(&format!("{t} {} {} 0 0 0 {qz} {qw}\n", i as f64 + wobble, 0.1 * i as f64));
+        gt.push_str(&format!("{t} {} {} 0 0 0 {qz} {qw}\n", i as f64, 0.1 * i as f64));
+    }
+    std::fs::write(dir.join("trajectory.tum"), tum).unwrap();
+    std::fs::write(dir.join("gt.tum"), gt).unwrap();
+    if likelihoods {
+        let header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({frames}, 845), }}");
+        let mut h = header.into_bytes();
+        while (10 + h.len() + 1) % 64 != 0 {
+            h.push(b' ');
+        }
+        h.push(b'\n');
+        let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+        bytes.extend((h.len() as u16).to_le_bytes());
+        bytes.extend(h);
+        for i in 0..frames * 845 {
+            let v: f32 = if i % 845 == (i / 845) % 845 { 0.5 } else { 0.5 / 844.0 };
+            bytes.extend(v.to_le_bytes());
+        }
+        std::fs::write(dir.join("likelihoods.npy"), bytes).unwrap();
+    }
+    dir.to_path_buf()
+}
+
+#[test]
+fn train_and_correct_kitti_and_the_model_is_deterministic() {
+    let dir = scratch("kitti");
+    let (m1, m2, out) = (dir.join("a.model"), dir.join("b.model"), dir.join("04.txt"));
+    for m in [&m1, &m2] {
+        let o = slamcorr(&[
+            "train", "--features", "ds", "--format", "kitti",
+            "--gt", &kitti("poses/03.txt"), "--est", &kitti("simple_online/03.txt"),
+            "--gt", &kitti("poses/05.txt"), "--est", &kitti("simple_online/05.txt"),
+            "--out", s(m), "--seed", "3",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert_eq!(std::fs::read(&m1).unwrap(), std::fs::read(&m2).unwrap(), "same command, same bytes");
+    let o = slamcorr(&["correct", "--model", s(&m1), "--format", "kitti", "--est", &kitti("simple_online/04.txt"), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(text.lines().count(), 271, "one pose per input pose");
+    assert_ne!(text, std::fs::read_to_string(kitti("simple_online/04.txt")).unwrap());
+    // the model file is safetensors with our JSON header
+    let bytes = std::fs::read(&m1).unwrap();
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    let header = String::from_utf8_lossy(&bytes[8..8 + n]);
+    assert!(header.contains("slamcorr-correction-model") && header.contains("member4_w1"), "{header}");
+}
+
+#[test]
+fn bad_inputs_exit_2_with_a_clear_message() {
+    let dir = scratch("bad");
+    let run = run_dir(&dir.join("run"), 60, true);
+    let bare = run_dir(&dir.join("bare"), 60, false);
+    let dsml = dir.join("dsml.model");
+    let gt = run.join("gt.tum");
+    let o = slamcorr(&["train", "--features", "dsml", "--gt", s(&gt), "--run", s(&run), "--gt", s(&gt), "--run", s(&run), "--k", "4", "--hidden", "3", "--out", s(&dsml)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    // a model for other features: dsml model on a trajectory without likelihoods
+    let out = dir.join("out.tum");
+    let o = slamcorr(&["correct", "--model", s(&dsml), "--est", s(&bare.join("trajectory.tum")), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("trained on dsml features"), "{}", stderr(&o));
+
+    // a truncated model file
+    let bytes = std::fs::read(&dsml).unwrap();
+    let cut = dir.join("cut.model");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let o = slamcorr(&["correct", "--model", s(&cut), "--run", s(&run), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("cut.model") && stderr(&o).contains("truncated"), "{}", stderr(&o));
+
+    // a run directory without likelihoods
+    let o = slamcorr(&["train", "--features", "ml", "--gt", s(&gt), "--run", s(&bare), "--out", s(&dir.join("x.model"))]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("likelihoods.npy: missing"), "{}", stderr(&o));
+    let o = slamcorr(&["correct", "--model", s(&dsml), "--run", s(&bare), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("likelihoods.npy: missing"), "{}", stderr(&o));
+
+    // fewer frames than n
+    let short = run_dir(&dir.join("short"), 3, true);
+    let o = slamcorr(&["correct", "--model", s(&dsml), "--run", s(&short), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("3 frames") && stderr(&o).contains("at least 4"), "{}", stderr(&o));
+    let o = slamcorr(&["train", "--features", "ds", "--gt", s(&short.join("gt.tum")), "--est", s(&short.join("trajectory.tum")), "--out", s(&dir.join("y.model"))]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("at least 4"), "{}", stderr(&o));
+    assert!(!out.exists(), "no output written on bad input");
+}
