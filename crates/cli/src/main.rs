@@ -9,10 +9,12 @@ mod bench_slam;
 mod common;
 mod convert;
 mod convert_log;
+mod correct;
 mod eval;
 mod info;
 mod simulate;
 mod slam_cmd;
+mod train;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -38,6 +40,10 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Run the PML-style SLAM on a laser log or a track: trajectory, likelihoods, map.
     Slam(slam_cmd::SlamArgs),
+    /// Train a correction model (+dS, +ML, +dSML) on ground truth and raw SLAM output.
+    Train(train::TrainArgs),
+    /// Apply a correction model to a raw SLAM output.
+    Correct(correct::CorrectArgs),
     /// Performance figures (DESIGN §9).
     #[command(subcommand)]
     Bench(Bench),
@@ -61,6 +67,8 @@ fn main() -> ExitCode {
         Command::Slam(args) => slam_cmd::run(args),
         Command::Bench(Bench::Slam(args)) => bench_slam::run(args),
         Command::Bench(Bench::Sim(args)) => bench_sim::run(args),
+        Command::Train(args) => train::run(args),
+        Command::Correct(args) => correct::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
