@@ -11,7 +11,10 @@ mod convert;
 mod convert_log;
 mod correct;
 mod eval;
+mod experiment;
+mod experiment_real;
 mod info;
+mod report_cmd;
 mod simulate;
 mod slam_cmd;
 mod train;
@@ -44,6 +47,10 @@ enum Command {
     Train(train::TrainArgs),
     /// Apply a correction model to a raw SLAM output.
     Correct(correct::CorrectArgs),
+    /// The paper's study end to end: simulate, SLAM, train, correct, evaluate, report (DESIGN §7).
+    Experiment(experiment::ExperimentArgs),
+    /// Regenerate report.md and the figures of an experiment directory from its cached results.
+    Report(report_cmd::ReportArgs),
     /// Performance figures (DESIGN §9).
     #[command(subcommand)]
     Bench(Bench),
@@ -69,6 +76,8 @@ fn main() -> ExitCode {
         Command::Bench(Bench::Sim(args)) => bench_sim::run(args),
         Command::Train(args) => train::run(args),
         Command::Correct(args) => correct::run(args),
+        Command::Experiment(args) => experiment::run(args),
+        Command::Report(args) => report_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -93,7 +93,7 @@ fn progress_bar(total: u64) -> ProgressBar {
 }
 
 /// Simulates one track and writes its directory; returns its metadata.
-fn simulate_one(spec: &TrackSpec, split: Option<Split>, dir: &Path, bar: &ProgressBar) -> Result<slamcorr_sim::TrackMeta> {
+pub(crate) fn simulate_one(spec: &TrackSpec, split: Option<Split>, dir: &Path, bar: &ProgressBar) -> Result<slamcorr_sim::TrackMeta> {
     let sim = Simulation::new(spec)?;
     if split.is_none() {
         bar.set_length(sim.frames() as u64);

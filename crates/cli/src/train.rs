@@ -170,7 +170,7 @@ pub(crate) fn load_run(dir: &Path, need_likelihoods: bool) -> Result<Run> {
 }
 
 /// Pairs ground truth and estimate frame by frame (see the module doc).
-fn pair(gt_path: &Path, gt: &Trajectory, gt_format: TrajectoryFormat, est_name: &Path, est: &Trajectory, est_stamped: bool) -> Result<Vec<slamcorr_geom::Pose2>> {
+pub(crate) fn pair(gt_path: &Path, gt: &Trajectory, gt_format: TrajectoryFormat, est_name: &Path, est: &Trajectory, est_stamped: bool) -> Result<Vec<slamcorr_geom::Pose2>> {
     if !gt_format.has_stamps() || !est_stamped {
         if gt.len() != est.len() {
             bail_input!(

@@ -1,21 +1,30 @@
-//! Figures (and, later, the tables) of slamcorr reports: the trajectory overlays of the paper's
-//! Figures 5/6 and the error histograms of its Figure 7.
+//! Figures, tables and the report of a slamcorr experiment (DESIGN §7): the trajectory overlays
+//! of the paper's Figures 5/6, the error histograms of its Figure 7, the error tables of its
+//! Tables II–V and VII with the paper's own numbers beside ours ([`paper`]), and `report.md`
+//! ([`render_report`]) from the serde data of `results.json` ([`Results`]).
 //!
-//! Figures are rendered in memory and returned as PNG bytes; writing them is the caller's job
-//! (only `io` and `cli` touch files). Text uses DejaVu Sans, embedded in the binary, so no system
-//! font library is needed.
+//! Everything is rendered in memory, returned as PNG bytes or strings; writing them is the
+//! caller's job (only `io` and `cli` touch files). Text uses DejaVu Sans, embedded in the binary,
+//! so no system font library is needed.
 //!
 //! ```
-//! use slamcorr_report::{path_figure, PathSeries};
+//! use slamcorr_report::{path_figure, render_report, PathSeries, Results};
 //!
 //! let gt = PathSeries { name: "ground truth".into(), points: vec![(0.0, 0.0), (10.0, 1.0), (20.0, 5.0)] };
 //! let png = path_figure("KITTI 08", &[gt]).unwrap();
 //! assert_eq!(&png[1..4], b"PNG");
+//! let md = render_report(&Results { scale: "quick".into(), ..Results::default() });
+//! assert!(md.starts_with("# slamcorr experiment (quick scale"));
 //! ```
 
 mod figures;
+mod markdown;
+pub mod paper;
+mod results;
 
 pub use figures::{histogram_figure, path_figure, HistogramPanel, HistogramSeries, PathSeries};
+pub use markdown::{block_cells, cell, render_report};
+pub use results::{LinScores, Module, ModuleScores, Parameters, Results, RotScores, Section, TrackInfo, TrajectoryScores};
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {

@@ -1,0 +1,476 @@
+//! `slamcorr experiment [--scale quick|paper] [--out DIR] [--force] [--jobs N]`: the paper's
+//! protocol end to end (DESIGN §7): simulate → SLAM on every track → train +dS, +ML, +dSML and the
+//! baselines on the training tracks only → correct the test tracks and the validation circuit →
+//! evaluate → `DIR/report.md`, `DIR/results.json`, `DIR/figures/*.png`.
+//!
+//! Caching: every track's simulation, every track's SLAM run and every model lives in its own
+//! directory with a `stage.json` holding the key of its inputs and configuration (a hash of the
+//! stage's settings and its upstream keys). A rerun redoes a stage only when its key changed (or
+//! with `--force`); correction, evaluation and the report are redone every time (seconds).
+//!
+//! Model selection: the modules use the paper's Table VI sizes (n = 3, k = 24; λ = 4 / 9 / 25;
+//! ξ = 5) and the learn crate's drift guard, chosen on training data only; no test or validation
+//! frame is ever seen before evaluation. `--scale tiny` (hidden) is the test suite's protocol: 4
+//! training tracks, 2 test tracks and a 120 m circuit.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use slamcorr_geom::Trajectory;
+use slamcorr_io::{read_trajectory, write_bytes_atomic, write_trajectory, TrajectoryFormat};
+use slamcorr_learn::{self as learn, Features, ModelKind, TrainConfig, TrainTrack};
+use slamcorr_metrics as metrics;
+use slamcorr_report::{Module, ModuleScores, Parameters, Results, TrackInfo};
+use slamcorr_sim::{paper_protocol, ProtocolTrack, Scale, SensorPreset, Split, TrackSpec, WorldKind};
+
+use crate::bail_input;
+use crate::common::BadInput;
+
+const CM: f64 = 100.0;
+const DEG: f64 = 180.0 / std::f64::consts::PI;
+
+#[derive(clap::Args, Debug)]
+pub struct ExperimentArgs {
+    /// Protocol scale: quick (a tenth of every track, minutes) or paper (the paper's lengths).
+    #[arg(long, default_value = "quick")]
+    pub scale: String,
+    /// Output directory.
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    /// Redo every stage even when its cached outputs match.
+    #[arg(long)]
+    pub force: bool,
+    /// Tracks (or models) processed at once; the results do not depend on it.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// The shared real data (KITTI, Freiburg) for the real-data sections.
+    #[arg(long, default_value = "../shared/data")]
+    pub data: PathBuf,
+    /// Seed of the protocol (worlds, drives, noise) and of the training.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// The protocol's scale, with the hidden test-suite `tiny`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExpScale {
+    Tiny,
+    Quick,
+    Paper,
+}
+
+impl ExpScale {
+    fn parse(s: &str) -> Result<ExpScale> {
+        Ok(match s {
+            "tiny" => ExpScale::Tiny,
+            "quick" => ExpScale::Quick,
+            "paper" => ExpScale::Paper,
+            _ => bail_input!("--scale {s}: expected quick or paper"),
+        })
+    }
+    fn name(self) -> &'static str {
+        match self {
+            ExpScale::Tiny => "tiny",
+            ExpScale::Quick => "quick",
+            ExpScale::Paper => "paper",
+        }
+    }
+}
+
+/// The tracks of the protocol at a scale.
+fn protocol(scale: ExpScale, seed: u64) -> Result<Vec<ProtocolTrack>> {
+    match scale {
+        ExpScale::Quick => Ok(paper_protocol(Scale::Quick, seed)?),
+        ExpScale::Paper => Ok(paper_protocol(Scale::Paper, seed)?),
+        ExpScale::Tiny => {
+            let all = paper_protocol(Scale::Quick, seed)?;
+            let mut out: Vec<ProtocolTrack> = all.iter().filter(|t| t.split == Split::Train).take(4).cloned().collect();
+            out.extend(all.iter().filter(|t| t.split == Split::Test).take(2).cloned());
+            let spec = TrackSpec::new("validation-01-circuit", WorldKind::Circuit, SensorPreset::IbeoLuxX5, 120.0, seed, None)?;
+            out.push(ProtocolTrack { split: Split::Validation, spec, target_frames: 0 });
+            Ok(out)
+        }
+    }
+}
+
+/// FNV-1a 64 of a stage description: the cache key (stable across runs and machines).
+pub(crate) fn key_of(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+struct StageFile {
+    key: String,
+    description: String,
+}
+
+/// True when `dir/stage.json` holds `key` (the stage's outputs are current).
+pub(crate) fn cached(dir: &Path, key: &str) -> bool {
+    std::fs::read_to_string(dir.join("stage.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<StageFile>(&t).ok())
+        .is_some_and(|s| s.key == key)
+}
+
+pub(crate) fn mark(dir: &Path, key: &str, description: &str) -> Result<()> {
+    let text = serde_json::to_string_pretty(&StageFile { key: key.into(), description: description.into() })? + "\n";
+    write_bytes_atomic(&dir.join("stage.json"), text.as_bytes())?;
+    Ok(())
+}
+
+fn bar(stage: &str, len: usize) -> ProgressBar {
+    let b = ProgressBar::new(len as u64);
+    b.set_style(
+        ProgressStyle::with_template("{prefix:>10} [{bar:30}] {pos}/{len} {msg} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    b.set_prefix(stage.to_string());
+    b
+}
+
+/// Runs `work(i)` for `0..n` on `jobs` threads; the first error wins.
+fn parallel(n: usize, jobs: usize, work: &(dyn Fn(usize) -> Result<()> + Sync)) -> Result<()> {
+    let next = AtomicUsize::new(0);
+    let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.clamp(1, n.max(1)) {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::SeqCst);
+                if i >= n || failure.lock().map(|f| f.is_some()).unwrap_or(true) {
+                    break;
+                }
+                if let Err(e) = work(i) {
+                    if let Ok(mut f) = failure.lock() {
+                        f.get_or_insert(e);
+                    }
+                }
+            });
+        }
+    });
+    match failure.into_inner().ok().flatten() {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// The training configuration of each learned row of the tables.
+fn module_config(m: Module, seed: u64) -> Option<TrainConfig> {
+    let mut cfg = match m {
+        Module::Slam => return None,
+        Module::Ds => TrainConfig::paper(Features::DS),
+        Module::Ml => TrainConfig::paper(Features::ML),
+        Module::Dsml => TrainConfig::paper(Features::DSML),
+        Module::Bias => TrainConfig { kind: ModelKind::Bias, ..TrainConfig::paper(Features::DS) },
+        Module::Ridge => TrainConfig { kind: ModelKind::Ridge, ..TrainConfig::paper(Features::DSML) },
+    };
+    cfg.seed = seed;
+    Some(cfg)
+}
+
+/// Paths of one experiment directory.
+pub(crate) struct Layout {
+    pub root: PathBuf,
+}
+
+impl Layout {
+    pub fn track(&self, t: &ProtocolTrack) -> PathBuf {
+        self.root.join("tracks").join(t.split.name()).join(&t.spec.name)
+    }
+    pub fn track_by(&self, split: &str, name: &str) -> PathBuf {
+        self.root.join("tracks").join(split).join(name)
+    }
+    pub fn slam(&self, name: &str) -> PathBuf {
+        self.root.join("slam").join(name)
+    }
+    pub fn model(&self, m: Module) -> PathBuf {
+        self.root.join("models").join(m.key())
+    }
+    pub fn corrected(&self, name: &str, m: Module) -> PathBuf {
+        self.root.join("corrected").join(name).join(format!("{}.tum", m.key()))
+    }
+}
+
+/// Ground truth paired frame by frame with a SLAM run, the run, and its likelihoods.
+struct Loaded {
+    reference: Trajectory,
+    run: crate::train::Run,
+}
+
+fn load_pair(track_dir: &Path, slam_dir: &Path, likelihoods: bool) -> Result<Loaded> {
+    let gt_path = track_dir.join(slamcorr_io::track::GROUNDTRUTH_TUM);
+    let gt = read_trajectory(&gt_path, TrajectoryFormat::Tum, None)?;
+    let run = crate::train::load_run(slam_dir, likelihoods)?;
+    let poses = crate::train::pair(&gt_path, &gt, TrajectoryFormat::Tum, &slam_dir.join("trajectory.tum"), &run.trajectory, true)?;
+    Ok(Loaded { reference: Trajectory::new(run.trajectory.stamps().to_vec(), poses), run })
+}
+
+/// `est` expressed in the frame of `gt`: moved rigidly so that both start at the same pose (the
+/// SLAM starts at the identity, the ground truth in its world frame). Frame errors do not change.
+pub(crate) fn anchored(gt: &Trajectory, est: &Trajectory) -> Trajectory {
+    let (Some(g0), Some(e0)) = (gt.poses().first(), est.poses().first()) else { return est.clone() };
+    let gt_from_est = g0.compose(&e0.inverse());
+    Trajectory::new(est.stamps().to_vec(), est.poses().iter().map(|p| gt_from_est.compose(p)).collect())
+}
+
+/// Scores of one estimate against the ground truth; relative fields against `raw` when given.
+pub(crate) fn score(gt: &Trajectory, est: &Trajectory, raw: Option<&metrics::ErrorTable>) -> Result<(ModuleScores, metrics::ErrorTable, metrics::FrameErrors)> {
+    let errors = metrics::frame_errors(gt, est).context("frame errors")?;
+    let t = metrics::error_table(&errors);
+    let rpe = metrics::rpe(gt, est, &metrics::RpeParams::default()).map_err(|e| BadInput(format!("RPE: {e}")))?;
+    // APE with both paths started at the same pose (the SLAM's frame is its first pose).
+    let ape = metrics::ape(gt, &anchored(gt, est), metrics::Alignment::None).context("APE")?;
+    let kitti = metrics::kitti_segments(gt, est).context("KITTI segments")?;
+    let mut s = ModuleScores { frames: t.frames, ..ModuleScores::default() };
+    s.lin.mae_cm = t.lin_m.mae * CM;
+    s.lin.rmse_cm = t.lin_m.rmse * CM;
+    s.lin.msd_cm = t.lin_m.msd * CM;
+    s.rot.mae_deg = t.rot_rad.mae * DEG;
+    s.rot.rmse_deg = t.rot_rad.rmse * DEG;
+    s.rot.msd_deg = t.rot_rad.msd * DEG;
+    if let Some(r) = raw {
+        let lin = metrics::compare(&r.lin_m, &t.lin_m);
+        let rot = metrics::compare(&r.rot_rad, &t.rot_rad);
+        s.lin.nmae_pct = Some(lin.nmae_pct);
+        s.lin.nrmse_pct = Some(lin.nrmse_pct);
+        s.lin.dmsd_cm = Some(lin.dmsd * CM);
+        s.rot.nmae_pct = Some(rot.nmae_pct);
+        s.rot.nrmse_pct = Some(rot.nrmse_pct);
+        s.rot.dmsd_deg = Some(rot.dmsd * DEG);
+    }
+    s.trajectory.ape_trans_rmse_m = ape.trans.rmse;
+    s.trajectory.rpe_trans_rmse_m = rpe.trans.rmse;
+    s.trajectory.rpe_rot_rmse_deg = rpe.rot.rmse * DEG;
+    s.trajectory.kitti_t_err_pct = kitti.as_ref().map(|k| k.t_err_pct);
+    s.trajectory.kitti_r_err_deg_per_100m = kitti.as_ref().map(|k| k.r_err_deg_per_100m);
+    Ok((s, t, errors))
+}
+
+pub fn run(args: &ExperimentArgs) -> Result<()> {
+    let started = Instant::now();
+    let scale = ExpScale::parse(&args.scale)?;
+    let jobs = args.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if jobs == 0 {
+        bail_input!("--jobs must be at least 1");
+    }
+    let tracks = protocol(scale, args.seed)?;
+    let lay = Layout { root: args.out.clone() };
+    std::fs::create_dir_all(&lay.root).with_context(|| format!("creating {}", lay.root.display()))?;
+    let mut stage_seconds = BTreeMap::new();
+
+    // 1. Simulation, one cached stage per track.
+    let t0 = Instant::now();
+    let sim_keys: Vec<String> = tracks.iter().map(|t| key_of(&format!("simulate v1 {:?} {:?}", t.split, t.spec))).collect();
+    let mut todo: Vec<usize> = (0..tracks.len()).filter(|&i| args.force || !cached(&lay.track(&tracks[i]), &sim_keys[i])).collect();
+    todo.sort_by_key(|&i| std::cmp::Reverse(tracks[i].spec.length_m as u64));
+    let b = bar("simulate", todo.len());
+    parallel(todo.len(), jobs, &|j| {
+        let t = &tracks[todo[j]];
+        let dir = lay.track(t);
+        b.set_message(t.spec.name.clone());
+        crate::simulate::simulate_one(&t.spec, Some(t.split), &dir, &ProgressBar::hidden()).with_context(|| format!("simulating {}", t.spec.name))?;
+        mark(&dir, &sim_keys[todo[j]], &format!("{:?}", t.spec))?;
+        b.inc(1);
+        Ok(())
+    })?;
+    b.finish_and_clear();
+    stage_seconds.insert("1 simulate".to_string(), if todo.is_empty() { 0.0 } else { t0.elapsed().as_secs_f64() });
+
+    // 2. SLAM on every track, tracks in parallel (one thread each).
+    let t0 = Instant::now();
+    let slam_cfg = toml::to_string(&slamcorr_slam::SlamConfig::default())?;
+    let slam_keys: Vec<String> = sim_keys.iter().map(|k| key_of(&format!("slam v1 {k} {slam_cfg}"))).collect();
+    let mut todo: Vec<usize> = (0..tracks.len()).filter(|&i| args.force || !cached(&lay.slam(&tracks[i].spec.name), &slam_keys[i])).collect();
+    // Longest first, so the long validation circuit does not run alone at the end.
+    todo.sort_by_key(|&i| std::cmp::Reverse(tracks[i].spec.length_m as u64));
+    let b = bar("slam", todo.len());
+    parallel(todo.len(), jobs, &|j| {
+        let t = &tracks[todo[j]];
+        let out = lay.slam(&t.spec.name);
+        b.set_message(t.spec.name.clone());
+        let a = crate::slam_cmd::SlamArgs {
+            log: None,
+            track: Some(lay.track(t)),
+            out: out.clone(),
+            config: None,
+            threads: 1,
+            repeat: 1,
+            spill_tiles: false,
+            max_scans: None,
+            map_max_px: 1600,
+            quiet: true,
+            input: crate::info::LogInputArgs { scan_topic: None, odom_topic: None, ground_truth_topic: None, carmen_odometry: crate::info::CarmenOdom::Auto },
+        };
+        crate::slam_cmd::run(&a).with_context(|| format!("SLAM on {}", t.spec.name))?;
+        mark(&out, &slam_keys[todo[j]], "slamcorr slam, default configuration")?;
+        b.inc(1);
+        Ok(())
+    })?;
+    b.finish_and_clear();
+    stage_seconds.insert("2 slam".to_string(), if todo.is_empty() { 0.0 } else { t0.elapsed().as_secs_f64() });
+
+    // 3. Training, on the training tracks only.
+    let t0 = Instant::now();
+    let train: Vec<usize> = (0..tracks.len()).filter(|&i| tracks[i].split == Split::Train).collect();
+    let train_key = key_of(&train.iter().map(|&i| slam_keys[i].as_str()).collect::<Vec<_>>().join(" "));
+    let learned: Vec<Module> = Module::ALL.into_iter().filter(|m| *m != Module::Slam).collect();
+    let configs: BTreeMap<Module, TrainConfig> = learned.iter().filter_map(|&m| module_config(m, args.seed).map(|c| (m, c))).collect();
+    let model_keys: BTreeMap<Module, String> =
+        configs.iter().map(|(m, c)| Ok((*m, key_of(&format!("train v1 {train_key} {}", serde_json::to_string(c)?))))).collect::<Result<_>>()?;
+    let todo: Vec<Module> = learned.iter().copied().filter(|m| args.force || !cached(&lay.model(*m), &model_keys[m])).collect();
+    let mut train_frames = 0;
+    let mut train_tracks_data = Vec::new();
+    for &i in &train {
+        let t = &tracks[i];
+        let l = load_pair(&lay.track(t), &lay.slam(&t.spec.name), true)?;
+        train_frames += l.run.trajectory.len();
+        if !todo.is_empty() {
+            train_tracks_data.push(TrainTrack {
+                name: t.spec.name.clone(),
+                reference: l.reference.poses().to_vec(),
+                estimate: l.run.trajectory.poses().to_vec(),
+                likelihoods: l.run.likelihoods,
+            });
+        }
+    }
+    let b = bar("train", todo.len());
+    parallel(todo.len(), jobs, &|j| {
+        let m = todo[j];
+        b.set_message(m.label());
+        let trainer = learn::Trainer::new(configs[&m].clone()).map_err(|e| BadInput(e.to_string()))?;
+        let tracks: Vec<TrainTrack> = if configs[&m].spec.features.uses_likelihoods() {
+            train_tracks_data.clone()
+        } else {
+            train_tracks_data.iter().map(|t| TrainTrack { likelihoods: None, ..t.clone() }).collect()
+        };
+        let model = trainer.fit(&tracks).with_context(|| format!("training {}", m.label()))?;
+        let dir = lay.model(m);
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        write_bytes_atomic(&dir.join("model.safetensors"), &model.to_bytes().context("serialising the model")?)?;
+        mark(&dir, &model_keys[&m], &serde_json::to_string(&configs[&m])?)?;
+        b.inc(1);
+        Ok(())
+    })?;
+    b.finish_and_clear();
+    drop(train_tracks_data);
+    stage_seconds.insert("3 train".to_string(), if todo.is_empty() { 0.0 } else { t0.elapsed().as_secs_f64() });
+
+    // 4. Correct and evaluate the test tracks and the validation circuit.
+    let t0 = Instant::now();
+    let mut models = BTreeMap::new();
+    for &m in &learned {
+        models.insert(m, crate::correct::load_model(&lay.model(m).join("model.safetensors"))?);
+    }
+    let eval: Vec<usize> = (0..tracks.len()).filter(|&i| tracks[i].split != Split::Train).collect();
+    let mut results = Results { format_version: 1, scale: scale.name().into(), seed: args.seed, train_tracks: train.len(), train_frames, ..Results::default() };
+    let b = bar("evaluate", eval.len());
+    let mut test_index = 0;
+    for &i in &eval {
+        let t = &tracks[i];
+        let name = &t.spec.name;
+        b.set_message(name.clone());
+        let l = load_pair(&lay.track(t), &lay.slam(name), true)?;
+        let (raw, raw_table, _) = score(&l.reference, &l.run.trajectory, None)?;
+        let mut rows = BTreeMap::new();
+        rows.insert(Module::Slam, raw);
+        for (&m, model) in &models {
+            let likelihoods = if model.spec.features.uses_likelihoods() { l.run.likelihoods.as_ref() } else { None };
+            let out = learn::correct(model, name, l.run.trajectory.poses(), likelihoods).map_err(|e| BadInput(e.to_string()))?;
+            let corrected = Trajectory::new(l.run.trajectory.stamps().to_vec(), out.iter().map(|c| c.pose).collect());
+            let path = lay.corrected(name, m);
+            if let Some(p) = path.parent() {
+                std::fs::create_dir_all(p).with_context(|| format!("creating {}", p.display()))?;
+            }
+            write_trajectory(&path, TrajectoryFormat::Tum, &corrected)?;
+            rows.insert(m, score(&l.reference, &corrected, Some(&raw_table))?.0);
+        }
+        let paper_table = match t.split {
+            Split::Validation => Some("VII".to_string()),
+            _ => {
+                test_index += 1;
+                slamcorr_report::paper::test_table(test_index - 1).map(|p| p.table.to_string())
+            }
+        };
+        let length_m = l.reference.path_lengths_m().last().copied().unwrap_or(0.0);
+        results.track_info.insert(name.clone(), TrackInfo { split: t.split.name().into(), frames: l.reference.len(), length_m, paper_table });
+        results.tracks.insert(name.clone(), rows);
+        b.inc(1);
+    }
+    b.finish_and_clear();
+    stage_seconds.insert("4 correct + evaluate".to_string(), t0.elapsed().as_secs_f64());
+
+    for (m, c) in &configs {
+        let kind = match c.kind {
+            ModelKind::Ensemble => "ensemble",
+            ModelKind::Bias => "bias",
+            ModelKind::Ridge => "ridge",
+        };
+        results.parameters.push(Parameters {
+            module: *m,
+            kind: kind.into(),
+            inputs: c.spec.inputs(),
+            n: c.spec.n,
+            k: if c.spec.features.uses_likelihoods() { c.spec.k } else { 0 },
+            hidden: if c.kind == ModelKind::Ensemble { c.ensemble.hidden } else { 0 },
+            members: if c.kind == ModelKind::Ensemble { c.ensemble.members } else { 0 },
+            selection: "paper's Table VI sizes, no search (training tracks only)".into(),
+        });
+    }
+    results.notes.push(format!(
+        "Protocol: {} training tracks, {} test tracks, {} validation track(s); models never see a test or validation frame.",
+        train.len(),
+        eval.iter().filter(|&&i| tracks[i].split == Split::Test).count(),
+        eval.iter().filter(|&&i| tracks[i].split == Split::Validation).count()
+    ));
+    results.notes.push("Stages 1-3 are cached under a key of their inputs and configuration (stage.json); stage 4 and the report are redone on every run.".into());
+
+    // 5. Real-data sections.
+    let t0 = Instant::now();
+    if scale == ExpScale::Tiny {
+        results.sections.push(slamcorr_report::Section { title: "KITTI odometry".into(), skipped: Some("not run at the test suite's tiny scale".into()), ..Default::default() });
+    } else {
+        let s = crate::experiment_real::kitti_section(&args.data, &lay.root, args.force, args.seed, &mut results.figures)?;
+        results.sections.push(s);
+    }
+    results.sections.push(slamcorr_report::Section {
+        title: "Freiburg".into(),
+        skipped: Some("not run by this version of slamcorr experiment; score the SLAM on the bags with `slamcorr slam --log BAG` and `slamcorr eval --relations`".into()),
+        ..Default::default()
+    });
+    results.stage_seconds.insert("5 real data".to_string(), t0.elapsed().as_secs_f64());
+
+    // 6. Report.
+    let t0 = Instant::now();
+    stage_seconds.extend(std::mem::take(&mut results.stage_seconds));
+    stage_seconds.insert("6 report".to_string(), 0.0);
+    results.stage_seconds = stage_seconds;
+    crate::report_cmd::write_all(&lay, &mut results)?;
+    let report_s = t0.elapsed().as_secs_f64();
+    results.stage_seconds.insert("6 report".to_string(), report_s);
+    crate::report_cmd::write_results(&lay, &results)?;
+    crate::report_cmd::write_markdown(&lay, &results)?;
+
+    let summary: Vec<String> = results
+        .tracks
+        .iter()
+        .filter_map(|(n, rows)| rows.get(&Module::Dsml).map(|s| format!("{n} lin {:.1} % rot {:.1} %", s.lin.nrmse_pct.unwrap_or(f64::NAN), s.rot.nrmse_pct.unwrap_or(f64::NAN))))
+        .collect();
+    println!(
+        "experiment ({} scale) in {:.1} s -> {}; +dSML NRMSE: {}",
+        scale.name(),
+        started.elapsed().as_secs_f64(),
+        lay.root.join("report.md").display(),
+        summary.join(", ")
+    );
+    Ok(())
+}
