@@ -18,7 +18,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn convert(input: &Path, output: &Path) {
-    let out = Command::new(env!("CARGO_BIN_EXE_slamcorr")).arg("convert").arg(input).arg(output).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_slamcorr")).arg("convert").arg("--in").arg(input).arg("--out").arg(output).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
