@@ -1,6 +1,6 @@
 //! `slamcorr convert` for laser logs (issue 3): a ROS1 bag or a CARMEN log to CARMEN (FLASER /
 //! ROBOTLASER1, ODOM, TRUEPOS; gzip when the output ends in `.gz`), or to the track directory of
-//! DESIGN §8. `convert` dispatches here when [`is_log`] says the input is a log.
+//! DESIGN §8. The lead's `convert` dispatches here when [`is_log`] says the input is a log.
 
 use crate::info::LogInputArgs;
 use anyhow::{bail, Result};
@@ -10,26 +10,12 @@ use slamcorr_io::{read_log, write_track, LaserLog, LogFormat};
 use std::path::Path;
 
 /// What a log is converted to.
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LogTarget {
     /// CARMEN text log (gzip when the output ends in `.gz`).
     Carmen,
     /// Track directory (track.toml, scans.npy, times.txt, odometry.tum, groundtruth.tum).
     Track,
-}
-
-/// The `convert` options that apply to laser logs (flattened into the lead's `ConvertArgs`).
-#[derive(clap::Args, Debug, Clone)]
-pub struct LogConvertArgs {
-    /// Laser logs: output kind; default CARMEN when --out ends in .log, .clf or .gz, else a
-    /// track directory.
-    #[arg(long, value_enum)]
-    pub to: Option<LogTarget>,
-    /// Laser logs: sensor name written to track.toml.
-    #[arg(long, default_value = "laser")]
-    pub sensor: String,
-    #[command(flatten)]
-    pub input_opts: LogInputArgs,
 }
 
 /// Whether a file is a laser log (a bag, or text starting like a CARMEN log) rather than a
@@ -40,23 +26,25 @@ pub fn is_log(path: &Path) -> bool {
     carmen_name || LogFormat::detect(path).is_ok_and(|f| matches!(f, LogFormat::RosBag | LogFormat::KittiRaw))
 }
 
-/// Converts the log `input` to `output`.
-pub fn run(input: &Path, output: &Path, args: &LogConvertArgs) -> Result<()> {
-    let options = args.input_opts.options();
-    let target = args.to.unwrap_or_else(|| {
-        if matches!(output.extension().and_then(|e| e.to_str()), Some("log" | "clf" | "gz")) {
-            LogTarget::Carmen
-        } else {
-            LogTarget::Track
-        }
-    });
+/// The default target for an output path: CARMEN for `.log`, `.clf`, `.gz`, else a track directory.
+pub fn default_target(output: &Path) -> LogTarget {
+    if matches!(output.extension().and_then(|e| e.to_str()), Some("log" | "clf" | "gz")) {
+        LogTarget::Carmen
+    } else {
+        LogTarget::Track
+    }
+}
+
+/// Converts a laser log at `input` to `target` at `output`.
+pub fn run(input: &Path, output: &Path, target: LogTarget, sensor: &str, input_opts: &LogInputArgs) -> Result<()> {
+    let options = input_opts.options();
     if input == output {
         bail!("input and output are the same file: {}", input.display());
     }
     match target {
         LogTarget::Carmen => {
-            let log = LaserLog::open(input, &options)?;
-            let s = write_carmen(output, log)?;
+            let log = LaserLog::open(&input, &options)?;
+            let s = write_carmen(&output, log)?;
             println!(
                 "{} -> {}: {} scans, {} odometry, {} ground truth{}",
                 input.display(),
@@ -72,11 +60,11 @@ pub fn run(input: &Path, output: &Path, args: &LogConvertArgs) -> Result<()> {
             );
         }
         LogTarget::Track => {
-            let data = read_log(input, &options)?;
+            let data = read_log(&input, &options)?;
             let name = input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            let meta = TrackMeta { sensor: args.sensor.clone(), rate_hz: 0.0, source: format!("convert {name}"), ..TrackMeta::default() };
+            let meta = TrackMeta { sensor: sensor.to_string(), rate_hz: 0.0, source: format!("convert {name}"), ..TrackMeta::default() };
             let (track, stats) = track_from_log(data, meta);
-            write_track(output, &track)?;
+            write_track(&output, &track)?;
             println!(
                 "{} -> {}: {} scans x {} beams, {} odometry, {} ground truth; {} scans re-sorted by stamp, dropped duplicates: {} scans, {} odometry, {} ground truth",
                 input.display(),

@@ -22,22 +22,22 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Summarise a laser log (ROS1 bag, CARMEN, KITTI raw), like `rosbag info`.
+    Info(info::InfoArgs),
     /// Score an estimate against ground truth: the paper's frame-level table, RPE, APE, KITTI
     /// segments, Freiburg relations.
     Eval(eval::EvalArgs),
-    /// Convert a trajectory between the TUM, KITTI and CSV formats, or a laser log (ROS1 bag,
-    /// CARMEN, KITTI raw) to CARMEN or to a track directory.
+    /// Convert a trajectory (TUM, KITTI, CSV) or a laser log (bag, CARMEN, KITTI raw → CARMEN or a
+    /// track directory).
     Convert(convert::ConvertArgs),
-    /// Summarise a laser log (ROS1 bag, CARMEN, KITTI raw), like `rosbag info`.
-    Info(info::InfoArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Info(args) => info::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Convert(args) => convert::run(args),
-        Command::Info(args) => info::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
