@@ -97,7 +97,16 @@ impl<'a> Fields<'a> {
         Ok(Pose2::new(self.num(i, &n("x"))?, self.num(i + 1, &n("y"))?, self.num(i + 2, &n("theta"))?))
     }
     fn ranges(&self, start: usize, n: usize) -> Result<Vec<f32>, String> {
-        (0..n).map(|k| self.num(start + k, &|| format!("range {}", k + 1)).map(|r| r as f32)).collect()
+        (0..n)
+            .map(|k| {
+                let r = self.num(start + k, &|| format!("range {}", k + 1))? as f32;
+                // Found by the fuzzer: "1e39" is a finite f64 but an infinite f32.
+                if !r.is_finite() {
+                    return Err(format!("field {} (range {}): {:?} is beyond the f32 range", start + k + 1, k + 1, self.f[start + k]));
+                }
+                Ok(r)
+            })
+            .collect()
     }
     /// Checks that the line has exactly `expected` fields, explaining with `layout`.
     fn expect_len(&self, expected: usize, layout: &dyn Fn() -> String) -> Result<(), String> {
@@ -160,8 +169,8 @@ pub fn parse_line(line: &str, options: &CarmenOptions) -> Result<CarmenMessage, 
                     if robot_laser { ", then laser and robot poses, tv rv forward_safety side_safety turn_axis" } else { "" }
                 )
             })?;
-            if res <= 0.0 || max_range <= 0.0 || fov < 0.0 {
-                return Err(format!("{kind}: angular_resolution {res} and maximum_range {max_range} must be positive"));
+            if res <= 0.0 || max_range <= 0.0 || fov < 0.0 || !(max_range as f32).is_finite() {
+                return Err(format!("{kind}: angular_resolution {res} and maximum_range {max_range} must be positive (and maximum_range a finite f32)"));
             }
             let ranges = f.ranges(9, n)?;
             let (mounting, robot) = if robot_laser {
@@ -454,4 +463,25 @@ fn write_stream<W: Write>(
         }
     }
     Ok(out.into_inner())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fuzz_crash_range_beyond_f32_is_an_error_not_an_infinite_range() {
+        let e = parse_line("FLASER 2 1.5 1e39 0 0 0 0 0 0 5.0 h 5.0", &CarmenOptions::default()).unwrap_err();
+        assert_eq!(e, "field 4 (range 2): \"1e39\" is beyond the f32 range");
+    }
+
+    #[test]
+    fn odd_and_even_beam_counts_follow_the_flaser_convention() {
+        let msg = parse_line("FLASER 4 1 2 3 4 0.5 0 0.1 0 0 0 7.25 host 7.3", &CarmenOptions::default()).unwrap();
+        let CarmenMessage::Laser { scan, odom_from_robot } = msg else { panic!("{msg:?}") };
+        assert_eq!(scan.angle_increment_rad, std::f64::consts::FRAC_PI_4);
+        assert_eq!(scan.stamp_s, 7.25);
+        assert_eq!(odom_from_robot, Some(Pose2::identity()));
+        assert_eq!(scan.robot_from_sensor, Pose2::new(0.5, 0.0, 0.1));
+    }
 }
