@@ -484,4 +484,18 @@ mod tests {
         assert_eq!(odom_from_robot, Some(Pose2::identity()));
         assert_eq!(scan.robot_from_sensor, Pose2::new(0.5, 0.0, 0.1));
     }
+
+    #[test]
+    fn rawlaser_carries_its_own_angles_and_skips_remissions() {
+        let line = "RAWLASER2 0 -1.5 3.0 0.75 30 0.01 1 5 1 2 3 4 5 2 0.5 0.6 976052857.3 host 0.1";
+        let msg = parse_line(line, &CarmenOptions::default()).unwrap();
+        let CarmenMessage::Laser { scan, odom_from_robot } = msg else { panic!("{msg:?}") };
+        assert_eq!((scan.angle_min_rad, scan.angle_increment_rad, scan.range_max_m), (-1.5, 0.75, 30.0));
+        assert_eq!(scan.ranges_m, [1.0, 2.0, 3.0, 4.0, 5.0]);
+        assert_eq!(scan.stamp_s, 976052857.3);
+        assert_eq!(odom_from_robot, None);
+        let short = "RAWLASER2 0 -1.5 3.0 0.75 30 0.01 1 5 1 2 3 4 5 2 0.5 976052857.3 host 0.1";
+        let e = parse_line(short, &CarmenOptions::default()).unwrap_err();
+        assert!(e.starts_with("RAWLASER2 has 19 fields, expected 20: RAWLASER2 announces 5 ranges and 2 remissions"), "{e}");
+    }
 }
