@@ -128,6 +128,9 @@ pub fn decode_laser_scan_in_frame(data: &[u8]) -> Result<(Scan, String), MsgErro
     let ranges = c.f32_array("ranges")?;
     let _intensities = c.f32_array("intensities")?;
     c.finish(MsgKind::LaserScan)?;
+    if ranges.is_empty() {
+        return Err(MsgError { offset: 0, msg: "LaserScan with no beams (DESIGN §8: a scan needs beams)".into() });
+    }
     for (name, v) in [("angle_min", angle_min), ("angle_increment", angle_increment), ("range_max", range_max)] {
         if !v.is_finite() {
             return Err(MsgError { offset: 0, msg: format!("LaserScan {name} is not finite: {v}") });
@@ -301,6 +304,9 @@ mod tests {
         assert_eq!(back.angle_increment_rad, scan.angle_increment_rad);
         let err = decode_laser_scan(&bytes[..bytes.len() - 6]).unwrap_err();
         assert!(err.msg.contains("ranges"), "{err:?}");
+        let empty = Scan { ranges_m: vec![], ..scan };
+        let err = decode_laser_scan(&encode_laser_scan(&empty, 0, "laser")).unwrap_err();
+        assert!(err.msg.contains("no beams"), "{err:?}");
     }
 
     #[test]
