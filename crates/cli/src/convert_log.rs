@@ -1,6 +1,6 @@
 //! `slamcorr convert` for laser logs (issue 3): a ROS1 bag or a CARMEN log to CARMEN (FLASER /
 //! ROBOTLASER1, ODOM, TRUEPOS; gzip when the output ends in `.gz`), or to the track directory of
-//! DESIGN §8. The lead's `convert` dispatches here when [`is_log`] says the input is a log.
+//! DESIGN §8. `convert` dispatches here when [`is_log`] says the input is a log.
 
 use crate::info::LogInputArgs;
 use anyhow::{bail, Result};
@@ -43,8 +43,8 @@ pub fn run(input: &Path, output: &Path, target: LogTarget, sensor: &str, input_o
     }
     match target {
         LogTarget::Carmen => {
-            let log = LaserLog::open(&input, &options)?;
-            let s = write_carmen(&output, log)?;
+            let log = LaserLog::open(input, &options)?;
+            let s = write_carmen(output, log)?;
             println!(
                 "{} -> {}: {} scans, {} odometry, {} ground truth{}",
                 input.display(),
@@ -60,11 +60,11 @@ pub fn run(input: &Path, output: &Path, target: LogTarget, sensor: &str, input_o
             );
         }
         LogTarget::Track => {
-            let data = read_log(&input, &options)?;
+            let data = read_log(input, &options)?;
             let name = input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             let meta = TrackMeta { sensor: sensor.to_string(), rate_hz: 0.0, source: format!("convert {name}"), ..TrackMeta::default() };
             let (track, stats) = track_from_log(data, meta);
-            write_track(&output, &track)?;
+            write_track(output, &track)?;
             println!(
                 "{} -> {}: {} scans x {} beams, {} odometry, {} ground truth; {} scans re-sorted by stamp, dropped duplicates: {} scans, {} odometry, {} ground truth",
                 input.display(),
