@@ -87,3 +87,34 @@ fn bag_and_clf_to_track_directories() {
     assert_eq!(i.scans.len(), 13631);
     assert!(i.scans.windows(2).all(|w| w[0].stamp_s < w[1].stamp_s));
 }
+
+#[test]
+fn kitti_drive_to_track_keeps_the_per_beam_time_offsets() {
+    let kitti = data().join("../kitti");
+    let src = kitti.join("raw_2011_09_26_drive_0001");
+    let drive = tmp("kitti-drive");
+    for d in ["oxts/data", "velodyne_points/data"] {
+        std::fs::create_dir_all(drive.join(d)).unwrap();
+    }
+    for f in ["oxts/timestamps.txt", "oxts/data/0000000000.txt", "velodyne_points/timestamps_start.txt"] {
+        std::fs::copy(src.join(f), drive.join(f)).unwrap();
+    }
+    for i in 0..2 {
+        std::fs::copy(kitti.join(format!("velodyne/00000{i}.bin")), drive.join(format!("velodyne_points/data/000000000{i}.bin"))).unwrap();
+    }
+    let out = tmp("kitti-track");
+    convert(&drive, &out);
+    let t = read_track(&out).unwrap();
+    assert_eq!((t.scans.len(), t.scans[0].beam_count()), (2, 4000));
+    assert!(out.join("time_offsets.npy").exists());
+    let offsets = t.scans[1].time_offsets_s.as_ref().unwrap();
+    assert!((offsets[0] - 0.1).abs() < 1e-4 && offsets[3999] < 1e-4);
+    let gt = t.ground_truth.unwrap();
+    assert_eq!(gt.len(), 1);
+    assert!((gt.poses()[0].theta + 2.6087069803847).abs() < 1e-9);
+    assert_eq!(t.scans[0].ranges_m.iter().filter(|r| r.is_finite()).count(), 3359);
+
+    let info = Command::new(env!("CARGO_BIN_EXE_slamcorr")).args(["info", "--json", "-"]).arg(kitti.join("velodyne/000000.bin")).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!((v["format"].as_str(), v["scans"].as_u64(), v["beams_max"].as_u64()), (Some("kitti-raw"), Some(1), Some(4000)));
+}
