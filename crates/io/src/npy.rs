@@ -119,7 +119,7 @@ pub fn decode<T: NpyElement>(bytes: &[u8], path: &Path) -> Result<(Vec<usize>, V
 
 /// Reads an array of element type `T`.
 pub fn read<T: NpyElement>(path: &Path) -> Result<(Vec<usize>, Vec<T>)> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Read { path: path.to_path_buf(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| Error::Read { path: path.to_path_buf(), cause: source })?;
     decode(&bytes, path)
 }
 

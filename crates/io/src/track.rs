@@ -134,7 +134,7 @@ pub fn write_track(dir: &Path, track: &Track) -> Result<()> {
         match traj {
             Some(t) => write_trajectory(&path, TrajectoryFormat::Tum, t)?,
             // A stale file from an earlier write must not be read as this track's poses.
-            None if path.exists() => std::fs::remove_file(&path).map_err(|source| Error::Write { path, source })?,
+            None if path.exists() => std::fs::remove_file(&path).map_err(|source| Error::Write { path, cause: source })?,
             None => {}
         }
     }

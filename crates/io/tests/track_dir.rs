@@ -93,9 +93,9 @@ fn write_refuses_mixed_geometry() {
     assert!(e.contains("scan 2 differs from scan 0"), "{e}");
 }
 
-/// A python3 with numpy: `SLAMCORR_PYTHON`, else `/tmp/h-laser-venv/bin/python`, else `python3`.
+/// A python3 with numpy: `SLAMCORR_PYTHON`, else `python3`.
 fn python_with_numpy() -> Option<PathBuf> {
-    let candidates = [std::env::var_os("SLAMCORR_PYTHON").map(PathBuf::from), Some("/tmp/h-laser-venv/bin/python".into()), Some("python3".into())];
+    let candidates = [std::env::var_os("SLAMCORR_PYTHON").map(PathBuf::from), Some("python3".into())];
     candidates.into_iter().flatten().find(|p| {
         Command::new(p).args(["-c", "import numpy"]).output().is_ok_and(|o| o.status.success())
     })
@@ -103,7 +103,12 @@ fn python_with_numpy() -> Option<PathBuf> {
 
 #[test]
 fn numpy_loads_the_scans_and_time_offsets() {
+    // CI provides numpy (.ci/run) and must check; a developer machine without it is told so.
     let Some(python) = python_with_numpy() else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must check that numpy reads the track directory: no python3 with numpy (set SLAMCORR_PYTHON)"
+        );
         eprintln!("numpy_loads_the_scans_and_time_offsets: no python3 with numpy found (set SLAMCORR_PYTHON); not checked");
         return;
     };

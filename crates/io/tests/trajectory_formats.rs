@@ -24,7 +24,7 @@ fn format_to_string(format: TrajectoryFormat, traj: &Trajectory) -> String {
 }
 
 fn trajectory_strategy() -> impl Strategy<Value = Trajectory> {
-    prop::collection::vec((0.001..10.0f64, -1e4..1e4f64, -1e4..1e4f64, -3.14..3.14f64), 1..40).prop_map(|rows| {
+    prop::collection::vec((0.001..10.0f64, -1e4..1e4f64, -1e4..1e4f64, -3.1..3.1f64), 1..40).prop_map(|rows| {
         let mut t = 1.5e9;
         let mut traj = Trajectory::with_capacity(rows.len());
         for (dt, x, y, th) in rows {

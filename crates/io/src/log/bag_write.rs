@@ -150,6 +150,6 @@ pub fn encode_bag(records: &[LogRecord], compression: Compression, messages_per_
 
 /// Writes records as a bag file, atomically.
 pub fn write_bag(path: &Path, records: &[LogRecord], compression: Compression) -> Result<()> {
-    let bytes = encode_bag(records, compression, 512).map_err(|source| crate::Error::Write { path: path.to_path_buf(), source })?;
+    let bytes = encode_bag(records, compression, 512).map_err(|source| crate::Error::Write { path: path.to_path_buf(), cause: source })?;
     crate::write_bytes_atomic(path, &bytes)
 }

@@ -198,7 +198,7 @@ pub(crate) fn open_buffered(path: &Path) -> Result<BufReader<File>> {
 }
 
 pub(crate) fn read_err(path: &Path, source: std::io::Error) -> Error {
-    Error::Read { path: path.to_path_buf(), source }
+    Error::Read { path: path.to_path_buf(), cause: source }
 }
 
 /// Reads until `buf` is full or the input ends; returns the byte count.
