@@ -4,6 +4,7 @@
 //! Exit codes: 0 on success, 2 on bad input (a message naming the file, line and field) or bad
 //! usage, 1 when an output cannot be written or an internal step fails.
 
+mod bench_correct;
 mod common;
 mod convert;
 mod correct;
@@ -31,6 +32,15 @@ enum Command {
     Train(train::TrainArgs),
     /// Apply a correction model to a raw SLAM output.
     Correct(correct::CorrectArgs),
+    /// Performance figures (DESIGN §9).
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Online correction µs per frame (dS, dSML) and ensemble training time.
+    Correct(bench_correct::BenchCorrectArgs),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +50,7 @@ fn main() -> ExitCode {
         Command::Convert(args) => convert::run(args),
         Command::Train(args) => train::run(args),
         Command::Correct(args) => correct::run(args),
+        Command::Bench(BenchCommand::Correct(args)) => bench_correct::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

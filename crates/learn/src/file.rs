@@ -10,7 +10,7 @@
 //! | `x_mean`, `x_std` | F64 | `[I]` |
 //! | `y_mean`, `y_std`, `train_mean_prediction` | F64 | `[O]` |
 //! | `pca_mean` / `pca_basis` (ML features) | F32 | `[D]` / `[k, D]` |
-//! | `member{m}_w1`, `_b1`, `_w2`, `_b2` (ensemble) | F32 | `[λ, I]`, `[λ]`, `[O, λ]`, `[O]` |
+//! | `member{m}_w1`, `_b1`, `_w2`, `_b2` (ensemble) | F32 | `[I, λ]`, `[λ]`, `[λ, O]`, `[O]` |
 //! | `ridge_weights` (ridge) | F64 | `[O, I + 1]` (intercept last) |
 //!
 //! Loading checks the format, the version and the shape of every tensor against the header, and
@@ -104,9 +104,9 @@ impl Model {
                 for (m, mlp) in e.members.iter().enumerate() {
                     let s = mlp.shape;
                     let (a, b, c) = (s.hidden * s.inputs, s.hidden * s.inputs + s.hidden, s.hidden * s.inputs + s.hidden + s.outputs * s.hidden);
-                    owned.push((format!("member{m}_w1"), Dtype::F32, vec![s.hidden, s.inputs], f32_bytes(&mlp.params[..a])));
+                    owned.push((format!("member{m}_w1"), Dtype::F32, vec![s.inputs, s.hidden], f32_bytes(&mlp.params[..a])));
                     owned.push((format!("member{m}_b1"), Dtype::F32, vec![s.hidden], f32_bytes(&mlp.params[a..b])));
-                    owned.push((format!("member{m}_w2"), Dtype::F32, vec![s.outputs, s.hidden], f32_bytes(&mlp.params[b..c])));
+                    owned.push((format!("member{m}_w2"), Dtype::F32, vec![s.hidden, s.outputs], f32_bytes(&mlp.params[b..c])));
                     owned.push((format!("member{m}_b2"), Dtype::F32, vec![s.outputs], f32_bytes(&mlp.params[c..])));
                 }
             }
@@ -181,9 +181,9 @@ impl Model {
                 let shape = MlpShape { inputs: ni, hidden: h.hidden, outputs: no };
                 let mut members = Vec::with_capacity(h.members);
                 for m in 0..h.members {
-                    let mut params = f32s(&format!("member{m}_w1"), &[h.hidden, ni])?;
+                    let mut params = f32s(&format!("member{m}_w1"), &[ni, h.hidden])?;
                     params.extend(f32s(&format!("member{m}_b1"), &[h.hidden])?);
-                    params.extend(f32s(&format!("member{m}_w2"), &[no, h.hidden])?);
+                    params.extend(f32s(&format!("member{m}_w2"), &[h.hidden, no])?);
                     params.extend(f32s(&format!("member{m}_b2"), &[no])?);
                     members.push(Mlp { shape, params });
                 }

@@ -65,4 +65,4 @@ pub use layout::{CandidateLayout, CandidateOrder};
 pub use model::{Model, ModelKind, Predictor, TrainInfo, Workspace};
 pub use optim::{OptimConfig, Optimizer};
 pub use select::{select, SelectConfig, Scored};
-pub use trainer::{check_frames, check_likelihoods, check_track, Likelihoods, TrainConfig, TrainTrack, Trainer};
+pub use trainer::{Design, check_frames, check_likelihoods, check_track, Likelihoods, TrainConfig, TrainTrack, Trainer};

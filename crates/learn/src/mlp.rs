@@ -5,8 +5,15 @@
 //! 0.34 M; this loop trains ~2 M samples/s and predicts in well under a microsecond). Gradients
 //! are checked against central finite differences in the tests.
 //!
-//! Parameter layout (also the layout of the model file): `W1` (λ × I, row-major), `b1` (λ),
-//! `W2` (O × λ, row-major), `b2` (O).
+//! Parameter layout (also the layout of the model file, numpy style `h = tanh(x @ W1 + b1)`,
+//! `y = h @ W2 + b2`): `W1` (I × λ, row-major), `b1` (λ), `W2` (λ × O, row-major), `b2` (O).
+//! Input-major weights let the inner loops run across the hidden units, which the compiler
+//! vectorises without reassociating any sum: every hidden unit is still one sequential sum, so
+//! results do not depend on the vector width of the machine.
+//!
+//! `tanh` is Eigen's rational approximation ([`tanh_fast`], max error ~1e-7 on f32), used in
+//! training and prediction alike: libm's `tanhf` cost 20–40 ns a call, more than the rest of a
+//! [30 × 25 × 2] forward pass.
 //!
 //! Loss on rows `R` (standardised targets `y`): `L = 1/(2|R|) Σ_r ‖f(x_r) − y_r‖² +
 //! l2/(2|R|) (‖W1‖² + ‖W2‖²)`, the scikit-learn `MLPRegressor` loss (up to the constant factor O).
@@ -46,12 +53,11 @@ impl Mlp {
     /// biases drawn the same way.
     pub fn init(shape: MlpShape, rng: &mut SplitMix64) -> Mlp {
         let mut params = vec![0f32; shape.n_params()];
-        let (b1, w2, _) = shape.offsets();
+        let (_, w2, _) = shape.offsets();
         let bound1 = (6.0 / (shape.inputs + shape.hidden) as f64).sqrt();
         let bound2 = (6.0 / (shape.hidden + shape.outputs) as f64).sqrt();
         for (i, p) in params.iter_mut().enumerate() {
             let bound = if i < w2 { bound1 } else { bound2 };
-            let _ = b1;
             *p = ((2.0 * rng.next_f64() - 1.0) * bound) as f32;
         }
         Mlp { shape, params }
@@ -64,26 +70,49 @@ impl Mlp {
     }
 }
 
+/// Eigen's `generic_fast_tanh_float`: a [13/6] rational approximation of tanh on [−7.9, 7.9],
+/// clamped outside (where tanh is ±1 in f32). Branch-free, so loops over it vectorise.
+#[inline(always)]
+pub fn tanh_fast(x: f32) -> f32 {
+    const C: f32 = 7.905_311;
+    let x = x.clamp(-C, C);
+    let x2 = x * x;
+    let mut p = x2 * -2.760_768_5e-16 + 2.000_188e-13;
+    p = x2 * p + -8.604_672e-11;
+    p = x2 * p + 5.122_297e-8;
+    p = x2 * p + 1.485_722_4e-5;
+    p = x2 * p + 6.372_619_3e-4;
+    p = x2 * p + 4.893_524_6e-3;
+    p *= x;
+    let mut q = x2 * 1.198_258_4e-6 + 1.185_347_1e-4;
+    q = x2 * q + 2.268_434_7e-3;
+    q = x2 * q + 4.893_525e-3;
+    p / q
+}
+
 #[inline]
 fn forward(shape: &MlpShape, params: &[f32], x: &[f32], hidden: &mut [f32], out: &mut [f32]) {
     let (ni, nh, no) = (shape.inputs, shape.hidden, shape.outputs);
     let (ob1, ow2, ob2) = shape.offsets();
     debug_assert_eq!(x.len(), ni);
-    for h in 0..nh {
-        let w = &params[h * ni..(h + 1) * ni];
-        let mut s = params[ob1 + h];
-        for (wi, xi) in w.iter().zip(x) {
-            s += wi * xi;
+    let hidden = &mut hidden[..nh];
+    hidden.copy_from_slice(&params[ob1..ob1 + nh]);
+    for (i, xi) in x.iter().enumerate() {
+        let w = &params[i * nh..(i + 1) * nh];
+        for (hv, wv) in hidden.iter_mut().zip(w) {
+            *hv += wv * xi;
         }
-        hidden[h] = s.tanh();
     }
-    for o in 0..no {
-        let w = &params[ow2 + o * nh..ow2 + (o + 1) * nh];
-        let mut s = params[ob2 + o];
-        for (wi, hi) in w.iter().zip(hidden.iter()) {
-            s += wi * hi;
+    for hv in hidden.iter_mut() {
+        *hv = tanh_fast(*hv);
+    }
+    let out = &mut out[..no];
+    out.copy_from_slice(&params[ob2..ob2 + no]);
+    for (h, hv) in hidden.iter().enumerate() {
+        let w = &params[ow2 + h * no..ow2 + (h + 1) * no];
+        for (ov, wv) in out.iter_mut().zip(w) {
+            *ov += wv * hv;
         }
-        out[o] = s;
     }
 }
 
@@ -104,6 +133,7 @@ pub fn loss_grad(shape: &MlpShape, params: &[f32], x: &[f32], y: &[f32], rows: &
     let hidden: &mut [f32] = if nh <= 256 { &mut hidden[..nh] } else { hidden_vec.resize(nh, 0.0); &mut hidden_vec };
     let mut out = vec![0f32; no];
     let mut err = vec![0f32; no];
+    let mut dh = vec![0f32; nh];
     let mut loss = 0f64;
     for block in rows.chunks(256) {
         chunk.fill(0.0);
@@ -118,26 +148,26 @@ pub fn loss_grad(shape: &MlpShape, params: &[f32], x: &[f32], y: &[f32], rows: &
                 row_loss += err[o] * err[o];
             }
             loss += row_loss as f64;
-            // output layer
+            // output layer: gW2[h][o] += e_o h_h, gb2 += e
             for o in 0..no {
-                let e = err[o];
-                chunk[ob2 + o] += e;
-                let g = &mut chunk[ow2 + o * nh..ow2 + (o + 1) * nh];
-                for (gi, hi) in g.iter_mut().zip(hidden.iter()) {
-                    *gi += e * hi;
-                }
+                chunk[ob2 + o] += err[o];
             }
-            // hidden layer: dh = W2ᵀ e ⊙ (1 − h²)
             for h in 0..nh {
+                let g = &mut chunk[ow2 + h * no..ow2 + (h + 1) * no];
+                let w = &params[ow2 + h * no..ow2 + (h + 1) * no];
                 let mut d = 0f32;
                 for o in 0..no {
-                    d += params[ow2 + o * nh + h] * err[o];
+                    g[o] += err[o] * hidden[h];
+                    d += w[o] * err[o];
                 }
-                let d = d * (1.0 - hidden[h] * hidden[h]);
-                chunk[ob1 + h] += d;
-                let g = &mut chunk[h * ni..(h + 1) * ni];
-                for (gi, xi) in g.iter_mut().zip(xr) {
-                    *gi += d * xi;
+                // hidden layer: dh = (W2 e) ⊙ (1 − h²)
+                dh[h] = d * (1.0 - hidden[h] * hidden[h]);
+                chunk[ob1 + h] += dh[h];
+            }
+            for (i, xi) in xr.iter().enumerate() {
+                let g = &mut chunk[i * nh..(i + 1) * nh];
+                for (gv, d) in g.iter_mut().zip(dh.iter()) {
+                    *gv += d * xi;
                 }
             }
         }
@@ -187,7 +217,7 @@ mod tests {
 
     #[test]
     fn forward_matches_a_hand_computed_net() {
-        // I = 2, λ = 1, O = 1: out = w2 · tanh(w1·x + b1) + b2
+        // I = 2, λ = 1, O = 1: out = w2 · tanh(w1·x + b1) + b2 (layout W1 I × λ: [0.5, -1.0])
         let shape = MlpShape { inputs: 2, hidden: 1, outputs: 1 };
         let mlp = Mlp { shape, params: vec![0.5, -1.0, 0.25, 2.0, -0.5] };
         let mut h = [0f32; 1];
@@ -199,7 +229,7 @@ mod tests {
 
     #[test]
     fn gradient_matches_central_finite_differences() {
-        let shape = MlpShape { inputs: 5, hidden: 4, outputs: 2 };
+        let shape = MlpShape { inputs: 5, hidden: 4, outputs: 3 };
         let (x, y) = data(40, &shape, 3);
         let mut rng = SplitMix64::new(11);
         let mlp = Mlp::init(shape, &mut rng);
@@ -224,6 +254,31 @@ mod tests {
             worst = worst.max(err);
         }
         assert!(worst < 2e-3, "worst relative gradient error {worst}");
+    }
+
+    #[test]
+    fn tanh_fast_matches_tanh() {
+        let mut worst = 0f64;
+        for i in -20000..=20000 {
+            let x = i as f32 * 1e-3;
+            worst = worst.max((tanh_fast(x) as f64 - (x as f64).tanh()).abs());
+        }
+        assert!(worst < 5e-7, "max abs error {worst}");
+        assert_eq!(tanh_fast(100.0), tanh_fast(7.905_311));
+        assert!((tanh_fast(100.0) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn weights_are_input_major() {
+        // I = 2, λ = 2, O = 1 with only W1[1][0] set: h0 = tanh(x1), h1 = 0; y = W2[0][0] h0.
+        let shape = MlpShape { inputs: 2, hidden: 2, outputs: 1 };
+        let mut params = vec![0f32; shape.n_params()];
+        params[2] = 0.7; // W1[1][0]
+        params[6] = 2.0; // W2[0][0]
+        let mlp = Mlp { shape, params };
+        let (mut h, mut o) = ([0f32; 2], [0f32; 1]);
+        mlp.predict_into(&[5.0, 0.5], &mut h, &mut o);
+        assert!((o[0] as f64 - 2.0 * 0.35f64.tanh()).abs() < 1e-6, "{o:?}");
     }
 
     #[test]

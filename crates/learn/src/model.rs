@@ -174,6 +174,10 @@ impl Model {
 }
 
 impl Workspace {
+    /// The raw (unstandardised) inputs last written by [`Model::raw_inputs`].
+    pub fn raw(&self) -> &[f64] {
+        &self.raw
+    }
     pub(crate) fn raw_slice(&self) -> &[f64] {
         &self.raw
     }

@@ -31,6 +31,9 @@ pub struct OptimConfig {
     pub l2: f32,
     /// L-BFGS history length.
     pub lbfgs_memory: usize,
+    /// A validation loss counts as a new best when it improves by more than this (absolute,
+    /// standardised units; scikit-learn's `tol` is 1e-4 on its score).
+    pub tol: f64,
 }
 
 impl Default for OptimConfig {
@@ -43,6 +46,7 @@ impl Default for OptimConfig {
             batch_size: 200,
             l2: 1e-4,
             lbfgs_memory: 10,
+            tol: 1e-6,
         }
     }
 }
@@ -76,13 +80,13 @@ impl Stopper {
         Stopper { best: params.to_vec(), best_loss: f64::INFINITY, best_epoch: 0, since: 0 }
     }
     /// Returns true when training should stop.
-    fn check(&mut self, shape: &MlpShape, params: &[f32], x: &[f32], y: &[f32], val: &[u32], fit: &[u32], epoch: usize, patience: usize) -> bool {
+    fn check(&mut self, shape: &MlpShape, params: &[f32], x: &[f32], y: &[f32], val: &[u32], fit: &[u32], epoch: usize, cfg: &OptimConfig) -> bool {
+        let patience = cfg.patience;
         let l = if val.is_empty() { loss(shape, params, x, y, fit) } else { loss(shape, params, x, y, val) };
         if !l.is_finite() {
             return true;
         }
-        // A new best must improve by a relative 1e-5 (scikit-learn's tol is 1e-4 absolute).
-        if l < self.best_loss * (1.0 - 1e-5) {
+        if l < self.best_loss - cfg.tol {
             self.best_loss = l;
             self.best.copy_from_slice(params);
             self.best_epoch = epoch;
@@ -120,7 +124,7 @@ fn adam(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg
                 p[i] -= lr * m[i] / (v[i].sqrt() + eps);
             }
         }
-        if stop.check(&shape, &p, x, y, val_rows, fit_rows, epoch, cfg.patience) {
+        if stop.check(&shape, &p, x, y, val_rows, fit_rows, epoch, cfg) {
             break;
         }
     }
@@ -215,7 +219,7 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
         std::mem::swap(&mut g, &mut g_new);
         let converged = (f - f_new).abs() <= 1e-9 * f.abs().max(1e-12);
         f = f_new;
-        if stop.check(&shape, &p, x, y, val_rows, fit_rows, iter, cfg.patience) || converged {
+        if stop.check(&shape, &p, x, y, val_rows, fit_rows, iter, cfg) || converged {
             break;
         }
     }

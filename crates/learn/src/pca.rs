@@ -6,8 +6,11 @@
 //! largest eigenvalues, each signed so that its largest-magnitude entry is positive (a
 //! deterministic sign, so the same data gives the same model bytes).
 //!
-//! Projection (online, per frame): `z_j = v_j · l − v_j · μ` in `f32` with a fixed 16-lane
-//! accumulation order ([`dot_f32`]), the same in the online and the offline path.
+//! Projection (online, per frame): `z_j = v_j · l − v_j · μ` in `f32`. The hot loop (845 × 24
+//! multiply-adds a frame, the bulk of a dSML prediction) runs across the components with the
+//! basis stored candidate-major, four interleaved partial sums over the candidates, and fused
+//! multiply-adds: `mul_add` is exactly rounded by IEEE 754, so the AVX2+FMA path (selected at run
+//! time) and the portable path give the same bits on every machine.
 
 use crate::{Error, Result};
 use faer::{Mat, Side};
@@ -32,6 +35,9 @@ pub struct Pca {
     /// `v_j · μ`, cached.
     #[serde(skip)]
     offsets: Vec<f32>,
+    /// The basis candidate-major, `dim × lanes` with `lanes` = k rounded up to 8, zero-padded.
+    #[serde(skip)]
+    by_candidate: Vec<f32>,
 }
 
 impl Pca {
@@ -84,17 +90,115 @@ impl Pca {
     pub fn from_parts(dim: usize, k: usize, mean: Vec<f32>, basis: Vec<f32>, variances: Vec<f64>, explained: f64) -> Pca {
         assert_eq!(mean.len(), dim);
         assert_eq!(basis.len(), k * dim);
-        let offsets = (0..k).map(|j| dot_f32(&basis[j * dim..(j + 1) * dim], &mean)).collect();
-        Pca { dim, k, mean, basis, variances, explained, offsets }
+        let lanes = k.div_ceil(8) * 8;
+        let mut by_candidate = vec![0f32; dim * lanes];
+        for j in 0..k {
+            for d in 0..dim {
+                by_candidate[d * lanes + j] = basis[j * dim + d];
+            }
+        }
+        let mut pca = Pca { dim, k, mean, basis, variances, explained, offsets: vec![0.0; lanes], by_candidate };
+        let mut offsets = vec![0f32; lanes];
+        pca.project_lanes(&pca.mean, &mut offsets);
+        pca.offsets = offsets;
+        pca
+    }
+
+    fn project_lanes(&self, l: &[f32], out: &mut [f32]) {
+        let lanes = self.by_candidate.len() / self.dim.max(1);
+        match lanes {
+            8 => project_dispatch::<8>(&self.by_candidate, l, out),
+            16 => project_dispatch::<16>(&self.by_candidate, l, out),
+            24 => project_dispatch::<24>(&self.by_candidate, l, out),
+            32 => project_dispatch::<32>(&self.by_candidate, l, out),
+            _ => project_slices(&self.by_candidate, lanes, l, out),
+        }
     }
 
     /// Projects one likelihood vector onto the components.
     #[inline]
     pub fn project(&self, likelihoods: &[f32], out: &mut [f32]) {
         assert_eq!(likelihoods.len(), self.dim, "likelihood vector length");
-        for j in 0..self.k {
-            out[j] = dot_f32(&self.basis[j * self.dim..(j + 1) * self.dim], likelihoods) - self.offsets[j];
+        let mut lanes = [0f32; 32];
+        if self.k <= 32 {
+            let n = self.offsets.len();
+            self.project_lanes(likelihoods, &mut lanes[..n]);
+            for j in 0..self.k {
+                out[j] = lanes[j] - self.offsets[j];
+            }
+        } else {
+            let mut v = vec![0f32; self.offsets.len()];
+            self.project_lanes(likelihoods, &mut v);
+            for j in 0..self.k {
+                out[j] = v[j] - self.offsets[j];
+            }
         }
+    }
+}
+
+/// `out[j] = Σ_d bt[d][j] l[d]`, four partial sums over `d mod 4`, combined `(s0 + s1) + (s2 + s3)`.
+#[inline(always)]
+fn project_kernel<const L: usize>(bt: &[f32], l: &[f32], out: &mut [f32]) {
+    let (mut a0, mut a1, mut a2, mut a3) = ([0f32; L], [0f32; L], [0f32; L], [0f32; L]);
+    let quads = l.len() / 4;
+    // (`slice::as_chunks` needs Rust 1.88; the workspace supports 1.85)
+    let row = |d: usize| -> &[f32; L] { bt[d * L..(d + 1) * L].try_into().expect("L lanes") };
+    for q in 0..quads {
+        let d = 4 * q;
+        let (r0, r1, r2, r3) = (row(d), row(d + 1), row(d + 2), row(d + 3));
+        let (l0, l1, l2, l3) = (l[d], l[d + 1], l[d + 2], l[d + 3]);
+        for j in 0..L {
+            a0[j] = r0[j].mul_add(l0, a0[j]);
+            a1[j] = r1[j].mul_add(l1, a1[j]);
+            a2[j] = r2[j].mul_add(l2, a2[j]);
+            a3[j] = r3[j].mul_add(l3, a3[j]);
+        }
+    }
+    for d in 4 * quads..l.len() {
+        let a = match d % 4 {
+            0 => &mut a0,
+            1 => &mut a1,
+            2 => &mut a2,
+            _ => &mut a3,
+        };
+        for j in 0..L {
+            a[j] = row(d)[j].mul_add(l[d], a[j]);
+        }
+    }
+    for j in 0..L {
+        out[j] = (a0[j] + a1[j]) + (a2[j] + a3[j]);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn project_fma<const L: usize>(bt: &[f32], l: &[f32], out: &mut [f32]) {
+    project_kernel::<L>(bt, l, out)
+}
+
+fn project_dispatch<const L: usize>(bt: &[f32], l: &[f32], out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports the features the function is compiled for (checked above).
+            unsafe { project_fma::<L>(bt, l, out) };
+            return;
+        }
+    }
+    project_kernel::<L>(bt, l, out)
+}
+
+/// The same arithmetic for any lane count (k > 32).
+fn project_slices(bt: &[f32], lanes: usize, l: &[f32], out: &mut [f32]) {
+    let mut acc = vec![0f32; 4 * lanes];
+    for (d, ld) in l.iter().enumerate() {
+        let a = &mut acc[(d % 4) * lanes..(d % 4 + 1) * lanes];
+        for j in 0..lanes {
+            a[j] = bt[d * lanes + j].mul_add(*ld, a[j]);
+        }
+    }
+    for j in 0..lanes {
+        out[j] = (acc[j] + acc[lanes + j]) + (acc[2 * lanes + j] + acc[3 * lanes + j]);
     }
 }
 
@@ -158,6 +262,31 @@ mod tests {
         let b: Vec<f32> = (0..845).map(|_| r.next_f64() as f32 - 0.5).collect();
         let exact: f64 = a.iter().zip(&b).map(|(x, y)| *x as f64 * *y as f64).sum();
         assert!((dot_f32(&a, &b) as f64 - exact).abs() < 1e-4);
+    }
+
+    #[test]
+    fn projection_paths_agree_bit_for_bit_and_match_f64() {
+        let mut r = SplitMix64::new(5);
+        for k in [3usize, 24, 40] {
+            let dim = 845;
+            let basis: Vec<f32> = (0..k * dim).map(|_| r.next_f64() as f32 - 0.5).collect();
+            let mean: Vec<f32> = (0..dim).map(|_| r.next_f64() as f32 * 1e-3).collect();
+            let pca = Pca::from_parts(dim, k, mean.clone(), basis.clone(), vec![1.0; k], 1.0);
+            let l: Vec<f32> = (0..dim).map(|_| r.next_f64() as f32 * 2e-3).collect();
+            let mut z = vec![0f32; k];
+            pca.project(&l, &mut z);
+            for j in 0..k {
+                let exact: f64 = (0..dim).map(|d| basis[j * dim + d] as f64 * (l[d] as f64 - mean[d] as f64)).sum();
+                assert!((z[j] as f64 - exact).abs() < 1e-5, "k {k} j {j}: {} vs {exact}", z[j]);
+            }
+            // the portable kernel (software fma) gives the same bits as the dispatched one
+            let lanes = k.div_ceil(8) * 8;
+            let mut a = vec![0f32; lanes];
+            let mut b = vec![0f32; lanes];
+            pca.project_lanes(&l, &mut a);
+            project_slices(&pca.by_candidate, lanes, &l, &mut b);
+            assert_eq!(a, b, "k {k}");
+        }
     }
 
     #[test]

@@ -138,6 +138,13 @@ impl Trainer {
 
     /// Trains on `tracks` (each with at least `n + 1` frames).
     pub fn fit(&self, tracks: &[TrainTrack]) -> Result<Model> {
+        let d = self.design(tracks)?;
+        self.fit_design(d)
+    }
+
+    /// Steps 1–3 of [`Trainer::fit`]: the standardised design matrix (benchmarks compare
+    /// optimisers and other libraries on exactly these numbers).
+    pub fn design(&self, tracks: &[TrainTrack]) -> Result<Design> {
         let cfg = &self.cfg;
         let spec = cfg.spec;
         let no = cfg.outputs.count();
@@ -224,6 +231,14 @@ impl Trainer {
             model.x_scaler.apply(&raw_x[r * ni..(r + 1) * ni], &mut x[r * ni..(r + 1) * ni]);
             model.y_scaler.apply(&raw_y[r * no..(r + 1) * no], &mut y[r * no..(r + 1) * no]);
         }
+        Ok(Design { model, raw_x, x, y, groups })
+    }
+
+    /// Steps 4–5 of [`Trainer::fit`] on a prepared design.
+    pub fn fit_design(&self, d: Design) -> Result<Model> {
+        let cfg = &self.cfg;
+        let Design { mut model, raw_x, x, y, groups } = d;
+        let (ni, no, rows) = (model.spec.inputs(), model.outputs.count(), groups.len());
         // 4. predictor
         model.predictor = match cfg.kind {
             ModelKind::Bias => Predictor::Bias,
@@ -248,6 +263,17 @@ impl Trainer {
         model.train_mean_prediction = sum.iter().map(|s| s / rows as f64).collect();
         Ok(model)
     }
+}
+
+/// Standardised inputs `x` (rows × I) and targets `y` (rows × O) with each row's group, and the
+/// model they belong to (scalers and PCA fitted, no predictor yet).
+#[derive(Clone, Debug)]
+pub struct Design {
+    pub model: Model,
+    pub raw_x: Vec<f64>,
+    pub x: Vec<f32>,
+    pub y: Vec<f32>,
+    pub groups: Vec<u32>,
 }
 
 fn ws_raw(ws: &crate::model::Workspace) -> &[f64] {

@@ -1,0 +1,188 @@
+//! `slamcorr bench correct`: the correction figures of DESIGN §9 on synthetic likelihood-like
+//! data (until simulated SLAM runs exist): µs per frame of the online `Corrector` for dS and dSML
+//! (PCA of 845 likelihoods included), and the training time of 5 × [30 × 25 × 2] on 17k frames
+//! with its held-out RMSE. `--dump DIR` writes the standardised design matrices as `.npy` so that
+//! `bench/sklearn_mlp.py` trains scikit-learn's `MLPRegressor` on exactly the same numbers.
+
+use anyhow::Result;
+use clap::Args;
+use slamcorr_geom::Pose2;
+use slamcorr_io::write_bytes_atomic;
+use slamcorr_learn::rng::SplitMix64;
+use slamcorr_learn::{CandidateLayout, Corrector, Features, Frame, Likelihoods, TrainConfig, TrainTrack, Trainer};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args)]
+pub struct BenchCorrectArgs {
+    /// Training frames (split into four tracks).
+    #[arg(long, default_value_t = 17_000)]
+    frames: usize,
+    /// Timing repetitions (the median is reported).
+    #[arg(long, default_value_t = 15)]
+    reps: usize,
+    /// Optimiser of the training figure.
+    #[arg(long, value_enum, default_value_t = crate::train::OptArg::Adam)]
+    optimizer: crate::train::OptArg,
+    /// Early-stopping tolerance on the validation loss (standardised units).
+    #[arg(long, default_value_t = 1e-6)]
+    tol: f64,
+    /// Adam step size.
+    #[arg(long, default_value_t = 1e-3)]
+    lr: f32,
+    /// Adam minibatch size.
+    #[arg(long, default_value_t = 200)]
+    batch: usize,
+    /// Epochs at most.
+    #[arg(long, default_value_t = 200)]
+    epochs: usize,
+    /// Write x_train, y_train, x_test, y_test (f32 .npy) into this directory.
+    #[arg(long, value_name = "DIR")]
+    dump: Option<PathBuf>,
+}
+
+/// A synthetic SLAM track: displacement errors that oscillate and depend on the motion, and
+/// likelihoods with a Gaussian bump (plus noise) near the candidate of the frame's error.
+fn synthetic(seed: u64, frames: usize) -> TrainTrack {
+    let layout = CandidateLayout::paper();
+    let mut r = SplitMix64::new(seed);
+    let (mut gt, mut est) = (vec![Pose2::identity()], vec![Pose2::identity()]);
+    let mut values = vec![0f32; frames * layout.len()];
+    for t in 1..frames {
+        let v = 1.0 + 0.4 * (t as f64 / 50.0 + seed as f64).sin();
+        let w = 0.03 * (t as f64 / 90.0 + 2.0 * seed as f64).cos();
+        let osc = if t % 2 == 0 { 1.0 } else { -1.0 };
+        let e_x = 0.02 * v * osc + 0.01 * (r.next_f64() - 0.5);
+        let e_th = 8.0 * w * w * osc + 1e-3 * (r.next_f64() - 0.5);
+        let delta = Pose2::new(v, 0.0, w);
+        gt.push(gt[t - 1].compose(&delta));
+        est.push(est[t - 1].compose(&delta.compose(&Pose2::new(e_x, 0.0, e_th).inverse())));
+        let (cx, ch) = (e_x / layout.position_step_m, e_th / layout.heading_step_rad);
+        let row = &mut values[t * layout.len()..(t + 1) * layout.len()];
+        let mut sum = 0f32;
+        for (h, dh) in layout.headings.iter().enumerate() {
+            for (p, dp) in layout.positions.iter().enumerate() {
+                let d2 = (dp[0] as f64 - cx).powi(2) + (dp[1] as f64).powi(2) + ((*dh as f64 - ch) / 8.0).powi(2);
+                let v = ((-0.5 * d2).exp() + 0.05 * r.next_f64()) as f32;
+                row[h * layout.positions.len() + p] = v;
+                sum += v;
+            }
+        }
+        row.iter_mut().for_each(|v| *v /= sum);
+    }
+    TrainTrack { name: format!("synthetic-{seed}"), reference: gt, estimate: est, likelihoods: Some(Likelihoods { candidates: 845, values }) }
+}
+
+fn npy(rows: usize, cols: usize, data: &[f32]) -> Vec<u8> {
+    let mut h = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({rows}, {cols}), }}").into_bytes();
+    while (10 + h.len() + 1) % 64 != 0 {
+        h.push(b' ');
+    }
+    h.push(b'\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend((h.len() as u16).to_le_bytes());
+    out.extend(h);
+    out.extend(data.iter().flat_map(|v| v.to_le_bytes()));
+    out
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+pub fn run(args: &BenchCorrectArgs) -> Result<()> {
+    let per = args.frames.div_ceil(4);
+    let train: Vec<TrainTrack> = (0..4).map(|s| synthetic(s, per)).collect();
+    let test = synthetic(99, 3000);
+    for (features, hidden) in [(Features::DSML, 25), (Features::DS, 4)] {
+        let mut cfg = TrainConfig::paper(features);
+        cfg.ensemble.hidden = hidden;
+        cfg.ensemble.optim.tol = args.tol;
+        cfg.ensemble.optim.learning_rate = args.lr;
+        cfg.ensemble.optim.batch_size = args.batch;
+        cfg.ensemble.optim.max_epochs = args.epochs;
+        cfg.ensemble.optim.optimizer = match args.optimizer {
+            crate::train::OptArg::Adam => slamcorr_learn::Optimizer::Adam,
+            crate::train::OptArg::Lbfgs => slamcorr_learn::Optimizer::Lbfgs,
+        };
+        let trainer = Trainer::new(cfg)?;
+        let design = trainer.design(&train)?;
+        let (ni, no) = (design.model.spec.inputs(), design.model.outputs.count());
+        if let (Some(dir), Features::DSML) = (&args.dump, features) {
+            std::fs::create_dir_all(dir)?;
+            // test inputs standardised with the *training* scalers
+            let m = &design.model;
+            let mut ws = m.workspace();
+            let (mut xt, mut yt) = (Vec::new(), Vec::new());
+            let mut row = vec![0f32; ni];
+            let mut target = vec![0f64; no];
+            let mut yrow = vec![0f32; no];
+            for t in m.spec.first_frame()..test.estimate.len() {
+                m.x_scaler.apply(&design_raw(m, &test, t, &mut ws), &mut row);
+                xt.extend_from_slice(&row);
+                m.outputs.target(&slamcorr_learn::features::frame_error(&test.reference, &test.estimate, t), &mut target);
+                m.y_scaler.apply(&target, &mut yrow);
+                yt.extend_from_slice(&yrow);
+            }
+            let rows = design.groups.len();
+            write_bytes_atomic(&dir.join("x_train.npy"), &npy(rows, ni, &design.x))?;
+            write_bytes_atomic(&dir.join("y_train.npy"), &npy(rows, no, &design.y))?;
+            write_bytes_atomic(&dir.join("x_test.npy"), &npy(xt.len() / ni, ni, &xt))?;
+            write_bytes_atomic(&dir.join("y_test.npy"), &npy(yt.len() / no, no, &yt))?;
+        }
+        let rows = design.groups.len();
+        let start = Instant::now();
+        let model = trainer.fit_design(design)?;
+        let train_s = start.elapsed().as_secs_f64();
+        if let slamcorr_learn::Predictor::Ensemble(e) = &model.predictor {
+            let epochs: Vec<usize> = e.reports.iter().map(|r| r.epochs).collect();
+            eprintln!("  {features}: epochs per member {epochs:?}");
+        }
+        // held-out RMSE in standardised target units (what sklearn reports on the dumped data)
+        let mut sq = 0f64;
+        let mut count = 0usize;
+        let mut ws = model.workspace();
+        let (mut mean, mut spread) = (vec![0f64; no], vec![0f64; no]);
+        let mut target = vec![0f64; no];
+        let l = test.likelihoods.as_ref().expect("synthetic likelihoods");
+        for t in model.spec.first_frame()..test.estimate.len() {
+            model.raw_inputs(&test.estimate, t, Some(l.row(t)), &mut ws);
+            model.predict(&mut ws, &mut mean, &mut spread);
+            model.outputs.target(&slamcorr_learn::features::frame_error(&test.reference, &test.estimate, t), &mut target);
+            for o in 0..no {
+                sq += ((mean[o] - target[o]) / model.y_scaler.std[o]).powi(2);
+                count += 1;
+            }
+        }
+        let rmse = (sq / count as f64).sqrt();
+        // online corrector, µs per frame
+        let mut times = Vec::new();
+        for _ in 0..args.reps {
+            let mut c = Corrector::new(model.clone());
+            let start = Instant::now();
+            let mut guard = 0f64;
+            for (t, p) in test.estimate.iter().enumerate() {
+                let out = c.push(Frame { pose: *p, likelihoods: Some(l.row(t)) })?;
+                guard += out.pose.x;
+            }
+            let el = start.elapsed().as_secs_f64();
+            std::hint::black_box(guard);
+            times.push(el * 1e6 / test.estimate.len() as f64);
+        }
+        println!(
+            "{features}: train 5 × [{ni} × {} × {no}] on {rows} frames in {train_s:.2} s (held-out RMSE {rmse:.4} std units); online Corrector median {:.3} µs/frame over {} reps of {} frames",
+            hidden,
+            median(times),
+            args.reps,
+            test.estimate.len()
+        );
+    }
+    Ok(())
+}
+
+fn design_raw(m: &slamcorr_learn::Model, test: &TrainTrack, t: usize, ws: &mut slamcorr_learn::Workspace) -> Vec<f64> {
+    let l = test.likelihoods.as_ref().expect("synthetic likelihoods");
+    m.raw_inputs(&test.estimate, t, Some(l.row(t)), ws);
+    ws.raw().to_vec()
+}
