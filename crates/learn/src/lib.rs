@@ -40,6 +40,10 @@
 //! # Ok::<(), slamcorr_learn::Error>(())
 //! ```
 
+// `!(x > 0.0)` is how the checks reject NaN along with the bad values; index loops mirror the
+// equations' subscripts in the numeric kernels.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop, clippy::too_many_arguments)]
+
 pub mod baselines;
 mod correct;
 pub mod ensemble;

@@ -39,7 +39,7 @@ impl SplitMix64 {
     /// here, n ≤ a few million).
     pub fn below(&mut self, n: usize) -> usize {
         assert!(n > 0, "below(0)");
-        ((self.next_u64() >> 32) * n as u64 >> 32) as usize
+        (((self.next_u64() >> 32) * n as u64) >> 32) as usize
     }
 
     /// Fisher–Yates shuffle.
