@@ -7,8 +7,10 @@
 mod bench_correct;
 mod common;
 mod convert;
+mod convert_log;
 mod correct;
 mod eval;
+mod info;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -23,10 +25,13 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Summarise a laser log (ROS1 bag, CARMEN, KITTI raw), like `rosbag info`.
+    Info(info::InfoArgs),
     /// Score an estimate against ground truth: the paper's frame-level table, RPE, APE, KITTI
     /// segments, Freiburg relations.
     Eval(eval::EvalArgs),
-    /// Convert a trajectory between the TUM, KITTI and CSV formats.
+    /// Convert a trajectory (TUM, KITTI, CSV) or a laser log (bag, CARMEN, KITTI raw → CARMEN or a
+    /// track directory).
     Convert(convert::ConvertArgs),
     /// Train a correction model (+dS, +ML, +dSML) on ground truth and raw SLAM output.
     Train(train::TrainArgs),
@@ -46,6 +51,7 @@ enum BenchCommand {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Info(args) => info::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Convert(args) => convert::run(args),
         Command::Train(args) => train::run(args),
