@@ -174,3 +174,20 @@ fn bad_model_files_and_inputs_are_refused_with_a_message() {
     cfg.layout = None;
     assert!(Trainer::new(cfg).is_err());
 }
+
+#[test]
+fn selection_scores_every_candidate_on_held_out_tracks_only() {
+    let tracks: Vec<TrainTrack> = (0..3).map(|s| track(s, 1500)).collect();
+    let mut base = config(Features::DS);
+    base.guard = DriftGuard::OFF;
+    base.ensemble.optim.max_epochs = 100;
+    let grid = SelectConfig { n: vec![1, 3], k: vec![24], hidden: vec![8], members: vec![2], folds: 3 };
+    let mut calls = Vec::new();
+    let (best, scores) = select(&base, &grid, &tracks, &mut |d, t| calls.push((d, t))).unwrap();
+    assert_eq!(scores.len(), 2);
+    assert_eq!(calls.last(), Some(&(6, 6)), "2 candidates × 3 folds");
+    // n = 1 cannot see the lag-2/3 structure of this error; n = 3 can
+    assert!(scores[1].score < scores[0].score, "{scores:?}");
+    assert_eq!(best.spec.n, 3);
+    assert!(select(&base, &grid, &tracks[..1], &mut |_, _| {}).is_err(), "one track cannot be cross-validated");
+}
