@@ -4,11 +4,14 @@
 //! Exit codes: 0 on success, 2 on bad input (a message naming the file, line and field) or bad
 //! usage, 1 when an output cannot be written or an internal step fails.
 
+mod bench_correct;
 mod common;
 mod convert;
 mod convert_log;
+mod correct;
 mod eval;
 mod info;
+mod train;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -30,6 +33,19 @@ enum Command {
     /// Convert a trajectory (TUM, KITTI, CSV) or a laser log (bag, CARMEN, KITTI raw → CARMEN or a
     /// track directory).
     Convert(convert::ConvertArgs),
+    /// Train a correction model (+dS, +ML, +dSML) on ground truth and raw SLAM output.
+    Train(train::TrainArgs),
+    /// Apply a correction model to a raw SLAM output.
+    Correct(correct::CorrectArgs),
+    /// Performance figures (DESIGN §9).
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Online correction µs per frame (dS, dSML) and ensemble training time.
+    Correct(bench_correct::BenchCorrectArgs),
 }
 
 fn main() -> ExitCode {
@@ -38,6 +54,9 @@ fn main() -> ExitCode {
         Command::Info(args) => info::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Convert(args) => convert::run(args),
+        Command::Train(args) => train::run(args),
+        Command::Correct(args) => correct::run(args),
+        Command::Bench(BenchCommand::Correct(args)) => bench_correct::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
