@@ -55,6 +55,9 @@ pub struct Grid {
     pub(crate) kernel: FieldKernel,
     store: Box<dyn TileStore>,
     scratch_tile: Vec<i16>,
+    /// Second buffers the window moves into (swapped), so moving allocates nothing.
+    spare_log_odds: Vec<i16>,
+    spare_field: Vec<f32>,
     /// Tiles moved out of / into the window so far.
     pub evictions: u64,
     pub reloads: u64,
@@ -74,6 +77,17 @@ impl Grid {
         let width = (side_tiles * tile) as usize;
         let kernel = FieldKernel::new(field, grid.cell_size_m, grid.log_odds_max);
         let q = |l: f64| (l * LOG_ODDS_SCALE).round() as i16;
+        // Every buffer is written once here (not left to lazily mapped zero pages), so resident
+        // memory is the working set from the first scan on and stays flat.
+        let touched = |mut v: Vec<i16>| {
+            v.fill(1);
+            std::hint::black_box(&mut v);
+            v.fill(0);
+            v
+        };
+        let mut mark = vec![1u32; width * width];
+        std::hint::black_box(&mut mark);
+        mark.fill(0);
         Grid {
             cell_m: grid.cell_size_m,
             tile,
@@ -81,9 +95,11 @@ impl Grid {
             side_tiles,
             width,
             origin_tile: (-half_tiles, -half_tiles),
-            log_odds: vec![0; width * width],
+            log_odds: touched(vec![0; width * width]),
             field: vec![kernel.floor; width * width],
-            mark: vec![0; width * width],
+            mark,
+            spare_log_odds: touched(vec![0; width * width]),
+            spare_field: vec![kernel.floor; width * width],
             generation: 0,
             dirty: Vec::new(),
             recompute: Vec::new(),
@@ -126,7 +142,7 @@ impl Grid {
     /// Memory held by the map: the window's arrays plus the store's bytes.
     pub fn bytes_in_memory(&self) -> usize {
         let cells = self.width * self.width;
-        cells * (2 + 4 + 4) + self.store.bytes_in_memory()
+        cells * (2 * (2 + 4) + 4) + self.store.bytes_in_memory()
     }
 
     /// Moves the window (by whole tiles) so that the tile containing `(x, y)` is its centre.
@@ -150,8 +166,10 @@ impl Grid {
             }
         }
         // Move the arrays: new slot (i, j) holds world tile want + (i, j).
-        let mut log_odds = vec![0i16; w * w];
-        let mut field = vec![self.kernel.floor; w * w];
+        let mut log_odds = std::mem::take(&mut self.spare_log_odds);
+        let mut field = std::mem::take(&mut self.spare_field);
+        log_odds.fill(0);
+        field.fill(self.kernel.floor);
         let mut loaded = Vec::new();
         for j in 0..n {
             for i in 0..n {
@@ -174,9 +192,9 @@ impl Grid {
                 }
             }
         }
-        self.log_odds = log_odds;
-        self.field = field;
-        self.mark = vec![0; w * w];
+        self.spare_log_odds = std::mem::replace(&mut self.log_odds, log_odds);
+        self.spare_field = std::mem::replace(&mut self.field, field);
+        self.mark.fill(0);
         self.generation = 0;
         self.origin_tile = want;
         // The field of a reloaded tile (and of its neighbours' borders) is recomputed.

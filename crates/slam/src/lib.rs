@@ -4,7 +4,8 @@
 //! Per scan: predict the pose (odometry or constant velocity, [`motion`]), optionally search a
 //! coarse window ([`config::CoarseConfig`]), score the fine candidate set (default 13 positions ×
 //! 65 headings = 845, [`CandidateSet`], order documented there) against the log-likelihood field
-//! ([`field`]) with the hot loop of [`matcher`], keep the arg-max, return the distribution
+//! ([`field`]) with the hot loop of [`matcher`], keep the arg-max (of likelihood × a Gaussian
+//! motion prior, [`config::MotionConfig`]; σ = 0 gives the plain arg-max), return the distribution
 //! ([`Frame::likelihoods`], sums to 1), then update the tiled log-odds grid ([`grid`]) whose map
 //! manager keeps only a window of tiles around the vehicle in memory and LZ4-compresses the rest
 //! into a [`TileStore`].
