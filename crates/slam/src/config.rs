@@ -8,7 +8,8 @@ use crate::error::ConfigError;
 
 /// Everything the SLAM can be told. `SlamConfig::default()` is the one configuration used on all
 /// four Freiburg logs (README, "SLAM on the Freiburg benchmark"): 5 cm cells, 30 m beams, field
-/// σ 0.1 m, coarse stage on (±0.3 m, ±7.5°), odometry motion model with a 0.1 m / 2° prior.
+/// σ 0.1 m, coarse stage on (±0.3 m, ±7.5°), odometry motion model with a 0.1 m / 2° prior, a
+/// scan integrated into the map after 0.1 m or 2° of motion.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct SlamConfig {
@@ -34,6 +35,10 @@ pub struct GridConfig {
     /// metres (0 = such beams are ignored). Many laser logs use the maximum value for errors
     /// (dazzle, glass) as well as for "nothing within range".
     pub no_return_clear_m: f64,
+    /// Motion filter: a scan is integrated into the map only once the estimate has moved this
+    /// far (or turned `update_min_turn_deg`) since the last integrated scan; 0 and 0 = every scan.
+    pub update_min_travel_m: f64,
+    pub update_min_turn_deg: f64,
     /// Extra room between the farthest used beam and the edge of the in-memory window, metres.
     pub window_margin_m: f64,
     /// Log-odds added to a cell hit by a beam endpoint.
@@ -52,6 +57,8 @@ impl Default for GridConfig {
             tile_cells: 64,
             max_range_m: 30.0,
             no_return_clear_m: 0.0,
+            update_min_travel_m: 0.1,
+            update_min_turn_deg: 2.0,
             window_margin_m: 2.0,
             log_odds_hit: 0.9,
             log_odds_miss: -0.4,
@@ -212,6 +219,12 @@ impl SlamConfig {
         positive("grid.max_range_m", g.max_range_m)?;
         if !(g.no_return_clear_m.is_finite() && g.no_return_clear_m >= 0.0 && g.no_return_clear_m <= g.max_range_m) {
             return Err(ConfigError::new("grid.no_return_clear_m", format!("must be in [0, grid.max_range_m], got {}", g.no_return_clear_m)));
+        }
+        if !(g.update_min_travel_m.is_finite() && g.update_min_travel_m >= 0.0) {
+            return Err(ConfigError::new("grid.update_min_travel_m", format!("must be ≥ 0, got {}", g.update_min_travel_m)));
+        }
+        if !(g.update_min_turn_deg.is_finite() && g.update_min_turn_deg >= 0.0) {
+            return Err(ConfigError::new("grid.update_min_turn_deg", format!("must be ≥ 0, got {}", g.update_min_turn_deg)));
         }
         if !(g.window_margin_m.is_finite() && g.window_margin_m >= 0.0) {
             return Err(ConfigError::new("grid.window_margin_m", format!("must be ≥ 0, got {}", g.window_margin_m)));

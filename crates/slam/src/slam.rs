@@ -48,6 +48,8 @@ pub struct Slam {
     likelihoods: Vec<f32>,
     coarse_scores: Vec<f32>,
     frames: u64,
+    /// Estimate of the last scan integrated into the map (motion filter).
+    last_integrated: Option<Pose2>,
 }
 
 impl Slam {
@@ -105,6 +107,7 @@ impl Slam {
             likelihoods: vec![0.0; n],
             coarse_scores: vec![0.0; nc],
             frames: 0,
+            last_integrated: None,
         })
     }
 
@@ -173,8 +176,22 @@ impl Slam {
         }
         centre.theta = slamcorr_geom::wrap_angle(centre.theta);
 
-        // Map update at the estimate.
+        // Map update at the estimate (unless the motion filter holds it back).
         self.grid.recentre(pose.x, pose.y)?;
+        let g = &self.cfg.grid;
+        let integrate = match self.last_integrated {
+            None => true,
+            Some(last) => {
+                let d = pose.relative_to(&last);
+                d.translation_norm() >= g.update_min_travel_m || d.theta.abs() >= g.update_min_turn_deg.to_radians()
+            }
+        };
+        if !integrate {
+            self.motion.update(scan.stamp_s, pose, odom_from_robot);
+            self.frames += 1;
+            return Ok(Frame { stamp_s: scan.stamp_s, world_from_robot: pose, predicted, centre, best_index: best, best_score, beams_scored: self.points.len(), likelihoods: &self.likelihoods });
+        }
+        self.last_integrated = Some(pose);
         let world_from_sensor = pose.compose(&scan.robot_from_sensor);
         self.rays.clear();
         for &(p, hit) in &self.beams {

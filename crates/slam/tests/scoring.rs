@@ -100,6 +100,8 @@ fn bad_configuration_is_a_clear_error() {
         ("coarse.position_step_m", Box::new(|c| c.coarse.position_step_m = f64::NAN)),
         ("field.z_rand", Box::new(|c| c.field.z_rand = 1.0)),
         ("grid.log_odds_miss", Box::new(|c| c.grid.log_odds_miss = 0.4)),
+        ("grid.update_min_travel_m", Box::new(|c| c.grid.update_min_travel_m = -0.1)),
+        ("motion.prior_sigma_deg", Box::new(|c| c.motion.prior_sigma_deg = f64::INFINITY)),
     ];
     for (field, change) in cases {
         let mut cfg = SlamConfig::default();
