@@ -1,7 +1,8 @@
 //! The incremental maximum-likelihood SLAM loop (DESIGN §4; PML-SLAM, Alsayed et al. 2015):
 //! predict (motion model), optional coarse search, score the fine candidate set, keep the arg-max
 //! (paper §IV-C: "the simple choice of the candidate that has the maximum score"), expose the
-//! distribution, update the map at the estimate. No loop closure.
+//! distribution, update the map at the estimate once it has moved `grid.update_min_travel_m` or
+//! turned `grid.update_min_turn_deg` since the last update (motion filter). No loop closure.
 
 use slamcorr_geom::{Pose2, Scan};
 
