@@ -5,12 +5,14 @@
 //! usage, 1 when an output cannot be written or an internal step fails.
 
 mod bench_correct;
+mod bench_slam;
 mod common;
 mod convert;
 mod convert_log;
 mod correct;
 mod eval;
 mod info;
+mod slam_cmd;
 mod train;
 
 use clap::{Parser, Subcommand};
@@ -33,17 +35,21 @@ enum Command {
     /// Convert a trajectory (TUM, KITTI, CSV) or a laser log (bag, CARMEN, KITTI raw → CARMEN or a
     /// track directory).
     Convert(convert::ConvertArgs),
+    /// Run the PML-style SLAM on a laser log or a track: trajectory, likelihoods, map.
+    Slam(slam_cmd::SlamArgs),
     /// Train a correction model (+dS, +ML, +dSML) on ground truth and raw SLAM output.
     Train(train::TrainArgs),
     /// Apply a correction model to a raw SLAM output.
     Correct(correct::CorrectArgs),
     /// Performance figures (DESIGN §9).
     #[command(subcommand)]
-    Bench(BenchCommand),
+    Bench(Bench),
 }
 
 #[derive(Subcommand)]
-enum BenchCommand {
+enum Bench {
+    /// Scans per second of the SLAM.
+    Slam(bench_slam::BenchSlamArgs),
     /// Online correction µs per frame (dS, dSML) and ensemble training time.
     Correct(bench_correct::BenchCorrectArgs),
 }
@@ -54,9 +60,11 @@ fn main() -> ExitCode {
         Command::Info(args) => info::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Convert(args) => convert::run(args),
+        Command::Slam(args) => slam_cmd::run(args),
         Command::Train(args) => train::run(args),
         Command::Correct(args) => correct::run(args),
-        Command::Bench(BenchCommand::Correct(args)) => bench_correct::run(args),
+        Command::Bench(Bench::Slam(args)) => bench_slam::run(args),
+        Command::Bench(Bench::Correct(args)) => bench_correct::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
