@@ -26,12 +26,14 @@ pub struct OdometryConfig {
 impl Default for OdometryConfig {
     fn default() -> Self {
         Self {
+            // Automotive wheel-speed sensors and MEMS yaw-rate sensor (ESP class), after the
+            // usual standstill bias calibration.
             wheel_scale_sigma: 0.005,
-            tick_m: 0.01,
-            gyro_scale_sigma: 0.003,
-            gyro_bias_sigma_radps: 0.02f64.to_radians(),
-            gyro_bias_walk: 0.002f64.to_radians(),
-            gyro_noise_density: 0.005f64.to_radians(),
+            tick_m: 0.02,
+            gyro_scale_sigma: 0.005,
+            gyro_bias_sigma_radps: 0.05f64.to_radians(),
+            gyro_bias_walk: 0.004f64.to_radians(),
+            gyro_noise_density: 0.015f64.to_radians(),
         }
     }
 }

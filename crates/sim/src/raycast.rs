@@ -115,8 +115,8 @@ impl Geometry {
 
     /// [`Geometry::cast`] for a sweep of neighbouring beams: the segment that the previous beam
     /// hit in each band is tested first, and its distance bounds the BVH query, which then only
-    /// visits nodes nearer than that hit. Same result as `cast`, about twice as fast on scans
-    /// (measured: `slamcorr bench sim`).
+    /// visits nodes nearer than that hit. Same result as `cast` (tested); on a city scan it cut
+    /// the CPU samples of `slamcorr bench sim` by 12 % (perf), the BVH's box tests still dominate.
     pub fn cast_coherent(&self, beam: &Beam, cache: &mut CastCache) -> Option<Hit> {
         let mut best: Option<Hit> = beam.ground_distance(beam.max_distance_m).map(|d| Hit {
             distance_m: d,

@@ -25,7 +25,33 @@ impl Route {
     pub fn new(raw: &[[f64; 2]], corner_radius_m: f64) -> Route {
         assert!(raw.len() >= 2, "a route needs two points");
         let rounded = fillet(raw, corner_radius_m);
-        let points = resample(&rounded, DS_M);
+        Route::from_samples(resample(&rounded, DS_M))
+    }
+
+    /// The same route with a driver's lane-keeping wander: a lateral offset made of two slow
+    /// sine modes (wavelengths 60–150 m, total amplitude `amplitude_m`), faded in over the
+    /// first 20 m. It gives the yaw-rate ripple (~0.5°/s at 11 m/s for 0.2 m) of real driving.
+    pub fn with_wander(&self, amplitude_m: f64, rng: &mut Rng) -> Route {
+        let modes: Vec<(f64, f64, f64)> = [0.6, 0.4]
+            .iter()
+            .map(|&w| (std::f64::consts::TAU / rng.range(60.0, 150.0), rng.range(0.0, 6.3), w * amplitude_m))
+            .collect();
+        let points = self
+            .points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let s = i as f64 * DS_M;
+                let fade = (s / 20.0).min(1.0);
+                let off = fade * modes.iter().map(|&(k, ph, a)| a * (k * s + ph).sin()).sum::<f64>();
+                let (sn, cs) = self.heading_rad[i].sin_cos();
+                [p[0] - sn * off, p[1] + cs * off]
+            })
+            .collect();
+        Route::from_samples(points)
+    }
+
+    fn from_samples(points: Vec<[f64; 2]>) -> Route {
         let n = points.len();
         let heading_rad: Vec<f64> = (0..n)
             .map(|i| {

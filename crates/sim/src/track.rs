@@ -92,7 +92,7 @@ impl Simulation {
         let sensor = SensorConfig::new(SensorConfig::preset(spec.sensor))?;
         let rng = Rng::new(spec.seed);
         let world = World::generate(spec.world, spec.seed, spec.length_m)?;
-        let route = Route::new(&world.route_m, world.corner_radius_m);
+        let route = Route::new(&world.route_m, world.corner_radius_m).with_wander(0.2, &mut rng.fork("wander"));
         let limits = DriverLimits::default();
         let vcfg = VehicleConfig::default();
         let mut stop_rng = rng.fork("stops");
