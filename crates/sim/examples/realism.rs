@@ -4,12 +4,13 @@
 //! MAE / MSD in degrees, via `slamcorr-metrics`) and their correlation with speed and yaw rate.
 //!
 //! ```text
-//! cargo run --release -p slamcorr-sim --example realism -- DIR [DIR ...]
+//! cargo run --release -p slamcorr-sim --example realism -- [--constant-velocity] DIR [DIR ...]
 //! ```
+//! With `--constant-velocity` the SLAM ignores the odometry (lidar only).
 
 use slamcorr_geom::Trajectory;
 use slamcorr_metrics::{component_stats, frame_errors};
-use slamcorr_slam::{Slam, SlamConfig};
+use slamcorr_slam::{MotionModel, Slam, SlamConfig};
 
 fn pearson(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len() as f64;
@@ -26,11 +27,17 @@ fn pearson(a: &[f64], b: &[f64]) -> f64 {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("| track | sensor | frames | km | lin MAE cm | lin MSD cm | rot MAE ° | rot MSD ° | corr(|lin|, v) | corr(|rot|, |ω|) | SLAM s |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
-    for dir in std::env::args().skip(1) {
-        let track = slamcorr_io::read_track(std::path::Path::new(&dir))?;
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let cv = args.iter().any(|a| a == "--constant-velocity");
+    let mut cfg = SlamConfig::default();
+    if cv {
+        cfg.motion.model = MotionModel::ConstantVelocity;
+    }
+    for dir in args.iter().filter(|a| !a.starts_with("--")) {
+        let track = slamcorr_io::read_track(std::path::Path::new(dir))?;
         let gt = track.ground_truth.clone().ok_or("no ground truth")?;
         let odom = track.odometry.clone().ok_or("no odometry")?;
-        let mut slam = Slam::new(SlamConfig::default())?;
+        let mut slam = Slam::new(cfg.clone())?;
         let mut est = Trajectory::with_capacity(track.scans.len());
         let t = std::time::Instant::now();
         for (k, scan) in track.scans.iter().enumerate() {
@@ -48,10 +55,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let abs_lin: Vec<f64> = lin.iter().map(|x| x.abs()).collect();
         let abs_rot: Vec<f64> = rot.iter().map(|x| x.abs()).collect();
         let km = gt.path_lengths_m().last().copied().unwrap_or(0.0) / 1000.0;
-        let name = std::path::Path::new(&dir).file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+        let name = std::path::Path::new(dir).file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
         println!(
-            "| {name} | {} | {} | {km:.2} | {:.2} | {:+.2} | {:.3} | {:+.4} | {:+.2} | {:+.2} | {secs:.0} |",
-            track.meta.sensor, track.scans.len(), ls.mae * 100.0, ls.msd * 100.0, rs.mae.to_degrees(), rs.msd.to_degrees(),
+            "| {name}{} | {} | {} | {km:.2} | {:.2} | {:+.2} | {:.3} | {:+.4} | {:+.2} | {:+.2} | {secs:.0} |",
+            if cv { " (CV)" } else { "" }, track.meta.sensor, track.scans.len(), ls.mae * 100.0, ls.msd * 100.0, rs.mae.to_degrees(), rs.msd.to_degrees(),
             pearson(&abs_lin, &speed), pearson(&abs_rot, &yaw)
         );
     }

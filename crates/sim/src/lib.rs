@@ -12,7 +12,7 @@
 //! - [`odometry`]: wheel and gyro dead reckoning with realistic errors.
 //! - [`TrackSpec`] → [`Simulation`] → [`Track`] (scans, ground truth, odometry, [`TrackMeta`]),
 //!   in memory: `slamcorr_io` writes the track directory. [`paper_protocol`] lists the paper's
-//!   51 tracks; [`render_png`] draws a world and its drive.
+//!   51 tracks; [`render_png`] draws a world and its drive, [`render_scan_png`] one scan.
 //!
 //! ```
 //! use slamcorr_sim::{SensorPreset, Simulation, TrackSpec, WorldKind};
