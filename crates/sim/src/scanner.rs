@@ -45,8 +45,9 @@ impl Scanner {
         let n_out = self.cfg.output_beams();
         let mut ranges = vec![f32::NAN; n_out];
         let mut offsets = vec![0f32; n_out];
-        let layout = self.cfg.layout.clone();
-        let heads = self.cfg.heads.clone();
+        // Taken out for the sweep (it borrows `self` mutably) and put back below: no copy.
+        let layout = std::mem::replace(&mut self.cfg.layout, Layout::Native { angle_min_rad: 0.0, increment_rad: 0.0 });
+        let heads = std::mem::take(&mut self.cfg.heads);
         for head in &heads {
             self.sweep(world, drive, head, t0_s);
             self.apply_effects();
@@ -87,6 +88,8 @@ impl Scanner {
             Layout::Native { angle_min_rad, increment_rad } => (*angle_min_rad, *increment_rad, heads[0].robot_from_head),
             Layout::Merged { robot_from_sensor, angle_min_rad, increment_rad, .. } => (*angle_min_rad, *increment_rad, *robot_from_sensor),
         };
+        self.cfg.heads = heads;
+        self.cfg.layout = layout;
         Scan {
             stamp_s: t0_s,
             angle_min_rad,
