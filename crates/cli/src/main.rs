@@ -5,6 +5,7 @@
 //! usage, 1 when an output cannot be written or an internal step fails.
 
 mod bench_correct;
+mod bench_sim;
 mod bench_slam;
 mod common;
 mod convert;
@@ -12,6 +13,7 @@ mod convert_log;
 mod correct;
 mod eval;
 mod info;
+mod simulate;
 mod slam_cmd;
 mod train;
 
@@ -35,6 +37,8 @@ enum Command {
     /// Convert a trajectory (TUM, KITTI, CSV) or a laser log (bag, CARMEN, KITTI raw → CARMEN or a
     /// track directory).
     Convert(convert::ConvertArgs),
+    /// Simulate a track, or the paper's protocol, as track directories.
+    Simulate(simulate::SimulateArgs),
     /// Run the PML-style SLAM on a laser log or a track: trajectory, likelihoods, map.
     Slam(slam_cmd::SlamArgs),
     /// Train a correction model (+dS, +ML, +dSML) on ground truth and raw SLAM output.
@@ -52,6 +56,8 @@ enum Bench {
     Slam(bench_slam::BenchSlamArgs),
     /// Online correction µs per frame (dS, dSML) and ensemble training time.
     Correct(bench_correct::BenchCorrectArgs),
+    /// Scans per second of the simulator.
+    Sim(bench_sim::BenchSimArgs),
 }
 
 fn main() -> ExitCode {
@@ -60,11 +66,13 @@ fn main() -> ExitCode {
         Command::Info(args) => info::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Convert(args) => convert::run(args),
+        Command::Simulate(args) => simulate::run(args),
         Command::Slam(args) => slam_cmd::run(args),
         Command::Train(args) => train::run(args),
         Command::Correct(args) => correct::run(args),
         Command::Bench(Bench::Slam(args)) => bench_slam::run(args),
         Command::Bench(Bench::Correct(args)) => bench_correct::run(args),
+        Command::Bench(Bench::Sim(args)) => bench_sim::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
