@@ -4,6 +4,7 @@
 //! Exit codes: 0 on success, 2 on bad input (a message naming the file, line and field) or bad
 //! usage, 1 when an output cannot be written or an internal step fails.
 
+mod bench_correct;
 mod bench_sim;
 mod bench_slam;
 mod common;
@@ -60,6 +61,8 @@ enum Command {
 enum Bench {
     /// Scans per second of the SLAM.
     Slam(bench_slam::BenchSlamArgs),
+    /// Online correction µs per frame (dS, dSML) and ensemble training time.
+    Correct(bench_correct::BenchCorrectArgs),
     /// Scans per second of the simulator.
     Sim(bench_sim::BenchSimArgs),
 }
@@ -72,10 +75,11 @@ fn main() -> ExitCode {
         Command::Convert(args) => convert::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Slam(args) => slam_cmd::run(args),
-        Command::Bench(Bench::Slam(args)) => bench_slam::run(args),
-        Command::Bench(Bench::Sim(args)) => bench_sim::run(args),
         Command::Train(args) => train::run(args),
         Command::Correct(args) => correct::run(args),
+        Command::Bench(Bench::Slam(args)) => bench_slam::run(args),
+        Command::Bench(Bench::Correct(args)) => bench_correct::run(args),
+        Command::Bench(Bench::Sim(args)) => bench_sim::run(args),
         Command::Experiment(args) => experiment::run(args),
         Command::Report(args) => report_cmd::run(args),
     };

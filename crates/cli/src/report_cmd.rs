@@ -9,7 +9,7 @@ use anyhow::{Context, Result};
 use slamcorr_geom::Trajectory;
 use slamcorr_io::{read_trajectory, write_bytes_atomic, TrajectoryFormat};
 use slamcorr_metrics as metrics;
-use slamcorr_report::{histogram_figure, path_figure, render_report, HistogramPanel, HistogramSeries, Module, PathSeries, Results};
+use slamcorr_report::{histogram_figure, likelihood_figure, path_figure, LikelihoodPanel, render_report, HistogramPanel, HistogramSeries, Module, PathSeries, Results};
 
 use crate::bail_input;
 use crate::common::BadInput;
@@ -81,8 +81,52 @@ pub(crate) fn write_all(lay: &Layout, r: &mut Results) -> Result<()> {
         let f = format!("figures/{name}-errors.png");
         write_bytes_atomic(&lay.root.join(&f), &png)?;
         r.figures.push(f);
+        if let Some(png) = likelihood_png(name, &lay.slam(name))? {
+            let f = format!("figures/{name}-likelihood.png");
+            write_bytes_atomic(&lay.root.join(&f), &png)?;
+            r.figures.push(f);
+        }
     }
     Ok(())
+}
+
+/// Figure 3 analogue: the likelihood over the 13 positions at the best heading, for the most
+/// distinctive frame (highest peak probability) and the most ambiguous one (lowest), frame 0
+/// (empty map, uniform) excluded. None when the run has no likelihoods or fewer than 2 frames.
+fn likelihood_png(name: &str, slam_dir: &Path) -> Result<Option<Vec<u8>>> {
+    let path = slam_dir.join("likelihoods.npy");
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let (rows, cols, values) = crate::train::read_npy_f32(&path)?;
+    let layout = crate::train::run_layout(slam_dir, cols)?;
+    let positions = layout.positions.len();
+    if rows < 2 || cols == 0 {
+        return Ok(None);
+    }
+    let peak = |t: usize| {
+        let row = &values[t * cols..(t + 1) * cols];
+        let (k, p) = row.iter().enumerate().fold((0, f32::MIN), |a, (k, &p)| if p > a.1 { (k, p) } else { a });
+        (k, p)
+    };
+    let by_peak = |better: fn(f32, f32) -> bool| (1..rows).fold(1, |best, t| if better(peak(t).1, peak(best).1) { t } else { best });
+    let distinctive = by_peak(|a, b| a > b);
+    let ambiguous = by_peak(|a, b| a < b);
+    let panel = |t: usize, what: &str| {
+        let (k, p) = peak(t);
+        let h = k / positions; // heading-major: k = h * positions + p
+        let row = &values[t * cols..(t + 1) * cols];
+        let cells = layout
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(i, d)| (d[0] as f64 * layout.position_step_m, d[1] as f64 * layout.position_step_m, row[h * positions + i] as f64))
+            .collect();
+        let heading_deg = layout.headings[h] as f64 * layout.heading_step_rad * DEG;
+        LikelihoodPanel { title: format!("frame {t} ({what}): peak {p:.3}, heading {heading_deg:+.1}°"), cells, step_m: layout.position_step_m }
+    };
+    let panels = [panel(distinctive, "distinctive"), panel(ambiguous, "ambiguous")];
+    Ok(Some(likelihood_figure(&format!("{name}: likelihood over the positions at the best heading"), &panels)?))
 }
 
 fn read_results(dir: &Path) -> Result<Results> {

@@ -83,7 +83,8 @@ fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
         let bytes = std::fs::read(dir.join(f)).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{f}");
     }
-    assert_eq!(r["figures"].as_array().unwrap().len(), 6);
+    // Per track: paths, error histograms, likelihoods (Figures 5/6, 7 and 3 analogues).
+    assert_eq!(r["figures"].as_array().unwrap().len(), 9);
 
     // A rerun comes from the cache (stages 1-3 take 0 s) with the same numbers.
     slamcorr(&["experiment", "--scale", "tiny", "--jobs", "1", "--out"], &dir);

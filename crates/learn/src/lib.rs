@@ -40,6 +40,10 @@
 //! # Ok::<(), slamcorr_learn::Error>(())
 //! ```
 
+// `!(x > 0.0)` is how the checks reject NaN along with the bad values; index loops mirror the
+// equations' subscripts in the numeric kernels.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop, clippy::too_many_arguments)]
+
 pub mod baselines;
 mod correct;
 pub mod ensemble;
@@ -65,4 +69,4 @@ pub use layout::{CandidateLayout, CandidateOrder};
 pub use model::{Model, ModelKind, Predictor, TrainInfo, Workspace};
 pub use optim::{OptimConfig, Optimizer};
 pub use select::{select, SelectConfig, Scored};
-pub use trainer::{check_frames, check_likelihoods, check_track, Likelihoods, TrainConfig, TrainTrack, Trainer};
+pub use trainer::{Design, check_frames, check_likelihoods, check_track, Likelihoods, TrainConfig, TrainTrack, Trainer};

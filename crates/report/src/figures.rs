@@ -5,7 +5,7 @@ use plotters::prelude::*;
 use std::sync::Once;
 
 const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
-const FAMILY: &str = "sans-serif";
+pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Series colours in order: ground truth, raw estimate, corrected, then others.
 const COLORS: [RGBColor; 6] = [
@@ -17,7 +17,7 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(255, 127, 14),
 ];
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The font is a fixed asset; failing to parse it is a build defect, not user input.
@@ -50,11 +50,11 @@ pub struct HistogramPanel {
     pub series: Vec<HistogramSeries>,
 }
 
-fn draw_err<E: std::fmt::Debug>(title: &str) -> impl Fn(E) -> Error + '_ {
+pub(crate) fn draw_err<E: std::fmt::Debug>(title: &str) -> impl Fn(E) -> Error + '_ {
     move |e| Error::Draw { title: title.to_string(), msg: format!("{e:?}") }
 }
 
-fn encode_png(title: &str, rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>> {
+pub(crate) fn encode_png(title: &str, rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>> {
     let mut out = Vec::new();
     let mut encoder = png::Encoder::new(&mut out, width, height);
     encoder.set_color(png::ColorType::Rgb);

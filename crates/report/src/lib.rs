@@ -1,5 +1,5 @@
 //! Figures, tables and the report of a slamcorr experiment (DESIGN §7): the trajectory overlays
-//! of the paper's Figures 5/6, the error histograms of its Figure 7, the error tables of its
+//! of the paper's Figures 5/6, the error histograms of its Figure 7, the likelihood panels of its Figure 3, the error tables of its
 //! Tables II–V and VII with the paper's own numbers beside ours ([`paper`]), and `report.md`
 //! ([`render_report`]) from the serde data of `results.json` ([`Results`]).
 //!
@@ -18,11 +18,13 @@
 //! ```
 
 mod figures;
+mod likelihood;
 mod markdown;
 pub mod paper;
 mod results;
 
 pub use figures::{histogram_figure, path_figure, HistogramPanel, HistogramSeries, PathSeries};
+pub use likelihood::{likelihood_figure, LikelihoodPanel};
 pub use markdown::{block_cells, cell, render_report};
 pub use results::{LinScores, Module, ModuleScores, Parameters, Results, RotScores, Section, TrackInfo, TrajectoryScores};
 
