@@ -20,7 +20,7 @@ pub struct LikelihoodPanel {
 /// blue at the panel's sum), labelled with the value.
 pub fn likelihood_figure(title: &str, panels: &[LikelihoodPanel]) -> Result<Vec<u8>> {
     register_font();
-    if panels.is_empty() || panels.iter().any(|p| p.cells.is_empty() || !(p.step_m > 0.0)) {
+    if panels.is_empty() || panels.iter().any(|p| p.cells.is_empty() || p.step_m.is_nan() || p.step_m <= 0.0) {
         return Err(Error::Empty { title: title.to_string() });
     }
     let (panel_w, height) = (560u32, 600u32);
