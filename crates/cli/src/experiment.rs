@@ -140,7 +140,7 @@ fn bar(stage: &str, len: usize) -> ProgressBar {
 }
 
 /// Runs `work(i)` for `0..n` on `jobs` threads; the first error wins.
-fn parallel(n: usize, jobs: usize, work: &(dyn Fn(usize) -> Result<()> + Sync)) -> Result<()> {
+pub(crate) fn parallel(n: usize, jobs: usize, work: &(dyn Fn(usize) -> Result<()> + Sync)) -> Result<()> {
     let next = AtomicUsize::new(0);
     let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     std::thread::scope(|scope| {
@@ -442,11 +442,11 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         let s = crate::experiment_real::kitti_section(&args.data, &lay.root, args.force, args.seed, &mut results.figures)?;
         results.sections.push(s);
     }
-    results.sections.push(slamcorr_report::Section {
-        title: "Freiburg".into(),
-        skipped: Some("not run by this version of slamcorr experiment; score the SLAM on the bags with `slamcorr slam --log BAG` and `slamcorr eval --relations`".into()),
-        ..Default::default()
-    });
+    if scale == ExpScale::Tiny {
+        results.sections.push(slamcorr_report::Section { title: "Freiburg".into(), skipped: Some("not run at the test suite's tiny scale".into()), ..Default::default() });
+    } else {
+        results.sections.push(crate::experiment_real::freiburg_section(&args.data, &lay.root, args.force, jobs)?);
+    }
     results.stage_seconds.insert("5 real data".to_string(), t0.elapsed().as_secs_f64());
 
     // 6. Report.

@@ -118,6 +118,18 @@ fn section(out: &mut String, s: &Section, figures: &[String]) {
         return;
     }
     let _ = writeln!(out, "{}\n", s.description);
+    if !s.relations.is_empty() {
+        let _ = writeln!(out, "| log | relations (unmatched) | trans abs error (m) | rot abs error (°) | published: scan matching | GMapping | graph mapping |");
+        let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|---:|");
+        for (name, r) in &s.relations {
+            let _ = writeln!(
+                out,
+                "| {name} | {} ({}) | {:.3} ± {:.3} | {:.3} ± {:.3} | {} | {} | {} |",
+                r.relations, r.unmatched, r.trans_abs_mean_m, r.trans_abs_std_m, r.rot_abs_mean_deg, r.rot_abs_std_deg, r.published[0], r.published[1], r.published[2]
+            );
+        }
+        out.push('\n');
+    }
     tracks_block(out, &s.tracks, &s.track_info, figures);
 }
 

@@ -144,6 +144,22 @@ pub struct Section {
     pub description: String,
     pub tracks: BTreeMap<String, BTreeMap<Module, ModuleScores>>,
     pub track_info: BTreeMap<String, TrackInfo>,
+    /// Freiburg-style relation errors per log (the section's SLAM runs).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub relations: BTreeMap<String, RelationScores>,
+}
+
+/// Relation errors of one SLAM run (Kümmerle et al. 2009) beside the published ones.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RelationScores {
+    pub relations: usize,
+    pub unmatched: usize,
+    pub trans_abs_mean_m: f64,
+    pub trans_abs_std_m: f64,
+    pub rot_abs_mean_deg: f64,
+    pub rot_abs_std_deg: f64,
+    /// Published absolute translational errors, "mean ± std" m: scan matching, GMapping, graph mapping.
+    pub published: [String; 3],
 }
 
 /// Everything in `results.json`.
