@@ -93,55 +93,60 @@ pub struct TrainArgs {
     guard_rot: f64,
 }
 
-/// Likelihood runs of the SLAM use the paper's candidate layout until `slam.toml` describes its
-/// own (the SLAM crate's layout lands with it).
+/// The candidate layout of a `slamcorr slam` run, from its `slam.toml` (`[candidates]`: the
+/// position offsets in steps, the heading offsets in degrees, the steps and the index order), so
+/// that a model is checked against, and mirrored with, the layout the SLAM really used.
 pub(crate) fn run_layout(dir: &Path, candidates: usize) -> Result<CandidateLayout> {
-    let layout = CandidateLayout::paper();
-    if candidates != layout.len() {
+    #[derive(serde::Deserialize)]
+    struct SlamToml {
+        candidates: Candidates,
+    }
+    #[derive(serde::Deserialize)]
+    struct Candidates {
+        count: usize,
+        order: String,
+        position_step_m: f64,
+        heading_step_deg: f64,
+        position_offsets_steps: Vec<[i32; 2]>,
+        heading_offsets_deg: Vec<f64>,
+    }
+    let path = dir.join("slam.toml");
+    let text = slamcorr_io::read_text(&path)?;
+    let c = toml::from_str::<SlamToml>(&text).map_err(|e| BadInput(format!("{}: {e}", path.display())))?.candidates;
+    let order = match c.order.as_str() {
+        "heading_major" => learn::CandidateOrder::HeadingMajor,
+        "position_major" => learn::CandidateOrder::PositionMajor,
+        other => bail_input!("{}: candidates.order {other:?}: expected heading_major or position_major", path.display()),
+    };
+    if !(c.heading_step_deg > 0.0 && c.position_step_m > 0.0) {
+        bail_input!("{}: candidates.position_step_m and heading_step_deg must be positive", path.display());
+    }
+    let mut headings = Vec::with_capacity(c.heading_offsets_deg.len());
+    for &deg in &c.heading_offsets_deg {
+        let steps = deg / c.heading_step_deg;
+        if (steps - steps.round()).abs() > 1e-6 {
+            bail_input!("{}: heading offset {deg}° is not a whole number of {}° steps", path.display(), c.heading_step_deg);
+        }
+        headings.push(steps.round() as i32);
+    }
+    let layout = CandidateLayout {
+        positions: c.position_offsets_steps,
+        headings,
+        position_step_m: c.position_step_m,
+        heading_step_rad: c.heading_step_deg.to_radians(),
+        order,
+    };
+    if layout.len() != c.count || layout.len() != candidates {
         bail_input!(
-            "{}: likelihoods of {candidates} candidates; this slamcorr knows the 845-candidate layout (13 positions × 65 headings) only",
-            dir.join("likelihoods.npy").display()
+            "{}: {} positions × {} headings = {} candidates, count {}, but likelihoods.npy has {candidates} columns",
+            path.display(),
+            layout.positions.len(),
+            layout.headings.len(),
+            layout.len(),
+            c.count
         );
     }
     Ok(layout)
-}
-
-/// Reads a 2-D little-endian f32 `.npy` array (C order): `(rows, cols, values)`.
-pub(crate) fn read_npy_f32(path: &Path) -> Result<(usize, usize, Vec<f32>)> {
-    let bytes = std::fs::read(path).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
-    let bad = |m: String| -> anyhow::Error { BadInput(format!("{}: {m}", path.display())).into() };
-    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
-        return Err(bad("byte 0: not a .npy file".into()));
-    }
-    let (hlen, start) = match bytes[6] {
-        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
-        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
-        v => return Err(bad(format!("byte 6: unsupported .npy version {v}"))),
-    };
-    let header = bytes.get(start..start + hlen).ok_or_else(|| bad(format!("byte {start}: truncated header")))?;
-    let header = String::from_utf8_lossy(header);
-    if !header.contains("'descr': '<f4'") {
-        return Err(bad(format!("byte {start}: dtype must be little-endian float32 ('<f4'), header {}", header.trim())));
-    }
-    if header.contains("'fortran_order': True") {
-        return Err(bad(format!("byte {start}: Fortran order is not supported")));
-    }
-    let shape = header.split("'shape':").nth(1).and_then(|s| s.split(')').next()).ok_or_else(|| bad("no shape in the header".into()))?;
-    let dims: Vec<usize> = shape
-        .trim_start_matches([' ', '('])
-        .split(',')
-        .map(str::trim)
-        .filter(|s| !s.is_empty())
-        .map(|s| s.parse::<usize>())
-        .collect::<std::result::Result<_, _>>()
-        .map_err(|_| bad(format!("bad shape {shape:?}")))?;
-    let [rows, cols] = dims[..] else { return Err(bad(format!("shape {dims:?}: expected 2 dimensions (frames × candidates)"))) };
-    let data = &bytes[start + hlen..];
-    if data.len() != rows * cols * 4 {
-        return Err(bad(format!("byte {}: {} data bytes for a {rows} × {cols} f32 array (truncated?)", start + hlen, data.len())));
-    }
-    let values = data.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
-    Ok((rows, cols, values))
 }
 
 /// A `slamcorr slam` output directory: the raw trajectory and its likelihoods.
@@ -161,7 +166,16 @@ pub(crate) fn load_run(dir: &Path, need_likelihoods: bool) -> Result<Run> {
         }
         return Ok(Run { trajectory, likelihoods: None, layout: None });
     }
-    let (rows, cols, values) = read_npy_f32(&l_path)?;
+    if dir.join("frame_stamps.txt").is_file() {
+        bail_input!(
+            "{}: the rows of likelihoods.npy are in log order, not in the (sorted) order of trajectory.tum (frame_stamps.txt); such runs cannot be paired frame by frame",
+            dir.display()
+        );
+    }
+    let (shape, values) = slamcorr_io::npy::read::<f32>(&l_path)?;
+    let [rows, cols] = shape[..] else {
+        bail_input!("{}: shape {shape:?}: expected 2 dimensions (frames × candidates)", l_path.display());
+    };
     if rows != trajectory.len() {
         bail_input!("{}: {rows} likelihood rows for the {} poses of {}", l_path.display(), trajectory.len(), traj_path.display());
     }
@@ -248,6 +262,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     cfg.guard = DriftGuard { lin: filter(args.guard_lin)?, rot: filter(args.guard_rot)? };
 
     let mut tracks = Vec::new();
+    let mut first_layout: Option<CandidateLayout> = None;
     for (gt_path, src) in args.gt.iter().zip(sources) {
         let gt_format = resolve_format(gt_path, None, args.format, "--format")?;
         let gt = load(gt_path, gt_format, None)?;
@@ -258,9 +273,17 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             let r = load_run(src, args.features.uses_likelihoods())?;
             (r.trajectory, r.likelihoods, r.layout, true)
         };
-        if let (Some(l), Some(mine)) = (&layout, &cfg.layout) {
-            if l != mine {
-                bail_input!("{}: candidate layout differs from the other runs", src.display());
+        // The runs' own layout (slam.toml) replaces the default one; all runs must share it.
+        if let Some(l) = layout {
+            match &first_layout {
+                None => {
+                    cfg.layout = Some(l.clone());
+                    first_layout = Some(l);
+                }
+                Some(first) if *first != l => {
+                    bail_input!("{}: candidate layout (slam.toml) differs from the first run's", src.display())
+                }
+                Some(_) => {}
             }
         }
         let reference = pair(gt_path, &gt.trajectory, gt_format, src, &est, stamped)?;

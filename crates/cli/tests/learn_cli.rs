@@ -29,6 +29,13 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// The `[candidates]` section `slamcorr slam` writes for its default layout (diamond of radius 2,
+/// sorted by dy then dx; headings −3.2..3.2° in 0.1° steps; heading-major).
+const SLAM_TOML: &str = "format_version = 1\n[candidates]\ncount = 845\norder = \"heading_major\"\n\
+positions = 13\nheadings = 65\nposition_step_m = 0.05\nheading_step_deg = 0.1\n\
+position_offsets_steps = [[0, -2], [-1, -1], [0, -1], [1, -1], [-2, 0], [-1, 0], [0, 0], [1, 0], [2, 0], [-1, 1], [0, 1], [1, 1], [0, 2]]\n\
+heading_offsets_deg = [-3.2, -3.1, -3.0, -2.9, -2.8, -2.7, -2.6, -2.5, -2.4, -2.3, -2.2, -2.1, -2.0, -1.9, -1.8, -1.7, -1.6, -1.5, -1.4, -1.3, -1.2, -1.1, -1.0, -0.9, -0.8, -0.7, -0.6, -0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9, 2.0, 2.1, 2.2, 2.3, 2.4, 2.5, 2.6, 2.7, 2.8, 2.9, 3.0, 3.1, 3.2]\n";
+
 /// A run directory: `trajectory.tum` (a gentle curve) and, if asked, `likelihoods.npy`.
 fn run_dir(dir: &Path, frames: usize, likelihoods: bool) -> PathBuf {
     std::fs::create_dir_all(dir).unwrap();
@@ -59,6 +66,7 @@ fn run_dir(dir: &Path, frames: usize, likelihoods: bool) -> PathBuf {
             bytes.extend(v.to_le_bytes());
         }
         std::fs::write(dir.join("likelihoods.npy"), bytes).unwrap();
+        std::fs::write(dir.join("slam.toml"), SLAM_TOML).unwrap();
     }
     dir.to_path_buf()
 }
