@@ -94,16 +94,22 @@ pub(crate) fn write_all(lay: &Layout, r: &mut Results) -> Result<()> {
 /// distinctive frame (highest peak probability) and the most ambiguous one (lowest), frame 0
 /// (empty map, uniform) excluded. None when the run has no likelihoods or fewer than 2 frames.
 fn likelihood_png(name: &str, slam_dir: &Path) -> Result<Option<Vec<u8>>> {
-    let path = slam_dir.join("likelihoods.npy");
-    if !path.is_file() {
+    if !slam_dir.join("likelihoods.npy").is_file() {
         return Ok(None);
     }
-    let (rows, cols, values) = crate::train::read_npy_f32(&path)?;
-    let layout = crate::train::run_layout(slam_dir, cols)?;
+    let run = crate::train::load_run(slam_dir, true)?;
+    let (Some(l), Some(layout)) = (run.likelihoods, run.layout) else { return Ok(None) };
+    let (cols, values) = (l.candidates, l.values);
+    let rows = values.len().checked_div(cols).unwrap_or(0);
     let positions = layout.positions.len();
-    if rows < 2 || cols == 0 {
+    let headings = layout.headings.len();
+    if rows < 2 || positions == 0 || headings == 0 {
         return Ok(None);
     }
+    let index = |h: usize, p: usize| match layout.order {
+        slamcorr_learn::CandidateOrder::HeadingMajor => h * positions + p,
+        slamcorr_learn::CandidateOrder::PositionMajor => p * headings + h,
+    };
     let peak = |t: usize| {
         let row = &values[t * cols..(t + 1) * cols];
         let (k, p) = row.iter().enumerate().fold((0, f32::MIN), |a, (k, &p)| if p > a.1 { (k, p) } else { a });
@@ -114,13 +120,16 @@ fn likelihood_png(name: &str, slam_dir: &Path) -> Result<Option<Vec<u8>>> {
     let ambiguous = by_peak(|a, b| a < b);
     let panel = |t: usize, what: &str| {
         let (k, p) = peak(t);
-        let h = k / positions; // heading-major: k = h * positions + p
+        let h = match layout.order {
+            slamcorr_learn::CandidateOrder::HeadingMajor => k / positions,
+            slamcorr_learn::CandidateOrder::PositionMajor => k % headings,
+        };
         let row = &values[t * cols..(t + 1) * cols];
         let cells = layout
             .positions
             .iter()
             .enumerate()
-            .map(|(i, d)| (d[0] as f64 * layout.position_step_m, d[1] as f64 * layout.position_step_m, row[h * positions + i] as f64))
+            .map(|(i, d)| (d[0] as f64 * layout.position_step_m, d[1] as f64 * layout.position_step_m, row[index(h, i)] as f64))
             .collect();
         let heading_deg = layout.headings[h] as f64 * layout.heading_step_rad * DEG;
         LikelihoodPanel { title: format!("frame {t} ({what}): peak {p:.3}, heading {heading_deg:+.1}°"), cells, step_m: layout.position_step_m }
