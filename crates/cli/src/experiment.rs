@@ -298,19 +298,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         let t = &tracks[todo[j]];
         let out = lay.slam(&t.spec.name);
         b.set_message(t.spec.name.clone());
-        let a = crate::slam_cmd::SlamArgs {
-            log: None,
-            track: Some(lay.track(t)),
-            out: out.clone(),
-            config: None,
-            threads: 1,
-            repeat: 1,
-            spill_tiles: false,
-            max_scans: None,
-            map_max_px: 1600,
-            quiet: true,
-            input: crate::info::LogInputArgs { scan_topic: None, odom_topic: None, ground_truth_topic: None, carmen_odometry: crate::info::CarmenOdom::Auto },
-        };
+        let a = crate::slam_cmd::SlamArgs::quiet_default(None, Some(lay.track(t)), out.clone());
         crate::slam_cmd::run(&a).with_context(|| format!("SLAM on {}", t.spec.name))?;
         mark(&out, &slam_keys[todo[j]], "slamcorr slam, default configuration")?;
         b.inc(1);

@@ -171,19 +171,7 @@ model is applied (no ground-truth trajectory to train on)."
         let dir = out.join("freiburg").join(name);
         let key = key_of(&format!("freiburg slam v1 {} {} {cfg}", name, std::fs::metadata(&bag).map(|m| m.len()).unwrap_or(0)));
         if force || !cached(&dir, &key) {
-            let a = crate::slam_cmd::SlamArgs {
-                log: Some(bag.clone()),
-                track: None,
-                out: dir.clone(),
-                config: None,
-                threads: 1,
-                repeat: 1,
-                spill_tiles: false,
-                max_scans: None,
-                map_max_px: 1600,
-                quiet: true,
-                input: crate::info::LogInputArgs { scan_topic: None, odom_topic: None, ground_truth_topic: None, carmen_odometry: crate::info::CarmenOdom::Auto },
-            };
+            let a = crate::slam_cmd::SlamArgs::quiet_default(Some(bag.clone()), None, dir.clone());
             crate::slam_cmd::run(&a).with_context(|| format!("SLAM on {}", bag.display()))?;
             mark(&dir, &key, "slamcorr slam --log, default configuration")?;
         }

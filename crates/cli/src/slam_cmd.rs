@@ -64,6 +64,31 @@ pub struct SlamArgs {
     pub input: LogInputArgs,
 }
 
+impl SlamArgs {
+    /// The default configuration on one input, quietly, one thread: how the experiment runs the
+    /// SLAM on a simulated track (`track`) or a laser log (`log`).
+    pub(crate) fn quiet_default(log: Option<PathBuf>, track: Option<PathBuf>, out: PathBuf) -> SlamArgs {
+        SlamArgs {
+            log,
+            track,
+            out,
+            config: None,
+            threads: 1,
+            repeat: 1,
+            spill_tiles: false,
+            max_scans: None,
+            map_max_px: 1600,
+            quiet: true,
+            input: crate::info::LogInputArgs {
+                scan_topic: None,
+                odom_topic: None,
+                ground_truth_topic: None,
+                carmen_odometry: crate::info::CarmenOdom::Auto,
+            },
+        }
+    }
+}
+
 /// Scans with the odometry pose paired to each.
 struct Input {
     scans: Vec<Scan>,
