@@ -271,18 +271,20 @@ fn render_table(raw: &Scores, corrected: Option<&Scores>) -> String {
 }
 
 fn render_trajectory_block(args: &EvalArgs, raw: &Scores, corrected: Option<&Scores>) -> String {
-    let mut rows: Vec<(String, Box<dyn Fn(&Scores) -> Option<f64>>)> = vec![
-        (format!("RPE trans RMSE (m), delta {} {}", args.delta, match args.delta_unit { DeltaUnit::F => "frames", DeltaUnit::M => "m" }), Box::new(|s: &Scores| Some(s.rpe.trans.rmse))),
-        ("RPE rot RMSE (deg)".into(), Box::new(|s: &Scores| Some(s.rpe.rot.rmse * DEG))),
-        (format!("APE trans RMSE (m), align {}", match args.align { Align::None => "none", Align::Se2 => "se2" }), Box::new(|s: &Scores| Some(s.ape.trans.rmse))),
-        ("APE trans max (m)".into(), Box::new(|s: &Scores| Some(s.ape.trans.max))),
-        ("KITTI t_err (%)".into(), Box::new(|s: &Scores| s.kitti.as_ref().map(|k| k.t_err_pct))),
-        ("KITTI r_err (deg/100 m)".into(), Box::new(|s: &Scores| s.kitti.as_ref().map(|k| k.r_err_deg_per_100m))),
+    let delta_unit = match args.delta_unit { DeltaUnit::F => "frames", DeltaUnit::M => "m" };
+    let align = match args.align { Align::None => "none", Align::Se2 => "se2" };
+    let rows: [(String, fn(&Scores) -> Option<f64>); 6] = [
+        (format!("RPE trans RMSE (m), delta {} {delta_unit}", args.delta), |s| Some(s.rpe.trans.rmse)),
+        ("RPE rot RMSE (deg)".into(), |s| Some(s.rpe.rot.rmse * DEG)),
+        (format!("APE trans RMSE (m), align {align}"), |s| Some(s.ape.trans.rmse)),
+        ("APE trans max (m)".into(), |s| Some(s.ape.trans.max)),
+        ("KITTI t_err (%)".into(), |s| s.kitti.as_ref().map(|k| k.t_err_pct)),
+        ("KITTI r_err (deg/100 m)".into(), |s| s.kitti.as_ref().map(|k| k.r_err_deg_per_100m)),
     ];
     let mut out = String::new();
     let _ = writeln!(out, "{:<40} {:>12} {:>12}", "trajectory", "SLAM", if corrected.is_some() { "corrected" } else { "" });
     let cell = |v: Option<f64>| v.map_or_else(|| "n/a".to_string(), |v| format!("{v:.6}"));
-    for (name, get) in rows.drain(..) {
+    for (name, get) in rows {
         let c = corrected.map(|c| cell(get(c))).unwrap_or_default();
         let _ = writeln!(out, "{name:<40} {:>12} {c:>12}", cell(get(raw)));
     }
