@@ -220,22 +220,22 @@ fn lanes<const L: usize>(v: &[f32]) -> &[f32; L] {
 #[inline(always)]
 fn preact_impl<const L: usize>(p: &[f32], x: &[f32]) -> [f32; L] {
     let ni = x.len();
-    let mut h = *lanes::<L>(&p[ni * L..]);
+    let (w1, rest) = p.split_at(ni * L);
+    let mut h = *lanes::<L>(rest);
     let mut odd = [0f32; L];
-    let pairs = ni / 2;
-    for q in 0..pairs {
-        let (i, k) = (2 * q, 2 * q + 1);
-        let (w0, w1) = (lanes::<L>(&p[i * L..]), lanes::<L>(&p[k * L..]));
-        let (x0, x1) = (x[i], x[k]);
+    // Pairs of inputs as exact chunks: the indices are provably in bounds (no checks in the loop).
+    let (wp, xp) = (w1.chunks_exact(2 * L), x.chunks_exact(2));
+    let (w_last, x_last) = (wp.remainder(), xp.remainder());
+    for (w, xq) in wp.zip(xp) {
+        let (x0, x1) = (xq[0], xq[1]);
         for j in 0..L {
-            h[j] = w0[j].mul_add(x0, h[j]);
-            odd[j] = w1[j].mul_add(x1, odd[j]);
+            h[j] = w[j].mul_add(x0, h[j]);
+            odd[j] = w[L + j].mul_add(x1, odd[j]);
         }
     }
-    if ni % 2 == 1 {
-        let w = lanes::<L>(&p[(ni - 1) * L..]);
+    if let [xl] = x_last {
         for j in 0..L {
-            h[j] = w[j].mul_add(x[ni - 1], h[j]);
+            h[j] = w_last[j].mul_add(*xl, h[j]);
         }
     }
     for j in 0..L {

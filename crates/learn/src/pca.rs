@@ -128,14 +128,14 @@ impl Pca {
 
     /// `out[j] = Σ_{d : |l_d| ≥ floor} B[d][j] l[d]`, the visited candidates in order, one
     /// running sum. Requires `floor > 0`.
-    fn project_floored(&self, l: &[f32], out: &mut [f32]) {
+    fn project_floored<R: Fn(usize) -> usize + Copy>(&self, l: &[f32], row: R, out: &mut [f32]) {
         let lanes = self.by_candidate.len() / self.dim.max(1);
         match lanes {
-            8 => sparse_dispatch::<1>(&self.by_candidate, l, self.floor, out),
-            16 => sparse_dispatch::<2>(&self.by_candidate, l, self.floor, out),
-            24 => sparse_dispatch::<3>(&self.by_candidate, l, self.floor, out),
-            32 => sparse_dispatch::<4>(&self.by_candidate, l, self.floor, out),
-            _ => sparse_slices(&self.by_candidate, lanes, l, self.floor, out),
+            8 => sparse_dispatch::<1, R>(&self.by_candidate, l, row, self.floor, out),
+            16 => sparse_dispatch::<2, R>(&self.by_candidate, l, row, self.floor, out),
+            24 => sparse_dispatch::<3, R>(&self.by_candidate, l, row, self.floor, out),
+            32 => sparse_dispatch::<4, R>(&self.by_candidate, l, row, self.floor, out),
+            _ => sparse_slices(&self.by_candidate, lanes, l, row, self.floor, out),
         }
     }
 
@@ -183,6 +183,21 @@ impl Pca {
     /// alternate `flip` from frame to frame for speed.
     #[inline]
     pub fn project_flip(&self, likelihoods: &[f32], out: &mut [f32], flip: bool) {
+        self.project_with(likelihoods, None, &mut Vec::new(), out, flip)
+    }
+
+    /// The projection of the permuted vector `l'` with `l'[perm[d]] = l[d]` (a frame's
+    /// distribution turned into other axes, [`crate::layout::QuarterTurns`]), without building
+    /// it when the floor is set: the floored projection visits the candidates `d` of `l` above
+    /// the floor, in the order of `l`, with the basis row of `perm[d]`. (The sum order is that
+    /// of `l`, so the bits may differ from `project(l')`'s in the last place; both the fit's
+    /// features and every correction take this path.) Dense models permute into `scratch`.
+    pub fn project_permuted(&self, likelihoods: &[f32], perm: &[u32], scratch: &mut Vec<f32>, out: &mut [f32], flip: bool) {
+        assert_eq!(perm.len(), self.dim, "permutation length");
+        self.project_with(likelihoods, Some(perm), scratch, out, flip)
+    }
+
+    fn project_with(&self, likelihoods: &[f32], perm: Option<&[u32]>, scratch: &mut Vec<f32>, out: &mut [f32], flip: bool) {
         assert_eq!(likelihoods.len(), self.dim, "likelihood vector length");
         let n = self.offsets.len();
         let (mut small, mut large) = ([0f32; 32], Vec::new());
@@ -192,10 +207,18 @@ impl Pca {
             large.resize(n, 0f32);
             &mut large
         };
-        if self.floor > 0.0 {
-            self.project_floored(likelihoods, lanes);
-        } else {
-            self.project_lanes(likelihoods, lanes, flip);
+        match (perm, self.floor > 0.0) {
+            (None, true) => self.project_floored(likelihoods, |d| d, lanes),
+            (Some(p), true) => self.project_floored(likelihoods, |d| p[d] as usize, lanes),
+            (None, false) => self.project_lanes(likelihoods, lanes, flip),
+            (Some(p), false) => {
+                scratch.clear();
+                scratch.resize(self.dim, 0.0);
+                for (&to, &v) in p.iter().zip(likelihoods) {
+                    scratch[to as usize] = v;
+                }
+                self.project_lanes(scratch, lanes, flip);
+            }
         }
         for j in 0..self.k {
             out[j] = lanes[j] - self.offsets[j];
@@ -272,10 +295,10 @@ const SPARSE_MAX: usize = 1024;
 /// that the test vectorises), the indices above it listed, and the listed candidates
 /// accumulated in candidate order into one sum, `G` groups of 8 lanes.
 #[inline(always)]
-fn sparse_kernel<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
+fn sparse_kernel<const G: usize, R: Fn(usize) -> usize + Copy>(bt: &[f32], l: &[f32], row: R, floor: f32, out: &mut [f32]) {
     let lanes = 8 * G;
     if l.len() > SPARSE_MAX {
-        return sparse_slices(bt, lanes, l, floor, out);
+        return sparse_slices(bt, lanes, l, row, floor, out);
     }
     // |v| ≥ floor on the IEEE bits: for non-negative floats the order of the bits is the order of
     // the values (a NaN counts as above the floor and propagates, as in the dense projection).
@@ -299,8 +322,8 @@ fn sparse_kernel<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f
     }
     let mut a = [[0f32; 8]; G];
     for &d in &idx[..n] {
-        let d = d as usize;
-        let (r, v) = (&bt[d * lanes..(d + 1) * lanes], l[d]);
+        let (d, b) = (d as usize, row(d as usize));
+        let (r, v) = (&bt[b * lanes..(b + 1) * lanes], l[d]);
         for g in 0..G {
             for j in 0..8 {
                 a[g][j] = r[g * 8 + j].mul_add(v, a[g][j]);
@@ -314,31 +337,32 @@ fn sparse_kernel<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn sparse_fma<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
-    sparse_kernel::<G>(bt, l, floor, out)
+unsafe fn sparse_fma<const G: usize, R: Fn(usize) -> usize + Copy>(bt: &[f32], l: &[f32], row: R, floor: f32, out: &mut [f32]) {
+    sparse_kernel::<G, R>(bt, l, row, floor, out)
 }
 
 /// `G` groups of 8 lanes.
-fn sparse_dispatch<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
+fn sparse_dispatch<const G: usize, R: Fn(usize) -> usize + Copy>(bt: &[f32], l: &[f32], row: R, floor: f32, out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     {
         if crate::packed::simd_level() == crate::packed::Simd::Avx2 {
             // SAFETY: the CPU supports the features the function is compiled for (`simd_level`).
-            unsafe { sparse_fma::<G>(bt, l, floor, out) };
+            unsafe { sparse_fma::<G, R>(bt, l, row, floor, out) };
             return;
         }
     }
-    sparse_kernel::<G>(bt, l, floor, out)
+    sparse_kernel::<G, R>(bt, l, row, floor, out)
 }
 
 /// [`sparse_kernel`]'s arithmetic for any lane count (k > 32, or more than [`SPARSE_MAX`]
 /// candidates).
-fn sparse_slices(bt: &[f32], lanes: usize, l: &[f32], floor: f32, out: &mut [f32]) {
+fn sparse_slices(bt: &[f32], lanes: usize, l: &[f32], row: impl Fn(usize) -> usize, floor: f32, out: &mut [f32]) {
     out[..lanes].fill(0.0);
     for (d, &v) in l.iter().enumerate() {
         if v.to_bits() & 0x7fff_ffff >= floor.to_bits() {
+            let b = row(d);
             for j in 0..lanes {
-                out[j] = bt[d * lanes + j].mul_add(v, out[j]);
+                out[j] = bt[b * lanes + j].mul_add(v, out[j]);
             }
         }
     }
@@ -474,9 +498,33 @@ mod tests {
             // the dispatched kernel gives the portable one's bits
             let lanes = k.div_ceil(8) * 8;
             let (mut p, mut q) = (vec![0f32; lanes], vec![0f32; lanes]);
-            floored.project_floored(&l, &mut p);
-            sparse_slices(&floored.by_candidate, lanes, &l, 1e-6, &mut q);
+            floored.project_floored(&l, |d| d, &mut p);
+            sparse_slices(&floored.by_candidate, lanes, &l, |d| d, 1e-6, &mut q);
             assert_eq!(p, q, "k {k}");
+        }
+    }
+
+    #[test]
+    fn the_permuted_projection_is_the_projection_of_the_permuted_vector() {
+        let mut r = SplitMix64::new(9);
+        let dim = 845;
+        for (k, floor) in [(24usize, 1e-6f32), (24, 0.0), (40, 1e-6)] {
+            let basis: Vec<f32> = (0..k * dim).map(|_| r.next_f64() as f32 - 0.5).collect();
+            let pca = Pca::from_parts(dim, k, vec![1e-3; dim], basis, vec![1.0; k], 1.0, floor);
+            // a permutation (reversal, then a rotation by 100) and a peaked vector
+            let perm: Vec<u32> = (0..dim).map(|d| ((dim - 1 - d + 100) % dim) as u32).collect();
+            let l: Vec<f32> = (0..dim).map(|d| if (200..300).contains(&d) { r.next_f64() as f32 * 0.02 } else { r.next_f64() as f32 * 1e-7 }).collect();
+            let mut turned = vec![0f32; dim];
+            for d in 0..dim {
+                turned[perm[d] as usize] = l[d];
+            }
+            let (mut a, mut b) = (vec![0f32; k], vec![0f32; k]);
+            pca.project_permuted(&l, &perm, &mut Vec::new(), &mut a, false);
+            pca.project(&turned, &mut b);
+            for j in 0..k {
+                assert!((a[j] - b[j]).abs() < 1e-6, "k {k} floor {floor} j {j}: {} vs {}", a[j], b[j]);
+            }
+            assert_ne!(a, vec![0f32; k]);
         }
     }
 
