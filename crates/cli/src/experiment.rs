@@ -15,7 +15,9 @@
 //! track over the training tracks only ([`selection_grid`], around the paper's Table VI sizes);
 //! the baselines are fixed. The grid, every candidate's score and the trained configuration are
 //! written to `models/<module>/selection.json` and summarised in the report's Table VI. No test
-//! or validation frame is ever seen before evaluation. `--scale tiny` (hidden) is the test suite's protocol: 4
+//! or validation frame is ever seen before evaluation. The ML models take the candidate layout
+//! of the training runs (their `slam.toml`) and their distributions in the vehicle's axes
+//! (`learn::MlAxes`, the default). `--scale tiny` (hidden) is the test suite's protocol: 4
 //! training tracks, 2 test tracks and a 120 m circuit.
 
 use std::collections::BTreeMap;
@@ -387,9 +389,17 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     let todo: Vec<Module> = learned.iter().copied().filter(|m| args.force || !cached(&lay.model(*m), &model_keys[m])).collect();
     let mut train_frames = 0;
     let mut train_tracks_data = Vec::new();
+    // The candidate layout the SLAM really used (its slam.toml), as `slamcorr train` takes it:
+    // vehicle-axes ML features turn the candidates by their offsets, so they must be the run's.
+    let mut run_layout: Option<learn::CandidateLayout> = None;
     for &i in &train {
         let t = &tracks[i];
         let l = load_pair(&lay.track(t), &lay.slam(&t.spec.name), true)?;
+        match (&run_layout, &l.run.layout) {
+            (None, Some(x)) => run_layout = Some(x.clone()),
+            (Some(a), Some(b)) if a != b => bail_input!("{}: candidate layout (slam.toml) differs from the first training run's", lay.slam(&t.spec.name).display()),
+            _ => {}
+        }
         train_frames += l.run.trajectory.len();
         if !todo.is_empty() {
             train_tracks_data.push(TrainTrack {
@@ -399,6 +409,10 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                 likelihoods: l.run.likelihoods,
             });
         }
+    }
+    let mut configs = configs;
+    for c in configs.values_mut().filter(|c| c.spec.features.uses_likelihoods()) {
+        c.layout = run_layout.clone().or(c.layout.take());
     }
     let b = bar("train", todo.len());
     parallel(todo.len(), jobs, &|j| {

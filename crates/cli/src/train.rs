@@ -78,6 +78,11 @@ pub struct TrainArgs {
     /// current and the previous frame's, the two ends of the displacement).
     #[arg(long, value_name = "M")]
     ml_frames: Option<usize>,
+    /// Axes of the likelihoods' candidate offsets in the ML inputs: vehicle (each distribution
+    /// turned by the quarter turn nearest to the frame's heading, so that +dx is the direction of
+    /// travel within ±45°) or map (as the SLAM writes them, the paper's).
+    #[arg(long, value_name = "AXES", default_value = "vehicle")]
+    ml_axes: learn::MlAxes,
     /// Hidden units λ (default: the paper's 4 / 9 / 25 for ds / ml / dsml).
     #[arg(long, value_name = "L")]
     hidden: Option<usize>,
@@ -258,6 +263,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     if let Some(m) = args.ml_frames {
         cfg.spec.ml_frames = m;
     }
+    cfg.spec.ml_axes = args.ml_axes;
     if let Some(h) = args.hidden {
         cfg.ensemble.hidden = h;
     }

@@ -162,11 +162,11 @@ impl Corrector {
             }
             if t < first {
                 if let (true, Some(l)) = (t >= needs_from, frame.likelihoods) {
-                    self.model.remember(l, &mut self.step.ws);
+                    self.model.remember(l, frame.pose.theta, &mut self.step.ws);
                 }
                 uncorrected(self.last_corrected.compose(&delta_hat))
             } else {
-                self.model.raw_inputs_online(&self.ds, frame.likelihoods, &mut self.step.ws);
+                self.model.raw_inputs_online(&self.ds, frame.likelihoods, frame.pose.theta, &mut self.step.ws);
                 self.step.corrected(&self.model, self.last_corrected, delta_hat)
             }
         };

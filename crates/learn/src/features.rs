@@ -12,6 +12,21 @@
 //!   residual of `x̂_t` only, frame `t − 1`'s for the other end of `δ̂_t`.
 //! - `dSML` (IV-D): both, dS first: `I = 2n + m·k`.
 //!
+//! Axes of the distributions ([`MlAxes`]): the SLAM's candidates are offsets along the *map*
+//! axes (DESIGN §4.2, as in PML-SLAM), the targets along the *vehicle's* (`ε.x` along track). A
+//! distribution that says "the scan fits 5 cm further east" means "further ahead" for a car
+//! heading east, "behind" for one heading west and "sideways" for one heading north, so in map
+//! axes the same error has four different ML features and the model can only learn the
+//! headings its training tracks happened to drive. The measured consequence (BENCHMARKS.md,
+//! experiment): the training cities' streets are parallel to the first pose's axes (half of the
+//! frames within 5° of a map axis), the validation circuit's curves at every angle, and the map-axes
+//! +ML model's along-track correction was uncorrelated with the circuit's error (r = −0.02; lin
+//! NRMSE 103 %), although the along-track offset of the best candidate correlates with the
+//! along-track error as strongly there (r = −0.47) as on the training tracks (−0.52).
+//! [`MlAxes::Vehicle`] (the default) turns each frame's distribution by the quarter turn nearest
+//! to the frame's raw heading ([`crate::layout::QuarterTurns`]; an exact permutation of the
+//! diamond), so that `+dx` is within ±45° of the direction of travel whatever the heading.
+//!
 //! Targets (paper eq. 1–2): `ε_t = δ_t ⊖ δ̂_t`, as `(ε.x, ε.θ)` or, for the 3-output model,
 //! `(ε.x, ε.y, ε.θ)`. Frame `t` (pose index) can be corrected once its inputs exist: from
 //! `t = n` with dS (n displacements need n + 1 poses), from `t = m` with ML over `m` frames
@@ -113,10 +128,36 @@ pub struct FeatureSpec {
     /// current and the previous frame); ignored for dS.
     #[serde(default = "one")]
     pub ml_frames: usize,
+    /// Axes of the candidate positions in the ML part (absent in files before version 4: map).
+    #[serde(default)]
+    pub ml_axes: MlAxes,
 }
 
 pub(crate) fn one() -> usize {
     1
+}
+
+/// Axes of the candidate positions in the ML features (see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum MlAxes {
+    /// As the SLAM writes them: offsets along the map axes (the paper's; model files before
+    /// version 4).
+    #[default]
+    Map,
+    /// Turned by the quarter turn nearest to each frame's raw heading: `+dx` within ±45° of the
+    /// direction of travel.
+    Vehicle,
+}
+
+impl std::str::FromStr for MlAxes {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "map" => Ok(MlAxes::Map),
+            "vehicle" => Ok(MlAxes::Vehicle),
+            other => Err(format!("unknown ML axes {other:?} (expected map or vehicle)")),
+        }
+    }
 }
 
 impl FeatureSpec {
@@ -265,13 +306,13 @@ mod tests {
 
     #[test]
     fn spec_sizes() {
-        let s = FeatureSpec { features: Features::DSML, n: 3, k: 24, ml_frames: 1 };
+        let s = FeatureSpec { features: Features::DSML, n: 3, k: 24, ml_frames: 1, ml_axes: MlAxes::Vehicle };
         assert_eq!(s.inputs(), 30);
         assert_eq!(FeatureSpec { ml_frames: 2, ..s }.inputs(), 54);
-        assert_eq!(FeatureSpec { features: Features::ML, n: 3, k: 24, ml_frames: 1 }.first_frame(), 1);
-        assert_eq!(FeatureSpec { features: Features::ML, n: 3, k: 24, ml_frames: 2 }.first_frame(), 2);
-        assert_eq!(FeatureSpec { features: Features::DS, n: 3, k: 24, ml_frames: 2 }.first_frame(), 3);
-        assert_eq!(FeatureSpec { features: Features::DS, n: 3, k: 24, ml_frames: 2 }.inputs(), 6);
+        assert_eq!(FeatureSpec { features: Features::ML, n: 3, k: 24, ml_frames: 1, ml_axes: MlAxes::Map }.first_frame(), 1);
+        assert_eq!(FeatureSpec { features: Features::ML, n: 3, k: 24, ml_frames: 2, ml_axes: MlAxes::Map }.first_frame(), 2);
+        assert_eq!(FeatureSpec { features: Features::DS, n: 3, k: 24, ml_frames: 2, ml_axes: MlAxes::Map }.first_frame(), 3);
+        assert_eq!(FeatureSpec { features: Features::DS, n: 3, k: 24, ml_frames: 2, ml_axes: MlAxes::Map }.inputs(), 6);
         assert_eq!("DSml".parse::<Features>(), Ok(Features::DSML));
     }
 }

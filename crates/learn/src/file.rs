@@ -31,9 +31,10 @@ use std::collections::HashMap;
 
 /// Format name in the header.
 pub const FORMAT: &str = "slamcorr-correction-model";
-/// Current format version (2: the out-of-fold `gain` tensor; 3: `spec.ml_frames`). Loading
-/// reads 2 and 3 (a version-2 file is a model over one distribution) and refuses any other.
-pub const VERSION: u32 = 3;
+/// Current format version (2: the out-of-fold `gain` tensor; 3: `spec.ml_frames`; 4:
+/// `spec.ml_axes`). Loading reads 2 to 4 (a version-2 file is a model over one distribution,
+/// files before version 4 have map-axes ML features) and refuses any other.
+pub const VERSION: u32 = 4;
 /// The oldest version loading still reads.
 pub const OLDEST_READ: u32 = 2;
 
@@ -183,6 +184,9 @@ impl Model {
             }
             if !(h.pca_floor.is_finite() && h.pca_floor >= 0.0) {
                 return Err(Error::Model(format!("pca_floor {} (expected a finite value ≥ 0)", h.pca_floor)));
+            }
+            if h.spec.ml_axes == crate::MlAxes::Vehicle {
+                crate::QuarterTurns::new(layout).map_err(|e| Error::Model(e.to_string()))?;
             }
             let d = h.candidates;
             Some(Pca::from_parts(d, h.spec.k, f32s("pca_mean", &[d])?, f32s("pca_basis", &[h.spec.k, d])?, h.pca_variances.clone(), h.pca_explained, h.pca_floor))

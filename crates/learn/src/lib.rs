@@ -3,7 +3,8 @@
 //!
 //! - Features ([`features`]): `dS` (last n displacements), `ML` (likelihoods on k principal
 //!   components, [`pca`]; of the current frame as in the paper, or of the current and the
-//!   previous frame, the two ends of the displacement whose error is predicted: `ml_frames`),
+//!   previous frame, the two ends of the displacement whose error is predicted: `ml_frames`;
+//!   the candidate offsets turned into the vehicle's axes by default: `ml_axes`),
 //!   `dSML` (both), standardised with training statistics ([`Scaler`]).
 //! - Predictors: the Ensemble MLP ([`ensemble`], base learner [`mlp`], optimisers [`optim`]) and
 //!   the baselines ([`baselines`]: constant bias, ridge).
@@ -70,9 +71,9 @@ mod trainer;
 pub use correct::{correct, CorrectedPose, Corrector, Frame};
 pub use ensemble::{Ensemble, EnsembleConfig};
 pub use error::{Error, Result};
-pub use features::{FeatureSpec, Features, Outputs, Scaler};
+pub use features::{FeatureSpec, Features, MlAxes, Outputs, Scaler};
 pub use guard::{DriftGuard, Filter};
-pub use layout::{CandidateLayout, CandidateOrder};
+pub use layout::{CandidateLayout, CandidateOrder, QuarterTurns};
 pub use model::{Model, ModelKind, Predictor, TrainInfo, Workspace};
 pub use optim::{LrSchedule, OptimConfig, Optimizer};
 pub use select::{guard_ladder, select, SelectConfig, Scored};

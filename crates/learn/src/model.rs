@@ -4,9 +4,9 @@
 //! the online [`crate::Corrector`], which is what makes them agree bit for bit.
 
 use crate::ensemble::Ensemble;
-use crate::features::{ds_inputs, FeatureSpec, Outputs, Scaler};
+use crate::features::{ds_inputs, FeatureSpec, MlAxes, Outputs, Scaler};
 use crate::guard::DriftGuard;
-use crate::layout::CandidateLayout;
+use crate::layout::{CandidateLayout, QuarterTurns};
 use crate::pca::Pca;
 use crate::trainer::Likelihoods;
 use serde::{Deserialize, Serialize};
@@ -88,10 +88,16 @@ pub struct Workspace {
     /// Alternates the PCA's memory order from frame to frame ([`Pca::project_flip`]; the result
     /// bits do not depend on it).
     flip: bool,
+    /// Vehicle-axes ML features: the layout's quarter turns and a frame's turned distribution.
+    turns: Option<QuarterTurns>,
+    turned: Vec<f32>,
 }
 
 impl Model {
     pub fn workspace(&self) -> Workspace {
+        let vehicle = self.pca.is_some() && self.spec.ml_axes == MlAxes::Vehicle;
+        // Checked where models are made (`Trainer::new`) and loaded (`Model::from_bytes`).
+        let turns = vehicle.then(|| QuarterTurns::new(self.layout.as_ref().expect("an ML model has a layout")).expect("a vehicle-axes model's layout is closed under quarter turns"));
         let no = self.outputs.count();
         let nm = match &self.predictor {
             Predictor::Ensemble(e) => e.members().len(),
@@ -105,6 +111,8 @@ impl Model {
             members: vec![0.0; nm * no],
             history: vec![0.0; self.spec.k * self.spec.distributions().saturating_sub(1)],
             flip: false,
+            turns,
+            turned: vec![0.0; if vehicle { self.candidates() } else { 0 }],
         }
     }
 
@@ -124,7 +132,7 @@ impl Model {
             let l = likelihoods.expect("an ML model needs the frame's likelihoods (checked by the caller)");
             let at = self.ml_offset();
             for i in 0..self.spec.ml_frames {
-                self.project(pca, l.row(t - i), ws);
+                self.project(pca, l.row(t - i), estimate[t - i].theta, ws);
                 for j in 0..pca.k {
                     ws.raw[at + i * pca.k + j] = ws.projected[j] as f64;
                 }
@@ -136,14 +144,15 @@ impl Model {
     /// values, current displacement first, as [`ds_inputs`] writes them) and the current
     /// frame's likelihoods only; the previous frames' projections come from the workspace's
     /// history ([`Model::remember`]), so each distribution is projected once.
-    pub(crate) fn raw_inputs_online(&self, ds: &[f64], likelihoods: Option<&[f32]>, ws: &mut Workspace) {
+    /// `theta` is the current raw pose's heading.
+    pub(crate) fn raw_inputs_online(&self, ds: &[f64], likelihoods: Option<&[f32]>, theta: f64, ws: &mut Workspace) {
         if self.spec.features.uses_displacements() {
             ws.raw[..2 * self.spec.n].copy_from_slice(ds);
         }
         if let Some(pca) = &self.pca {
             let l = likelihoods.expect("an ML model needs the frame's likelihoods (checked by the caller)");
             let at = self.ml_offset();
-            self.project(pca, l, ws);
+            self.project(pca, l, theta, ws);
             for j in 0..pca.k {
                 ws.raw[at + j] = ws.projected[j] as f64;
             }
@@ -156,9 +165,9 @@ impl Model {
 
     /// Online path: a frame whose distribution is needed later as a previous frame's
     /// (`ml_frames > 1`) but which is not corrected itself: projects it into the history.
-    pub(crate) fn remember(&self, likelihoods: &[f32], ws: &mut Workspace) {
+    pub(crate) fn remember(&self, likelihoods: &[f32], theta: f64, ws: &mut Workspace) {
         if let Some(pca) = &self.pca {
-            self.project(pca, likelihoods, ws);
+            self.project(pca, likelihoods, theta, ws);
             ws.shift_history();
         }
     }
@@ -171,8 +180,16 @@ impl Model {
         }
     }
 
-    fn project(&self, pca: &Pca, l: &[f32], ws: &mut Workspace) {
-        pca.project_flip(l, &mut ws.projected, ws.flip);
+    /// Projects a frame's distribution (in the model's axes: turned for the heading `theta` of
+    /// the frame's raw pose when they are the vehicle's).
+    fn project(&self, pca: &Pca, l: &[f32], theta: f64, ws: &mut Workspace) {
+        match &ws.turns {
+            Some(turns) => {
+                turns.apply(theta, l, &mut ws.turned);
+                pca.project_flip(&ws.turned, &mut ws.projected, ws.flip);
+            }
+            None => pca.project_flip(l, &mut ws.projected, ws.flip),
+        }
         ws.flip = !ws.flip;
     }
 

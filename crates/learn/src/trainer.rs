@@ -5,7 +5,7 @@
 
 use crate::baselines::fit_ridge;
 use crate::ensemble::{Ensemble, EnsembleConfig};
-use crate::features::{frame_error, FeatureSpec, Features, Outputs, Scaler};
+use crate::features::{frame_error, FeatureSpec, Features, MlAxes, Outputs, Scaler};
 use crate::guard::DriftGuard;
 use crate::layout::CandidateLayout;
 use crate::model::{Model, ModelKind, Predictor, TrainInfo};
@@ -76,7 +76,7 @@ impl Default for TrainConfig {
     /// The paper's +dS module (Table VI: 5 × [6 × 4 × 2]) with the measured drift guard.
     fn default() -> Self {
         TrainConfig {
-            spec: FeatureSpec { features: Features::DS, n: 3, k: 24, ml_frames: 1 },
+            spec: FeatureSpec { features: Features::DS, n: 3, k: 24, ml_frames: 1, ml_axes: MlAxes::Vehicle },
             outputs: Outputs::Two,
             kind: ModelKind::Ensemble,
             ensemble: EnsembleConfig::default(),
@@ -131,6 +131,9 @@ impl Trainer {
             }
             if !(1..=8).contains(&s.ml_frames) {
                 return bad(format!("ml_frames = {} distributions (expected 1..=8)", s.ml_frames));
+            }
+            if s.ml_axes == MlAxes::Vehicle {
+                crate::layout::QuarterTurns::new(layout)?;
             }
         }
         let e = &cfg.ensemble;
@@ -209,11 +212,22 @@ impl Trainer {
         // 2. PCA on the training frames' likelihoods
         let pca = if spec.features.uses_likelihoods() {
             let cands = layout.as_ref().map_or(0, |l| l.len());
+            let turns = match (spec.ml_axes, &layout) {
+                (MlAxes::Vehicle, Some(l)) => Some(crate::layout::QuarterTurns::new(l)?),
+                _ => None,
+            };
             let mut rows = Vec::new();
+            let mut turned = vec![0f32; cands];
             for tr in &all {
                 let l = tr.likelihoods.as_ref().expect("checked");
                 for t in first..tr.estimate.len() {
-                    rows.extend_from_slice(l.row(t));
+                    match &turns {
+                        Some(q) => {
+                            q.apply(tr.estimate[t].theta, l.row(t), &mut turned);
+                            rows.extend_from_slice(&turned);
+                        }
+                        None => rows.extend_from_slice(l.row(t)),
+                    }
                 }
             }
             Some(Pca::fit(&rows, cands, spec.k, cfg.pca_floor)?)

@@ -239,3 +239,28 @@ fn selection_scores_every_candidate_on_held_out_tracks_only() {
     assert_eq!(best.spec.n, 3);
     assert!(select(&base, &grid, &tracks[..1], &mut |_, _| {}).is_err(), "one track cannot be cross-validated");
 }
+
+#[test]
+fn a_version_3_file_reads_as_map_axes_and_a_vehicle_model_round_trips() {
+    let mut cfg = config(Features::ML);
+    cfg.spec.ml_axes = MlAxes::Map;
+    let (model, _) = trained_with(cfg);
+    let bytes = model.to_bytes().unwrap();
+    // The same file as version 3 wrote it: no `ml_axes` in the spec.
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    let header = std::str::from_utf8(&bytes[8..8 + n]).unwrap();
+    let v3_header = header.replace(r#"\"version\":4"#, r#"\"version\":3"#).replace(r#",\"ml_axes\":\"Map\""#, "");
+    assert_eq!(v3_header.len() + r#",\"ml_axes\":\"Map\""#.len(), header.len(), "{header}");
+    let mut v3 = (v3_header.len() as u64).to_le_bytes().to_vec();
+    v3.extend_from_slice(v3_header.as_bytes());
+    v3.extend_from_slice(&bytes[8 + n..]);
+    let back = Model::from_bytes(&v3).unwrap();
+    assert_eq!(back.spec.ml_axes, MlAxes::Map);
+    assert_eq!(back, model);
+    // The default (vehicle axes) survives the file, and differs from the map-axes model.
+    let (vehicle, test) = trained(Features::ML);
+    assert_eq!(vehicle.spec.ml_axes, MlAxes::Vehicle);
+    assert_eq!(Model::from_bytes(&vehicle.to_bytes().unwrap()).unwrap(), vehicle);
+    let l = test.likelihoods.as_ref();
+    assert_ne!(correct(&vehicle, "t", &test.estimate, l).unwrap(), correct(&model, "t", &test.estimate, l).unwrap());
+}

@@ -64,7 +64,12 @@ fn the_readme_numpy_snippet_reproduces_the_prediction() {
 
     // Frames of a fourth track: the dS part and the likelihoods go to Python, which computes the
     // ML part itself with the snippet's `ml_part`.
-    let test = track(7, 60);
+    // Turning through every quarter (0 to 6 rad), so that every quarter turn of the vehicle axes
+    // is exercised.
+    let mut test = track(7, 60);
+    for (t, p) in test.estimate.iter_mut().enumerate() {
+        *p = Pose2::new(0.0, 0.0, 0.1 * t as f64).compose(p);
+    }
     let l = test.likelihoods.as_ref().unwrap();
     let (mut ws, mut mean, mut spread) = (model.workspace(), vec![0f64; 2], vec![0f64; 2]);
     let n_ds = 2 * model.spec.n;
@@ -79,10 +84,11 @@ fn the_readme_numpy_snippet_reproduces_the_prediction() {
         let liks: Vec<String> = (0..model.spec.ml_frames)
             .map(|i| format!("[{}]", l.row(t - i).iter().map(|v| format!("{v:e}")).collect::<Vec<_>>().join(",")))
             .collect();
-        cases.push_str(&format!("cases.append(([{}], [{}]))\n", ds.join(","), liks.join(",")));
+        let thetas: Vec<String> = (0..model.spec.ml_frames).map(|i| format!("{:e}", test.estimate[t - i].theta)).collect();
+        cases.push_str(&format!("cases.append(([{}], [{}], [{}]))\n", ds.join(","), liks.join(","), thetas.join(",")));
     }
     let script = format!(
-        "{}\nassert meta['spec']['ml_frames'] == 2\ncases = []\n{cases}for ds, liks in cases:\n    m, s = predict(np.concatenate([np.array(ds)] + [ml_part(np.array(l, dtype=np.float32)) for l in liks]))\n    print(*[repr(float(v)) for v in list(m) + list(s)])\n",
+        "{}\nassert meta['spec']['ml_frames'] == 2 and meta['spec']['ml_axes'] == 'Vehicle'\ncases = []\n{cases}for ds, liks, thetas in cases:\n    m, s = predict(np.concatenate([np.array(ds)] + [ml_part(np.array(l, dtype=np.float32), th) for l, th in zip(liks, thetas)]))\n    print(*[repr(float(v)) for v in list(m) + list(s)])\n",
         readme_snippet()
     );
     std::fs::write(dir.join("check.py"), &script).unwrap();
