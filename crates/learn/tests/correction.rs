@@ -263,4 +263,18 @@ fn a_version_3_file_reads_as_map_axes_and_a_vehicle_model_round_trips() {
     assert_eq!(Model::from_bytes(&vehicle.to_bytes().unwrap()).unwrap(), vehicle);
     let l = test.likelihoods.as_ref();
     assert_ne!(correct(&vehicle, "t", &test.estimate, l).unwrap(), correct(&model, "t", &test.estimate, l).unwrap());
+    // Online equals offline through every quarter turn (a track turning 0.05 rad a frame), over
+    // two distributions (the previous frame's turned by its own heading).
+    let mut cfg = config(Features::DSML);
+    cfg.spec.ml_frames = 2;
+    let (vehicle, mut test) = trained_with(cfg);
+    for (t, p) in test.estimate.iter_mut().enumerate() {
+        *p = Pose2::new(0.0, 0.0, 0.05 * t as f64).compose(p);
+    }
+    let l = test.likelihoods.as_ref();
+    let offline = correct(&vehicle, "turning", &test.estimate, l).unwrap();
+    let mut online = Corrector::new(vehicle);
+    for (t, pose) in test.estimate.iter().enumerate() {
+        assert_eq!(online.push(Frame { pose: *pose, likelihoods: l.map(|l| l.row(t)) }).unwrap(), offline[t], "frame {t}");
+    }
 }
