@@ -139,3 +139,17 @@ fn bad_inputs_exit_2_with_a_clear_message() {
     assert!(stderr(&o).contains("at least 4"), "{}", stderr(&o));
     assert!(!out.exists(), "no output written on bad input");
 }
+
+#[test]
+fn the_paper_layout_is_the_order_the_slam_writes() {
+    // learn's built-in layout (bench, defaults) must be what `slamcorr slam` writes by default,
+    // or a model built with it would turn, mirror and check the wrong candidates.
+    let cfg = slamcorr_slam::CandidateConfig::default();
+    let set = slamcorr_slam::CandidateSet::new(&cfg);
+    let paper = slamcorr_learn::CandidateLayout::paper();
+    let offsets: Vec<[i32; 2]> = set.offsets.iter().map(|&(i, j)| [i, j]).collect();
+    assert_eq!(offsets, paper.positions);
+    assert_eq!(set.heading_count, paper.headings.len());
+    assert!((set.heading_step_rad - paper.heading_step_rad).abs() < 1e-15 && (set.position_step_m - paper.position_step_m).abs() < 1e-15);
+    assert_eq!(paper.order, slamcorr_learn::CandidateOrder::HeadingMajor);
+}

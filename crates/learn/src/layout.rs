@@ -31,11 +31,12 @@ pub struct CandidateLayout {
 
 impl CandidateLayout {
     /// The paper's 13 × 65 = 845 candidates: the diamond of Manhattan radius 2 (positions sorted
-    /// by `dx`, then `dy`), headings −32..=32 steps of 0.1°, 0.05 m, heading-major.
+    /// by `dy`, then `dx`: the order `slamcorr slam` writes, `slamcorr_slam::candidates`), headings
+    /// −32..=32 steps of 0.1°, 0.05 m, heading-major.
     pub fn paper() -> CandidateLayout {
         let mut positions = Vec::new();
-        for dx in -2i32..=2 {
-            for dy in -2i32..=2 {
+        for dy in -2i32..=2 {
+            for dx in -2i32..=2 {
                 if dx.abs() + dy.abs() <= 2 {
                     positions.push([dx, dy]);
                 }
@@ -136,9 +137,14 @@ impl QuarterTurns {
     /// Writes `src` (a frame's distribution, map axes) turned into the axes of a vehicle heading
     /// `theta` into `dst` (same length).
     pub fn apply(&self, theta: f64, src: &[f32], dst: &mut [f32]) {
-        for (&to, &v) in self.perms[Self::quarter(theta)].iter().zip(src) {
+        for (&to, &v) in self.perm(theta).iter().zip(src) {
             dst[to as usize] = v;
         }
+    }
+
+    /// The permutation of heading `theta`: candidate `i` goes to `perm[i]`.
+    pub fn perm(&self, theta: f64) -> &[u32] {
+        &self.perms[Self::quarter(theta)]
     }
 }
 
@@ -157,9 +163,11 @@ mod tests {
         let centre = 32 * 13 + 6;
         assert_eq!(l.positions[6], [0, 0]);
         assert_eq!(perm[centre], centre);
-        // (dx=-2,dy=0) at heading +1 step ↦ (-2, 0) at heading −1 step
-        assert_eq!(l.positions[0], [-2, 0]);
-        assert_eq!(perm[33 * 13], 31 * 13);
+        // the SLAM's order (`slamcorr_slam::candidates`): sorted by dy, then dx
+        assert_eq!(&l.positions[..4], &[[0, -2], [-1, -1], [0, -1], [1, -1]]);
+        // (dx=0,dy=−2) at heading +1 step ↦ (0, 2), the last position, at heading −1 step
+        assert_eq!(l.positions[12], [0, 2]);
+        assert_eq!(perm[33 * 13], 31 * 13 + 12);
         let asym = CandidateLayout { positions: vec![[0, 0], [0, 1]], ..l };
         assert!(asym.mirror_permutation().is_err());
         assert!(QuarterTurns::new(&asym).is_err());

@@ -88,7 +88,8 @@ pub struct Workspace {
     /// Alternates the PCA's memory order from frame to frame ([`Pca::project_flip`]; the result
     /// bits do not depend on it).
     flip: bool,
-    /// Vehicle-axes ML features: the layout's quarter turns and a frame's turned distribution.
+    /// Vehicle-axes ML features: the layout's quarter turns, and scratch for the turned distribution
+    /// (dense models only, [`Pca::project_permuted`]).
     turns: Option<QuarterTurns>,
     turned: Vec<f32>,
 }
@@ -112,7 +113,7 @@ impl Model {
             history: vec![0.0; self.spec.k * self.spec.distributions().saturating_sub(1)],
             flip: false,
             turns,
-            turned: vec![0.0; if vehicle { self.candidates() } else { 0 }],
+            turned: Vec::new(),
         }
     }
 
@@ -184,10 +185,9 @@ impl Model {
     /// the frame's raw pose when they are the vehicle's).
     fn project(&self, pca: &Pca, l: &[f32], theta: f64, ws: &mut Workspace) {
         match &ws.turns {
-            Some(turns) => {
-                turns.apply(theta, l, &mut ws.turned);
-                pca.project_flip(&ws.turned, &mut ws.projected, ws.flip);
-            }
+            // The turned distribution is not built (a scattered copy of every candidate):
+            // the projection reads each candidate's turned basis row instead.
+            Some(turns) => pca.project_permuted(l, turns.perm(theta), &mut ws.turned, &mut ws.projected, ws.flip),
             None => pca.project_flip(l, &mut ws.projected, ws.flip),
         }
         ws.flip = !ws.flip;
