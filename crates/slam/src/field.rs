@@ -121,6 +121,18 @@ impl FieldKernel {
         self.table[usize::from(class) * (self.max_l + 1) + (l as usize).min(self.max_l)]
     }
 
+    /// Where kernel class `class` starts in the table (for [`FieldKernel::term_in_row`]).
+    pub(crate) fn row(&self, class: u8) -> usize {
+        usize::from(class) * (self.max_l + 1)
+    }
+
+    /// [`FieldKernel::term`] of the class whose row starts at `row`, without branches: entry 0
+    /// of a row, the term of log-odds 0, is 0 like that of every free or unknown cell.
+    #[inline(always)]
+    pub(crate) fn term_in_row(&self, row: usize, l: i16) -> u16 {
+        self.table[row + (l.max(0) as usize).min(self.max_l)]
+    }
+
     /// `F` at cell `(cx, cy)` of a `w × w` log-odds window, in `f32` from the definition (the
     /// reference for [`FieldKernel::quantized_at`]); cells outside count as unknown.
     pub fn value_at(&self, log_odds: &[i16], w: usize, cx: usize, cy: usize) -> f32 {
@@ -181,6 +193,16 @@ mod tests {
         for i in 0..=1000 {
             let f = 0.05f32.ln() * i as f32 / 1000.0;
             assert!((k.dequantize(k.quantize(f)) - f).abs() <= 0.5 * step + 1e-6, "{f}");
+        }
+    }
+
+    #[test]
+    fn the_branch_free_term_equals_the_term() {
+        let k = FieldKernel::new(&FieldConfig::default(), 0.05, 3.5);
+        for &(_, _, class) in &k.offsets {
+            for l in (i16::MIN..=i16::MAX).step_by(7).chain([-1, 0, 1, 3499, 3500, 3501]) {
+                assert_eq!(k.term_in_row(k.row(class), l), k.term(class, l), "class {class}, l {l}");
+            }
         }
     }
 

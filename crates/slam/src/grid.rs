@@ -11,8 +11,8 @@
 //! decoded from it (or start unknown), so memory does not grow with the distance driven.
 //!
 //! Map update: hits first (`+log_odds_hit`), then the cells the beams traversed (`+log_odds_miss`,
-//! Bresenham lines to the end cell), each cell changed at most once per scan and never freed by
-//! the scan that hit it; values clamped, and a cell already at the lower bound is skipped without
+//! Bresenham lines to the end cell, `line.rs`), each cell changed at most once per scan and never
+//! freed by the scan that hit it; values clamped, and a cell already at the lower bound is skipped without
 //! further work. Near the sensor, where neighbouring beams cross the same cells, only a subset of
 //! the beams clears space (`Ray::free_from`, `GridConfig::free_space_gap_cells`), so the cost
 //! follows the area seen rather than beams × range. The field (`field.rs`) is updated only
@@ -25,6 +25,7 @@ use slamcorr_geom::Pose2;
 use crate::config::{FieldConfig, GridConfig};
 use crate::error::{Error, Result};
 use crate::field::FieldKernel;
+use crate::line::for_each_cell;
 use crate::tiles::{decode_tile, encode_tile, MemoryStore, TileKey, TileStore};
 
 /// Log-odds fixed-point scale: the stored `i16` is `round(1000 · l)`.
@@ -59,8 +60,8 @@ pub struct Grid {
     /// Cells whose log-odds changed this scan (and were or became positive), with the old value.
     dirty: Vec<(u32, i16)>,
     recompute: Vec<u32>,
-    /// The kernel's `(flat index offset, class)` in this window.
-    kernel_steps: Vec<(isize, u8)>,
+    /// The kernel's `(flat index offset, table row of its class)` in this window.
+    kernel_steps: Vec<(isize, usize)>,
     hit: i16,
     miss: i16,
     min: i16,
@@ -122,7 +123,7 @@ impl Grid {
             generation: 0,
             dirty: Vec::new(),
             recompute: Vec::new(),
-            kernel_steps: kernel.offsets.iter().map(|&(dx, dy, class)| (dy as isize * width as isize + dx as isize, class)).collect(),
+            kernel_steps: kernel.offsets.iter().map(|&(dx, dy, class)| (dy as isize * width as isize + dx as isize, kernel.row(class))).collect(),
             hit: q(grid.log_odds_hit),
             miss: q(grid.log_odds_miss),
             min: q(grid.log_odds_min),
@@ -309,24 +310,8 @@ impl Grid {
                 let Some(start) = self.local_cell(x, y) else { continue };
                 start
             };
-            // Bresenham from the start cell to the end cell, end excluded, on the flat index (one
-            // add per step). The path stays in the box of its two ends, hence in the window.
-            let (dx, dy) = ((ex as i64 - sx as i64).abs(), -(ey as i64 - sy as i64).abs());
-            let (stx, sty) = (if ex >= sx { 1isize } else { -1 }, if ey >= sy { w as isize } else { -(w as isize) });
-            let (mut c, end, mut err) = (sy * w + sx, ey * w + ex, dx + dy);
-            let (log_odds, mark, dirty, (min, max, miss)) = (&mut self.log_odds, &mut self.mark, &mut self.dirty, (self.min, self.max, self.miss));
-            while c != end {
-                // A cell at the lower bound cannot change (and was not hit by this scan: a hit
-                // lifts it off the bound), so its mark is not even read.
-                if log_odds[c] != min && mark[c] != g {
-                    mark[c] = g;
-                    add_to(log_odds, dirty, c, miss, min, max);
-                }
-                let e2 = 2 * err;
-                let (step_x, step_y) = (e2 >= dy, e2 <= dx);
-                err += if step_x { dy } else { 0 } + if step_y { dx } else { 0 };
-                c = c.wrapping_add_signed(if step_x { stx } else { 0 } + if step_y { sty } else { 0 });
-            }
+            // The path stays in the box of its two ends, hence in the window (`line.rs`).
+            clear_line(&mut self.log_odds, &mut self.mark, &mut self.dirty, w, ((sx, sy), (ex, ey)), g, (self.min, self.max, self.miss));
         }
         self.touched = self.touched.union(&reach.grown(self.kernel.radius_cells, w));
         self.refresh_field();
@@ -359,9 +344,9 @@ impl Grid {
                 }
                 continue;
             }
-            for &(step, class) in &self.kernel_steps {
-                let c = (d as isize + step) as usize;
-                let t = self.kernel.term(class, old);
+            for &(step, row) in &self.kernel_steps {
+                let c = d.wrapping_add_signed(step);
+                let t = self.kernel.term_in_row(row, old);
                 if t > 0 && (self.field[c] & 0xFFFF) as u16 == t && self.mark[c] != g {
                     self.mark[c] = g;
                     self.recompute.push(c as u32);
@@ -375,9 +360,9 @@ impl Grid {
                 continue;
             }
             for k in 0..self.kernel_steps.len() {
-                let (step, class) = self.kernel_steps[k];
-                let c = (d as isize + step) as usize;
-                let t = self.kernel.term(class, new);
+                let (step, row) = self.kernel_steps[k];
+                let c = d.wrapping_add_signed(step);
+                let t = self.kernel.term_in_row(row, new);
                 if t > (self.field[c] & 0xFFFF) as u16 {
                     self.set_field(c, t);
                 }
@@ -385,9 +370,19 @@ impl Grid {
         }
         for i in 0..self.recompute.len() {
             let c = self.recompute[i] as usize;
-            let q = self.kernel.quantized_at(&self.log_odds, w, c % w, c / w);
+            let q = if interior(c) { self.quantized_interior(c) } else { self.kernel.quantized_at(&self.log_odds, w, c % w, c / w) };
             self.set_field(c, q);
         }
+    }
+
+    /// [`FieldKernel::quantized_at`] of a cell at least the kernel radius from the window's
+    /// edges, on the flat index.
+    fn quantized_interior(&self, c: usize) -> u16 {
+        let mut q = 0;
+        for &(step, row) in &self.kernel_steps {
+            q = q.max(self.kernel.term_in_row(row, self.log_odds[c.wrapping_add_signed(step)]));
+        }
+        q
     }
 
     /// Marks for recomputation every cell within the kernel radius of `d` (near the window edge).
@@ -499,6 +494,19 @@ impl Grid {
             occupancy,
         })
     }
+}
+
+/// Adds `miss` to the cells of the line from `s` to `e` (end excluded, `line.rs`) not yet
+/// changed in generation `g`, and marks them.
+fn clear_line(log_odds: &mut [i16], mark: &mut [u32], dirty: &mut Vec<(u32, i16)>, w: usize, (s, e): ((usize, usize), (usize, usize)), g: u32, (min, max, miss): (i16, i16, i16)) {
+    for_each_cell(w, s, e, |c| {
+        // A cell at the lower bound cannot change (and was not hit by this scan: a hit lifts it
+        // off the bound), so its mark is not even read.
+        if log_odds[c] != min && mark[c] != g {
+            mark[c] = g;
+            add_to(log_odds, dirty, c, miss, min, max);
+        }
+    });
 }
 
 /// Adds `delta` to the log-odds of cell `c` (clamped to `[min, max]`) and lists the change in

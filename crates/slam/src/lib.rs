@@ -38,6 +38,7 @@ pub mod config;
 mod error;
 pub mod field;
 pub mod grid;
+mod line;
 pub mod matcher;
 pub mod motion;
 pub mod scene;

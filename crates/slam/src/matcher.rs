@@ -511,9 +511,23 @@ pub fn distribution(scores: &[f32], temperature: f64, beams: usize, out: &mut [f
     }
     let s_max = f64::from(scores[best]);
     let scale = 1.0 / (temperature * beams.max(1) as f64);
-    let z: f64 = scores.iter().map(|&s| ((f64::from(s) - s_max) * scale).exp()).sum();
-    for (o, &s) in out.iter_mut().zip(scores) {
-        *o = (((f64::from(s) - s_max) * scale).exp() / z) as f32;
+    let term = |s: f32| ((f64::from(s) - s_max) * scale).exp();
+    // Each exponential once when the set fits the stack buffer (845 by default): the same terms,
+    // sum (same order) and quotients as evaluating them twice, which larger sets do.
+    let mut terms = [0.0f64; 1024];
+    if let Some(terms) = terms.get_mut(..scores.len()) {
+        for (t, &s) in terms.iter_mut().zip(scores) {
+            *t = term(s);
+        }
+        let z: f64 = terms.iter().sum();
+        for (o, &t) in out.iter_mut().zip(terms.iter()) {
+            *o = (t / z) as f32;
+        }
+    } else {
+        let z: f64 = scores.iter().map(|&s| term(s)).sum();
+        for (o, &s) in out.iter_mut().zip(scores) {
+            *o = (term(s) / z) as f32;
+        }
     }
     best
 }

@@ -48,6 +48,10 @@ pub struct Slam {
     /// Map-update beams: endpoint (robot frame), hit, where the clearing starts (`Ray`).
     beams: Vec<([f64; 2], bool, f64)>,
     rays: Vec<Ray>,
+    /// `sin_cos` of every beam's bearing, for the scan geometry `trig_key` (angle_min,
+    /// increment, beam count): computed again only when the geometry changes.
+    trig: Vec<(f64, f64)>,
+    trig_key: (u64, u64, usize),
     scores: Vec<f32>,
     likelihoods: Vec<f32>,
     coarse_scores: Vec<f32>,
@@ -110,6 +114,8 @@ impl Slam {
             coarse_points: Vec::new(),
             beams: Vec::new(),
             rays: Vec::new(),
+            trig: Vec::new(),
+            trig_key: (0, 0, 0),
             scores: vec![0.0; n],
             likelihoods: vec![0.0; n],
             coarse_scores: vec![0.0; nc],
@@ -239,6 +245,12 @@ impl Slam {
         self.points.clear();
         self.coarse_points.clear();
         self.beams.clear();
+        let key = (scan.angle_min_rad.to_bits(), scan.angle_increment_rad.to_bits(), scan.beam_count());
+        if key != self.trig_key {
+            self.trig.clear();
+            self.trig.extend((0..scan.beam_count()).map(|i| scan.angle_rad(i).sin_cos()));
+            self.trig_key = key;
+        }
         for i in 0..scan.beam_count() {
             let r = f64::from(scan.ranges_m[i]);
             if r.is_nan() || r < f64::from(scan.range_min_m) {
@@ -249,7 +261,7 @@ impl Slam {
                 continue;
             }
             let hit = scan.is_hit(i) && r < max_range;
-            let (s, c) = scan.angle_rad(i).sin_cos();
+            let (s, c) = self.trig[i];
             let r_use = if no_return { no_return_clear } else { r.min(max_range) };
             let p = scan.robot_from_sensor.transform_point([r_use * c, r_use * s]);
             if hit {
