@@ -330,8 +330,9 @@ impl Grid {
     fn refresh_field(&mut self) {
         let g = self.next_generation();
         let (w, r) = (self.width, self.kernel.radius_cells);
+        // Flat indices are below w² < 2^32 (they are stored as u32): 32-bit divisions.
         let interior = |d: usize| {
-            let (x, y) = (d % w, d / w);
+            let (x, y) = ((d as u32 % w as u32) as usize, (d as u32 / w as u32) as usize);
             x >= r && y >= r && x + r < w && y + r < w
         };
         self.recompute.clear();

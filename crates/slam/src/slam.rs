@@ -52,6 +52,8 @@ pub struct Slam {
     /// increment, beam count): computed again only when the geometry changes.
     trig: Vec<(f64, f64)>,
     trig_key: (u64, u64, usize),
+    /// Scratch of `argmax_with_prior`.
+    prior_terms: Vec<f64>,
     scores: Vec<f32>,
     likelihoods: Vec<f32>,
     coarse_scores: Vec<f32>,
@@ -116,6 +118,7 @@ impl Slam {
             rays: Vec::new(),
             trig: Vec::new(),
             trig_key: (0, 0, 0),
+            prior_terms: Vec::new(),
             scores: vec![0.0; n],
             likelihoods: vec![0.0; n],
             coarse_scores: vec![0.0; nc],
@@ -183,14 +186,14 @@ impl Slam {
                     Some(cps) => score_fine(&view, coarse, cps, &self.coarse_points, c, &mut self.coarse_scores, self.pool.as_ref()),
                     None => score_generic(&view, coarse, &self.coarse_points, c, &mut self.coarse_scores, self.pool.as_ref()),
                 }
-                let k = argmax_with_prior(&self.coarse_scores, coarse, &predicted, &predicted, self.coarse_points.len(), &self.cfg);
+                let k = argmax_with_prior(&self.coarse_scores, coarse, &predicted, &predicted, self.coarse_points.len(), &self.cfg, &mut self.prior_terms);
                 let (dx, dy, dth) = coarse.offset(k);
                 centre = Pose2::new(predicted.x + dx, predicted.y + dy, predicted.theta + dth);
             }
             let c = Centre { x_m: centre.x, y_m: centre.y, theta_rad: centre.theta };
             score_fine(&view, &self.fine, self.cells_per_step, &self.points, c, &mut self.scores, self.pool.as_ref());
             distribution(&self.scores, self.cfg.field.temperature, self.points.len(), &mut self.likelihoods);
-            best = argmax_with_prior(&self.scores, &self.fine, &predicted, &centre, self.points.len(), &self.cfg);
+            best = argmax_with_prior(&self.scores, &self.fine, &predicted, &centre, self.points.len(), &self.cfg, &mut self.prior_terms);
             best_score = self.scores[best] / self.points.len() as f32;
             let (dx, dy, dth) = self.fine.offset(best);
             pose = Pose2::new(centre.x + dx, centre.y + dy, slamcorr_geom::wrap_angle(centre.theta + dth));
@@ -280,7 +283,8 @@ impl Slam {
 /// The arg-max over `set` (centred at `centre`) of `(s_k − s_max)/(τ n) − |Δp|²/2σ² − Δθ²/2σ_θ²`,
 /// the log of likelihood × motion prior, `Δ` the candidate's offset from the prediction. With
 /// no prior (both σ = 0) the plain arg-max of the scores.
-fn argmax_with_prior(scores: &[f32], set: &CandidateSet, predicted: &Pose2, centre: &Pose2, beams: usize, cfg: &SlamConfig) -> usize {
+/// `positions` is scratch space (no allocation per scan once it has grown).
+fn argmax_with_prior(scores: &[f32], set: &CandidateSet, predicted: &Pose2, centre: &Pose2, beams: usize, cfg: &SlamConfig, positions: &mut Vec<f64>) -> usize {
     let m = &cfg.motion;
     let best = argmax(scores);
     if m.prior_sigma_m == 0.0 && m.prior_sigma_deg == 0.0 {
@@ -293,14 +297,21 @@ fn argmax_with_prior(scores: &[f32], set: &CandidateSet, predicted: &Pose2, cent
     let (cx, cy) = (centre.x - predicted.x, centre.y - predicted.y);
     let ct = slamcorr_geom::wrap_angle(centre.theta - predicted.theta);
     let s_max = f64::from(scores[best]);
+    // The prior's terms per position and per heading (`set.offset(k)` split into its two
+    // indices), then one pass in candidate order.
+    let step = set.position_step_m;
+    positions.clear();
+    positions.extend(set.offsets.iter().map(|&(i, j)| (cx + f64::from(i) * step, cy + f64::from(j) * step)).map(|(ex, ey)| wp * (ex * ex + ey * ey)));
     let (mut arg, mut top) = (best, f64::NEG_INFINITY);
-    for (k, &s) in scores.iter().enumerate() {
-        let (dx, dy, dth) = set.offset(k);
-        let (ex, ey, et) = (cx + dx, cy + dy, ct + dth);
-        let v = (f64::from(s) - s_max) * scale - wp * (ex * ex + ey * ey) - wr * et * et;
-        if v > top {
-            top = v;
-            arg = k;
+    for (h, row) in scores.chunks(positions.len()).enumerate() {
+        let et = ct + set.heading_offset_rad(h);
+        let heading = wr * et * et;
+        for (p, (&s, &position)) in row.iter().zip(positions.iter()).enumerate() {
+            let v = (f64::from(s) - s_max) * scale - position - heading;
+            if v > top {
+                top = v;
+                arg = h * positions.len() + p;
+            }
         }
     }
     arg
