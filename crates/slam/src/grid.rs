@@ -500,10 +500,13 @@ impl Grid {
 /// Adds `miss` to the cells of the line from `s` to `e` (end excluded, `line.rs`) not yet
 /// changed in generation `g`, and marks them.
 fn clear_line(log_odds: &mut [i16], mark: &mut [u32], dirty: &mut Vec<(u32, i16)>, w: usize, (s, e): ((usize, usize), (usize, usize)), g: u32, (min, max, miss): (i16, i16, i16)) {
+    assert!(s.0 < w && s.1 < w && e.0 < w && e.1 < w && log_odds.len() == w * w && mark.len() == w * w, "line inside the window");
     for_each_cell(w, s, e, |c| {
         // A cell at the lower bound cannot change (and was not hit by this scan: a hit lifts it
         // off the bound), so its mark is not even read.
-        if log_odds[c] != min && mark[c] != g {
+        // SAFETY: every cell of the line lies in the box of its two ends (`line.rs`), both inside
+        // the w × w window (asserted), so c < w² = log_odds.len() = mark.len().
+        if unsafe { *log_odds.get_unchecked(c) } != min && unsafe { *mark.get_unchecked(c) } != g {
             mark[c] = g;
             add_to(log_odds, dirty, c, miss, min, max);
         }

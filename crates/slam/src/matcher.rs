@@ -121,8 +121,9 @@ impl FieldView<'_> {
 /// The two weight pairs `(w₀₀ | w₁₀ << 16, w₀₁ | w₁₁ << 16)` of fractions `a`, `b` in 1/128.
 #[inline(always)]
 fn weights(a: i32, b: i32) -> (u32, u32) {
-    let (ia, ib) = (ONE - a, ONE - b);
-    (((ia * ib) | (a * ib) << 16) as u32, ((ia * b) | (a * b) << 16) as u32)
+    // (1 − a)·c = c·ONE − a·c: two multiplications instead of four, the same integers.
+    let (ib, w10, w11) = (ONE - b, a * (ONE - b), a * b);
+    ((((ib << FRAC_BITS) - w10) | w10 << 16) as u32, (((b << FRAC_BITS) - w11) | w11 << 16) as u32)
 }
 
 /// `pmaddwd` on one lane: `lo(p)·lo(w) + hi(p)·hi(w)`, all four non-negative `i16`.
