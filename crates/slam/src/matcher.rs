@@ -18,7 +18,8 @@
 //! (vectorised by the compiler), a second pass reads the `2Q + 2` rows of 8 pairs around each
 //! endpoint (`Q` = layout radius in cells) and accumulates a `(2Q + 1) × 8` block of `u32` sums,
 //! flushed to `u64` every chunk (32 beams cannot overflow 2³²). For the default diamond of
-//! radius 2 the AVX2 build packs the four outer block rows (≤ 4 lanes each) two to a register.
+//! radius 2 the AVX2 build packs the four outer block rows (≤ 4 lanes each) two to a register,
+//! and on CPUs with AVX-512 VNNI multiplies and accumulates in one `vpdpwssd` (`matcher_x86.rs`).
 //! Headings go in blocks of 8, each chunk of beams scored for the whole block before the next
 //! chunk (the chunk's field rows stay in L1 across the block's headings); one block per task.
 //! Hand-written because this is the measured hot loop (`slamcorr bench slam`); no allocation,
@@ -153,6 +154,11 @@ pub enum Backend {
     /// [`score_fine_with`] for such sets when [`Backend::Avx2`] is asked for).
     #[cfg(target_arch = "x86_64")]
     Avx2Diamond,
+    /// The packed diamond kernel with AVX-512 VNNI (`vpdpwssd`: multiply-add of word pairs into
+    /// the accumulator, one instruction instead of `vpmaddwd` + `vpaddd`) on 256-bit registers;
+    /// chosen instead of [`Backend::Avx2Diamond`] when the CPU has it.
+    #[cfg(target_arch = "x86_64")]
+    VnniDiamond,
 }
 
 impl Backend {
@@ -181,9 +187,18 @@ impl Backend {
                 v.push(Backend::Avx2);
                 v.push(Backend::Avx2Diamond);
             }
+            if vnni() {
+                v.push(Backend::VnniDiamond);
+            }
         }
         v
     }
+}
+
+/// Whether the CPU runs [`Backend::VnniDiamond`] (AVX2, AVX-512 VL and VNNI).
+#[cfg(target_arch = "x86_64")]
+fn vnni() -> bool {
+    std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("avx512vl") && std::is_x86_feature_detected!("avx512vnni")
 }
 
 /// [`score_fine`] with a chosen build (test hook; an unavailable build falls back to scalar).
@@ -199,8 +214,14 @@ pub fn score_fine_with(backend: Backend, view: &FieldView, set: &CandidateSet, c
     // row every position is at most one cell right of the centre (≤ 4 lanes).
     #[cfg(target_arch = "x86_64")]
     let backend = match backend {
-        Backend::Avx2 | Backend::Avx2Diamond if rs == 2 && cells_per_step == 1 && set.offsets.iter().all(|&(i, j)| j == 0 || i <= 1) => Backend::Avx2Diamond,
-        Backend::Avx2Diamond => Backend::Avx2,
+        Backend::Avx2 | Backend::Avx2Diamond | Backend::VnniDiamond if rs == 2 && cells_per_step == 1 && set.offsets.iter().all(|&(i, j)| j == 0 || i <= 1) => {
+            if backend != Backend::Avx2Diamond && vnni() {
+                Backend::VnniDiamond
+            } else {
+                Backend::Avx2Diamond
+            }
+        }
+        Backend::Avx2Diamond | Backend::VnniDiamond => Backend::Avx2,
         b => b,
     };
     let block = |(blk, rows): (usize, &mut [f32])| {
@@ -343,6 +364,12 @@ fn fast_dispatch<const RS: usize, const CPS: usize, const V: usize>(backend: Bac
         // SAFETY: as for `Avx2`.
         Backend::Avx2Diamond => unsafe { x86::headings_avx2::<RS, CPS, V>(view, rots, points, sums) },
         #[cfg(target_arch = "x86_64")]
+        // SAFETY: `score_fine_with` picks it only when `vnni()` holds and for RS = 2, CPS = 1.
+        Backend::VnniDiamond if RS == 2 && CPS == 1 && V == 1 => unsafe { x86::headings_vnni_diamond(view, rots, points, sums) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as for `Avx2` (VNNI implies AVX2 here, `vnni`).
+        Backend::VnniDiamond => unsafe { x86::headings_avx2::<RS, CPS, V>(view, rots, points, sums) },
+        #[cfg(target_arch = "x86_64")]
         // SAFETY: SSE2 is part of x86-64; `score_fine_with` asserted the window size.
         Backend::Sse2 => unsafe { x86::headings_sse2::<RS, CPS, V>(view, rots, points, sums) },
         Backend::Scalar => headings_scalar::<RS, CPS, V>(view, rots, points, sums),
@@ -390,115 +417,8 @@ fn flush<const RS: usize, const V: usize>(acc: &[[u32; MAX_LANES]; MAX_ROWS], su
 }
 
 #[cfg(target_arch = "x86_64")]
-mod x86 {
-    //! The SSE2 and AVX2 builds of the second pass (`pmaddwd` = `_mm*_madd_epi16`), one macro
-    //! for both. One pass over the chunk per register of lanes, so that the `2·RS + 1`
-    //! accumulators stay in registers; with `CPS = 1` a field row read for block row `j` (its
-    //! upper row) is reused for `j + 1`.
-    use std::arch::x86_64::*;
-
-    use super::{flush, prepare, Chunk, FieldView, Rotation, Sums, CHUNK, MAX_LANES, MAX_ROWS};
-
-    /// AVX2 for the 13-position diamond of radius 2 (`RS = 2`, `CPS = 1`, `V = 1`, every
-    /// position off the centre row at most one cell right of the centre): the four outer block
-    /// rows need at most 4 lanes, so they go two to a register (rows 0 and 4, rows 1 and 3) and
-    /// a beam and heading costs 6 `vpmaddwd` instead of 10. The lanes the diamond reads hold the
-    /// same integer sums as in [`headings_avx2`]; the others stay 0.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2; `view.pairs.len() == view.width²`.
-    #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn headings_avx2_diamond(view: &FieldView, rots: &[Rotation], points: &[[f32; 2]], sums: &mut [Sums]) {
-        let (w, f) = (view.width, view.pairs.as_ptr());
-        let mut chunk = Chunk::new();
-        for pts in points.chunks(CHUNK) {
-            for (rot, sums) in rots.iter().zip(sums.iter_mut()) {
-                prepare(w, 2, 1, rot, pts, &mut chunk);
-                let (mut a04, mut a13, mut a2) = (_mm256_setzero_si256(), _mm256_setzero_si256(), _mm256_setzero_si256());
-                for k in 0..pts.len() {
-                    let b = chunk.base[k] as usize;
-                    let w0 = _mm256_set1_epi32(chunk.w0[k] as i32);
-                    let w1 = _mm256_set1_epi32(chunk.w1[k] as i32);
-                    // 4 pairs of field row `lo` (low half) and of row `hi` (high half) above
-                    // the block's lower-left pair; in the window as in `headings_avx2` (rows
-                    // y0..y0 + 5, pairs x0..x0 + 7).
-                    macro_rules! two {
-                        ($lo:expr, $hi:expr) => {
-                            _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(_mm_loadu_si128(f.add(b + $lo * w) as *const __m128i)), _mm_loadu_si128(f.add(b + $hi * w) as *const __m128i))
-                        };
-                    }
-                    a04 = _mm256_add_epi32(a04, _mm256_add_epi32(_mm256_madd_epi16(two!(0, 4), w0), _mm256_madd_epi16(two!(1, 5), w1)));
-                    a13 = _mm256_add_epi32(a13, _mm256_add_epi32(_mm256_madd_epi16(two!(1, 3), w0), _mm256_madd_epi16(two!(2, 4), w1)));
-                    let (r2, r3) = (_mm256_loadu_si256(f.add(b + 2 * w) as *const __m256i), _mm256_loadu_si256(f.add(b + 3 * w) as *const __m256i));
-                    a2 = _mm256_add_epi32(a2, _mm256_add_epi32(_mm256_madd_epi16(r2, w0), _mm256_madd_epi16(r3, w1)));
-                }
-                let mut out = [[0u32; MAX_LANES]; MAX_ROWS];
-                for (row, half) in [(0, _mm256_castsi256_si128(a04)), (4, _mm256_extracti128_si256::<1>(a04)), (1, _mm256_castsi256_si128(a13)), (3, _mm256_extracti128_si256::<1>(a13))] {
-                    _mm_storeu_si128(out[row].as_mut_ptr() as *mut __m128i, half); // 4 u32
-                }
-                _mm256_storeu_si256(out[2].as_mut_ptr() as *mut __m256i, a2); // 8 u32
-                flush::<2, 1>(&out, sums);
-            }
-        }
-    }
-
-    macro_rules! headings {
-        ($(#[$doc:meta])* $name:ident, $feature:literal, $reg:ty, $width:literal, $passes:expr,
-         $zero:ident, $load:ident, $store:ident, $set1:ident, $madd:ident, $add:ident) => {
-            $(#[$doc])*
-            /// # Safety
-            /// The CPU must support the feature; `view.pairs.len() == view.width²`.
-            #[target_feature(enable = $feature)]
-            pub(super) unsafe fn $name<const RS: usize, const CPS: usize, const V: usize>(view: &FieldView, rots: &[Rotation], points: &[[f32; 2]], sums: &mut [Sums]) {
-                let (w, f) = (view.width, view.pairs.as_ptr());
-                let passes: usize = ($passes)(RS * CPS, V);
-                let mut chunk = Chunk::new();
-                for pts in points.chunks(CHUNK) {
-                    for (rot, sums) in rots.iter().zip(sums.iter_mut()) {
-                        prepare(w, RS * CPS, V, rot, pts, &mut chunk);
-                        let mut out = [[0u32; MAX_LANES]; MAX_ROWS];
-                        for v in 0..passes {
-                            let mut acc = [$zero(); MAX_ROWS];
-                            for k in 0..pts.len() {
-                                let b = chunk.base[k] as usize + $width * v;
-                                let w0 = $set1(chunk.w0[k] as i32);
-                                let w1 = $set1(chunk.w1[k] as i32);
-                                // `prepare` keeps b + (2·RS·CPS + 1)·w + 8V ≤ w² = pairs.len(),
-                                // so every row read is inside the window.
-                                let mut lo = $load(f.add(b) as *const $reg);
-                                for (j, acc_j) in acc.iter_mut().enumerate().take(2 * RS + 1) {
-                                    let r0 = b + j * CPS * w;
-                                    if CPS > 1 {
-                                        lo = $load(f.add(r0) as *const $reg);
-                                    }
-                                    let hi = $load(f.add(r0 + w) as *const $reg);
-                                    *acc_j = $add(*acc_j, $add($madd(lo, w0), $madd(hi, w1)));
-                                    lo = hi;
-                                }
-                            }
-                            for (o, a) in out.iter_mut().zip(&acc) {
-                                $store(o.as_mut_ptr().add($width * v) as *mut $reg, *a);
-                            }
-                        }
-                        flush::<RS, V>(&out, sums);
-                    }
-                }
-            }
-        };
-    }
-
-    headings!(
-        /// AVX2: one register of 8 lanes per vector.
-        headings_avx2, "avx2", __m256i, 8, |_q, v| v,
-        _mm256_setzero_si256, _mm256_loadu_si256, _mm256_storeu_si256, _mm256_set1_epi32, _mm256_madd_epi16, _mm256_add_epi32
-    );
-    headings!(
-        /// SSE2: two registers of 4 lanes per vector of 8 (the second skipped when the block is
-        /// at most 4 lanes wide).
-        headings_sse2, "sse2", __m128i, 4, |q: usize, v: usize| if 2 * q < 4 { 1 } else { 2 * v },
-        _mm_setzero_si128, _mm_loadu_si128, _mm_storeu_si128, _mm_set1_epi32, _mm_madd_epi16, _mm_add_epi32
-    );
-}
+#[path = "matcher_x86.rs"]
+mod x86;
 
 /// Turns scores into the distribution `p_k = exp((s_k − s_max) / (τ n)) / Z` (f64 inside, f32
 /// out) and returns the arg-max (the lowest index among equal maxima).
