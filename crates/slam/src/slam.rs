@@ -268,7 +268,7 @@ impl Slam {
             let r_use = if no_return { no_return_clear } else { r.min(max_range) };
             let p = scan.robot_from_sensor.transform_point([r_use * c, r_use * s]);
             if hit {
-                if self.points.len() % stride == 0 {
+                if self.points.len().is_multiple_of(stride) {
                     self.coarse_points.push([p[0] as f32, p[1] as f32]);
                 }
                 self.points.push([p[0] as f32, p[1] as f32]);
