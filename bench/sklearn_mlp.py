@@ -63,8 +63,8 @@ print(f"scikit-learn {sklearn.__version__}, numpy {np.__version__}; thread pools
 
 
 def run(make, rep):
-    """Trains the ensemble once; returns (seconds, held-out RMSE)."""
-    start = time.perf_counter()
+    """Trains the ensemble once; returns (seconds, held-out RMSE, CPU seconds)."""
+    start, cpu = time.perf_counter(), time.process_time()
     preds = []
     for m in range(members):
         rng = np.random.default_rng(1000 * rep + m)
@@ -74,9 +74,9 @@ def run(make, rep):
             warnings.simplefilter("ignore")  # ConvergenceWarning of a fixed budget
             net.fit(x[idx], y[idx])
         preds.append(net)
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     mean = np.mean([net.predict(xt) for net in preds], axis=0)
-    return seconds, float(np.sqrt(np.mean((mean - yt) ** 2)))
+    return seconds, float(np.sqrt(np.mean((mean - yt) ** 2))), cpu
 
 
 def fixed(lr, epochs, batch):
@@ -98,10 +98,12 @@ def defaults(seed):
 
 
 def report(label, results):
-    times = [t for t, _ in results]
-    rmses = [r for _, r in results]
+    times = [t for t, _, _ in results]
+    rmses = [r for _, r, _ in results]
+    cpus = [c for _, _, c in results]
     print(f"sklearn {label}: {members} x [{x.shape[1]} x {hidden} x {y.shape[1]}] on {len(x)} frames: "
-          f"median {np.median(times):.2f} s (runs {', '.join(f'{t:.2f}' for t in times)}), "
+          f"median {np.median(times):.2f} s (runs {', '.join(f'{t:.2f}' for t in times)}; "
+          f"CPU {', '.join(f'{c:.2f}' for c in cpus)} s), "
           f"held-out RMSE {np.median(rmses):.4f} (runs {', '.join(f'{r:.4f}' for r in rmses)})",
           flush=True)
 

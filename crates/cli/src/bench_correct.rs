@@ -41,6 +41,16 @@ pub struct BenchCorrectArgs {
     /// Adam minibatch size.
     #[arg(long, default_value_t = 200)]
     batch: usize,
+    /// Rows of each Levenberg–Marquardt iteration's Gauss–Newton curvature.
+    #[arg(long, default_value_t = slamcorr_learn::optim::DEFAULT_LM_ROWS)]
+    lm_rows: usize,
+    /// L-BFGS history length.
+    #[arg(long, default_value_t = 10)]
+    lbfgs_memory: usize,
+    /// Levenberg–Marquardt iterations of lbfgs-gn, and its L-BFGS iterations between two
+    /// Gauss–Newton preconditioners.
+    #[arg(long, default_value_t = 10)]
+    gn_every: usize,
     /// Epochs at most.
     #[arg(long, default_value_t = 200)]
     epochs: usize,
@@ -109,6 +119,20 @@ fn npy(rows: usize, cols: usize, data: &[f32]) -> Vec<u8> {
     out
 }
 
+/// CPU seconds of the whole process so far (user + system, every thread; `/proc/self/stat`, 100
+/// ticks a second), NaN where it cannot be read. Waiting for a core on a loaded machine does
+/// not count, so it compares runs at different loads better than the wall time.
+fn process_cpu_s() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else { return f64::NAN };
+    // fields after the parenthesised command name: state is field 3, utime 14, stime 15
+    let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else { return f64::NAN };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    match (f.get(11).and_then(|v| v.parse::<f64>().ok()), f.get(12).and_then(|v| v.parse::<f64>().ok())) {
+        (Some(u), Some(s)) => (u + s) / 100.0,
+        _ => f64::NAN,
+    }
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -136,7 +160,12 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
         cfg.ensemble.optim.optimizer = match args.optimizer {
             crate::train::OptArg::Adam => slamcorr_learn::Optimizer::Adam,
             crate::train::OptArg::Lbfgs => slamcorr_learn::Optimizer::Lbfgs,
+            crate::train::OptArg::Lm => slamcorr_learn::Optimizer::Lm,
+            crate::train::OptArg::LbfgsGn => slamcorr_learn::Optimizer::LbfgsGn,
         };
+        cfg.ensemble.optim.lm_rows = args.lm_rows;
+        cfg.ensemble.optim.lbfgs_memory = args.lbfgs_memory;
+        cfg.ensemble.optim.gn_every = args.gn_every;
         let trainer = Trainer::new(cfg)?;
         let design = trainer.design(&train)?;
         let (ni, no) = (design.model.spec.inputs(), design.model.outputs.count());
@@ -163,9 +192,10 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
             write_bytes_atomic(&dir.join("y_test.npy"), &npy(yt.len() / no, no, &yt))?;
         }
         let rows = design.groups.len();
-        let start = Instant::now();
+        let (start, cpu) = (Instant::now(), process_cpu_s());
         let model = trainer.fit_design(design)?;
         let train_s = start.elapsed().as_secs_f64();
+        let train_cpu = process_cpu_s() - cpu;
         if let slamcorr_learn::Predictor::Ensemble(e) = &model.predictor {
             let epochs: Vec<usize> = e.reports.iter().map(|r| r.epochs).collect();
             eprintln!("  {features}: epochs per member {epochs:?}");
@@ -188,7 +218,7 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
         }
         let rmse = (sq / count as f64).sqrt();
         if args.train_only {
-            println!("{features}: train 5 × [{ni} × {hidden} × {no}] on {rows} frames in {train_s:.3} s (held-out RMSE {rmse:.4} std units)");
+            println!("{features}: train 5 × [{ni} × {hidden} × {no}] on {rows} frames in {train_s:.3} s, CPU {train_cpu:.2} s (held-out RMSE {rmse:.4} std units)");
             continue;
         }
         // online corrector, µs per frame: rows read from the whole test track …

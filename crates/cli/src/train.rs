@@ -33,6 +33,10 @@ pub enum KindArg {
 pub enum OptArg {
     Adam,
     Lbfgs,
+    /// Levenberg–Marquardt.
+    Lm,
+    /// L-BFGS preconditioned by a subsampled Gauss–Newton matrix.
+    LbfgsGn,
 }
 
 #[derive(Args)]
@@ -272,6 +276,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     cfg.ensemble.optim.optimizer = match args.optimizer {
         OptArg::Adam => Optimizer::Adam,
         OptArg::Lbfgs => Optimizer::Lbfgs,
+        OptArg::Lm => Optimizer::Lm,
+        OptArg::LbfgsGn => Optimizer::LbfgsGn,
     };
     cfg.guard = DriftGuard { lin: filter(args.guard_lin)?, rot: filter(args.guard_rot)? };
 

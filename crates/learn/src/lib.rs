@@ -5,7 +5,8 @@
 //!   components, [`pca`]; of the current frame as in the paper, or of the current and the
 //!   previous frame, the two ends of the displacement whose error is predicted: `ml_frames`),
 //!   `dSML` (both), standardised with training statistics ([`Scaler`]).
-//! - Predictors: the Ensemble MLP ([`ensemble`], base learner [`mlp`], optimisers [`optim`]) and
+//! - Predictors: the Ensemble MLP ([`ensemble`], base learner [`mlp`], optimisers [`optim`]: Adam,
+//!   L-BFGS, Levenberg–Marquardt [`lm`] and L-BFGS on its Gauss–Newton curvature) and
 //!   the baselines ([`baselines`]: constant bias, ridge).
 //! - [`Trainer`] (`Trainer::new(cfg)?.fit(&tracks)? -> Model`), model selection ([`select()`]),
 //!   the model file (safetensors + JSON metadata).
@@ -57,6 +58,7 @@ pub mod features;
 pub mod file;
 pub mod guard;
 pub mod layout;
+pub mod lm;
 pub mod mlp;
 mod model;
 pub mod optim;

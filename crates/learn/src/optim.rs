@@ -1,6 +1,12 @@
 //! Training of one perceptron with early stopping on a validation set (DESIGN §6): Adam
-//! (Kingma & Ba 2015, minibatches) or L-BFGS (Nocedal 1980, full batch, Armijo backtracking).
-//! Which one the ensemble uses is chosen by measurement (BENCHMARKS.md, "learn").
+//! (Kingma & Ba 2015, minibatches), L-BFGS (Nocedal 1980, full batch, Armijo backtracking),
+//! Levenberg–Marquardt ([`crate::lm`]) or L-BFGS started by Levenberg–Marquardt and
+//! preconditioned by its subsampled Gauss–Newton matrix (the initial inverse Hessian of the
+//! two-loop recursion is `(H + μ diag H)⁻¹`, refreshed every `gn_every` iterations, instead of
+//! `γI`). Which one the ensemble uses is chosen by measurement (BENCHMARKS.md, "learn" and
+//! "Training 5 × [30 × 25 × 2] on 17k frames": the second-order methods need 5–12× fewer
+//! iterations than L-BFGS, but each costs 8–230 gradient passes, so none is faster to the same
+//! held-out RMSE on one thread).
 
 use crate::mlp::{loss, loss_grad, Mlp};
 use crate::packed::Packing;
@@ -14,6 +20,13 @@ pub enum Optimizer {
     Adam,
     /// Full-batch L-BFGS; one epoch = one iteration.
     Lbfgs,
+    /// Levenberg–Marquardt ([`crate::lm`]): full-batch gradient, Gauss–Newton curvature on
+    /// `lm_rows` rows; one epoch = one iteration.
+    Lm,
+    /// `gn_every` Levenberg–Marquardt iterations, then L-BFGS whose initial inverse Hessian is
+    /// the Gauss–Newton matrix of `lm_rows` rows at the last damping (module doc), refreshed
+    /// every `gn_every` iterations; one epoch = one iteration of either.
+    LbfgsGn,
 }
 
 /// Adam's step size over the training (SGDR, Loshchilov & Hutter 2017, without restarts).
@@ -62,6 +75,25 @@ pub struct OptimConfig {
     /// A validation loss counts as a new best when it improves by more than this (absolute,
     /// standardised units; scikit-learn's `tol` is 1e-4 on its score).
     pub tol: f64,
+    /// Rows of the Gauss–Newton curvature of each Levenberg–Marquardt iteration ([`crate::lm`]).
+    #[serde(default = "default_lm_rows")]
+    pub lm_rows: usize,
+    /// Levenberg–Marquardt iterations of [`Optimizer::LbfgsGn`], and its L-BFGS iterations
+    /// between two Gauss–Newton preconditioners.
+    #[serde(default = "default_gn_every")]
+    pub gn_every: usize,
+}
+
+fn default_gn_every() -> usize {
+    10
+}
+
+/// The default curvature subsample of Levenberg–Marquardt (BENCHMARKS.md, "Training 5 × [30 ×
+/// 25 × 2]").
+pub const DEFAULT_LM_ROWS: usize = 2048;
+
+fn default_lm_rows() -> usize {
+    DEFAULT_LM_ROWS
 }
 
 impl Default for OptimConfig {
@@ -76,6 +108,8 @@ impl Default for OptimConfig {
             l2: 1e-4,
             lbfgs_memory: 10,
             tol: 1e-6,
+            lm_rows: DEFAULT_LM_ROWS,
+            gn_every: default_gn_every(),
         }
     }
 }
@@ -93,23 +127,39 @@ pub struct MemberReport {
 pub fn train(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig, rng: &mut SplitMix64) -> (Mlp, MemberReport) {
     match cfg.optimizer {
         Optimizer::Adam => adam(init, x, y, fit_rows, val_rows, cfg, rng),
-        Optimizer::Lbfgs => lbfgs(init, x, y, fit_rows, val_rows, cfg),
+        Optimizer::Lbfgs => lbfgs(init, x, y, fit_rows, val_rows, cfg, None),
+        Optimizer::LbfgsGn => {
+            // Levenberg–Marquardt for the first `gn_every` iterations, then L-BFGS on its
+            // curvature at its last damping
+            let first = OptimConfig { max_epochs: cfg.gn_every.min(cfg.max_epochs), ..cfg.clone() };
+            let (mlp, lm_rep, mu) = crate::lm::lm_phase(init, x, y, fit_rows, &[], &first, rng);
+            if cfg.max_epochs <= first.max_epochs {
+                return (mlp, lm_rep);
+            }
+            let mut curv = crate::lm::Curvature::new(&mlp, fit_rows.len(), cfg.lm_rows, cfg.l2);
+            let rest = OptimConfig { max_epochs: cfg.max_epochs - first.max_epochs, ..cfg.clone() };
+            let (mlp, mut rep) = lbfgs(mlp, x, y, fit_rows, val_rows, &rest, Some((&mut curv, rng, mu)));
+            rep.epochs += lm_rep.epochs;
+            rep.best_epoch += lm_rep.epochs;
+            (mlp, rep)
+        }
+        Optimizer::Lm => crate::lm::levenberg_marquardt(init, x, y, fit_rows, val_rows, cfg, rng),
     }
 }
 
-struct Stopper {
-    best: Vec<f32>,
-    best_loss: f64,
-    best_epoch: usize,
+pub(crate) struct Stopper {
+    pub(crate) best: Vec<f32>,
+    pub(crate) best_loss: f64,
+    pub(crate) best_epoch: usize,
     since: usize,
 }
 
 impl Stopper {
-    fn new(params: &[f32]) -> Self {
+    pub(crate) fn new(params: &[f32]) -> Self {
         Stopper { best: params.to_vec(), best_loss: f64::INFINITY, best_epoch: 0, since: 0 }
     }
     /// Returns true when training should stop.
-    fn check(&mut self, shape: &Packing, params: &[f32], x: &[f32], y: &[f32], val: &[u32], epoch: usize, cfg: &OptimConfig) -> bool {
+    pub(crate) fn check(&mut self, shape: &Packing, params: &[f32], x: &[f32], y: &[f32], val: &[u32], epoch: usize, cfg: &OptimConfig) -> bool {
         let patience = cfg.patience;
         if val.is_empty() {
             // No validation rows: a fixed budget, the last parameters are the result.
@@ -133,7 +183,7 @@ impl Stopper {
     }
 
     /// Without validation rows, reports the fitting loss of the result.
-    fn finish(&mut self, shape: &Packing, x: &[f32], y: &[f32], val: &[u32], fit: &[u32]) {
+    pub(crate) fn finish(&mut self, shape: &Packing, x: &[f32], y: &[f32], val: &[u32], fit: &[u32]) {
         if val.is_empty() {
             self.best_loss = loss(shape, &self.best, x, y, fit);
         }
@@ -180,7 +230,7 @@ fn dot(a: &[f32], b: &[f32]) -> f64 {
     a.iter().zip(b).map(|(x, y)| *x as f64 * *y as f64).sum()
 }
 
-fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig) -> (Mlp, MemberReport) {
+fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig, mut precond: Option<(&mut crate::lm::Curvature, &mut SplitMix64, f64)>) -> (Mlp, MemberReport) {
     let shape = init.packing();
     let mut p = init.packed().to_vec();
     let np = p.len();
@@ -192,7 +242,7 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
     let mut stop = Stopper::new(&p);
     let (mut trial, mut g_new, mut dir) = (vec![0f32; np], vec![0f32; np], vec![0f32; np]);
     let mut epochs = 0;
-    for iter in 1..=cfg.max_epochs {
+    'iters: for iter in 1..=cfg.max_epochs {
         epochs = iter;
         // Two-loop recursion: dir = −H g.
         let mut q: Vec<f64> = g.iter().map(|&v| v as f64).collect();
@@ -203,12 +253,28 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
                 *qi -= alpha[k] * *yi as f64;
             }
         }
-        let gamma = match (s_hist.last(), y_hist.last()) {
-            (Some(s), Some(yv)) => dot(s, yv) / dot(yv, yv).max(1e-300),
-            _ => 1.0 / dot(&g, &g).sqrt().max(1e-12),
-        };
-        for qi in q.iter_mut() {
-            *qi *= gamma;
+        if let Some((curv, rng, mu)) = precond.as_mut() {
+            if (iter - 1) % cfg.gn_every.max(1) == 0 {
+                curv.compute(&shape.unpack(&p), x, fit_rows, rng);
+                let mut tries = 0;
+                while !curv.factor(*mu) {
+                    *mu = (*mu * 10.0).max(1e-6);
+                    tries += 1;
+                    if tries == 30 {
+                        // not positive definite at any damping (non-finite values): stop
+                        break 'iters;
+                    }
+                }
+            }
+            curv.solve(&mut q, true);
+        } else {
+            let gamma = match (s_hist.last(), y_hist.last()) {
+                (Some(s), Some(yv)) => dot(s, yv) / dot(yv, yv).max(1e-300),
+                _ => 1.0 / dot(&g, &g).sqrt().max(1e-12),
+            };
+            for qi in q.iter_mut() {
+                *qi *= gamma;
+            }
         }
         for k in 0..s_hist.len() {
             let beta = rho[k] * y_hist[k].iter().zip(&q).map(|(yv, q)| *yv as f64 * q).sum::<f64>();
@@ -307,10 +373,10 @@ mod tests {
     #[test]
     fn both_optimisers_fit_a_smooth_function() {
         // The target variance is ~0.15 (half of it 0.075): both must do far better than the mean.
-        let adam = fit(Optimizer::Adam);
-        let lbfgs = fit(Optimizer::Lbfgs);
-        assert!(adam < 0.005, "adam val loss {adam}");
-        assert!(lbfgs < 0.005, "lbfgs val loss {lbfgs}");
+        for opt in [Optimizer::Adam, Optimizer::Lbfgs, Optimizer::Lm, Optimizer::LbfgsGn] {
+            let l = fit(opt);
+            assert!(l < 0.005, "{opt:?} val loss {l}");
+        }
     }
 
     #[test]
@@ -319,11 +385,15 @@ mod tests {
         let (x, y) = problem(300);
         let rows: Vec<u32> = (0..250).collect();
         let val: Vec<u32> = (250..300).collect();
-        let run = || {
-            let mut rng = SplitMix64::new(5);
-            let init = Mlp::init(shape, &mut rng);
-            train(init, &x, &y, &rows, &val, &OptimConfig { max_epochs: 20, ..Default::default() }, &mut rng).0
-        };
-        assert_eq!(run().params(), run().params());
+        for optimizer in [Optimizer::Adam, Optimizer::LbfgsGn] {
+            // a curvature subsample smaller than the rows, so that the generator draws it
+            let cfg = OptimConfig { optimizer, max_epochs: 20, gn_every: 5, lm_rows: 100, ..Default::default() };
+            let run = || {
+                let mut rng = SplitMix64::new(5);
+                let init = Mlp::init(shape, &mut rng);
+                train(init, &x, &y, &rows, &val, &cfg, &mut rng).0
+            };
+            assert_eq!(run().params(), run().params(), "{optimizer:?}");
+        }
     }
 }
