@@ -6,7 +6,8 @@
 //!   previous frame, the two ends of the displacement whose error is predicted: `ml_frames`;
 //!   the candidate offsets turned into the vehicle's axes by default: `ml_axes`),
 //!   `dSML` (both), standardised with training statistics ([`Scaler`]).
-//! - Predictors: the Ensemble MLP ([`ensemble`], base learner [`mlp`], optimisers [`optim`]) and
+//! - Predictors: the Ensemble MLP ([`ensemble`], base learner [`mlp`], optimisers [`optim`]: Adam,
+//!   L-BFGS, Levenberg–Marquardt [`lm`] and L-BFGS on its Gauss–Newton curvature) and
 //!   the baselines ([`baselines`]: constant bias, ridge).
 //! - [`Trainer`] (`Trainer::new(cfg)?.fit(&tracks)? -> Model`), model selection ([`select()`]),
 //!   the model file (safetensors + JSON metadata).
@@ -58,6 +59,7 @@ pub mod features;
 pub mod file;
 pub mod guard;
 pub mod layout;
+pub mod lm;
 pub mod mlp;
 mod model;
 pub mod optim;
