@@ -303,7 +303,9 @@ fn sparse_kernel<const G: usize, R: Fn(usize) -> usize + Copy>(bt: &[f32], l: &[
     // |v| ≥ floor on the IEEE bits: for non-negative floats the order of the bits is the order of
     // the values (a NaN counts as above the floor and propagates, as in the dense projection).
     let fb = floor.to_bits();
-    let mut idx = [0u16; SPARSE_MAX];
+    // Not zeroed (a 2 KB memset a frame, measured at ~5 % of a dSML prediction): only the
+    // first `n` entries are read, and each of them was written by the scan.
+    let mut idx = [std::mem::MaybeUninit::<u16>::uninit(); SPARSE_MAX];
     let mut n = 0usize;
     for (c, block) in l.chunks(32).enumerate() {
         let mut top = 0u32;
@@ -315,14 +317,16 @@ fn sparse_kernel<const G: usize, R: Fn(usize) -> usize + Copy>(bt: &[f32], l: &[
         }
         for (i, v) in block.iter().enumerate() {
             if v.to_bits() & 0x7fff_ffff >= fb {
-                idx[n] = (c * 32 + i) as u16; // n ≤ this index < SPARSE_MAX
+                idx[n].write((c * 32 + i) as u16); // n ≤ this index < SPARSE_MAX
                 n += 1;
             }
         }
     }
     let mut a = [[0f32; 8]; G];
-    for &d in &idx[..n] {
-        let (d, b) = (d as usize, row(d as usize));
+    for d in &idx[..n] {
+        // SAFETY: entries `0..n` were written by the scan above.
+        let d = unsafe { d.assume_init() } as usize;
+        let b = row(d);
         let (r, v) = (&bt[b * lanes..(b + 1) * lanes], l[d]);
         for g in 0..G {
             for j in 0..8 {
