@@ -146,6 +146,11 @@ impl QuarterTurns {
     pub fn perm(&self, theta: f64) -> &[u32] {
         &self.perms[Self::quarter(theta)]
     }
+
+    /// The permutations of 0, 1, 2 and 3 quarter turns ([`QuarterTurns::quarter`] picks one).
+    pub fn perms(&self) -> &[Vec<u32>; 4] {
+        &self.perms
+    }
 }
 
 #[cfg(test)]

@@ -88,17 +88,23 @@ pub struct Workspace {
     /// Alternates the PCA's memory order from frame to frame ([`Pca::project_flip`]; the result
     /// bits do not depend on it).
     flip: bool,
-    /// Vehicle-axes ML features: the layout's quarter turns, and scratch for the turned distribution
-    /// (dense models only, [`Pca::project_permuted`]).
-    turns: Option<QuarterTurns>,
-    turned: Vec<f32>,
+    /// Vehicle-axes ML features: the PCA's candidate-major basis for each quarter turn of the
+    /// layout ([`Pca::permuted_rows`], 4 × 81 KB for the paper's model), indexed by
+    /// [`QuarterTurns::quarter`] of the frame's heading.
+    turned_rows: Option<Box<[Vec<f32>; 4]>>,
 }
 
 impl Model {
     pub fn workspace(&self) -> Workspace {
         let vehicle = self.pca.is_some() && self.spec.ml_axes == MlAxes::Vehicle;
         // Checked where models are made (`Trainer::new`) and loaded (`Model::from_bytes`).
-        let turns = vehicle.then(|| QuarterTurns::new(self.layout.as_ref().expect("an ML model has a layout")).expect("a vehicle-axes model's layout is closed under quarter turns"));
+        let turned_rows = match (&self.pca, vehicle) {
+            (Some(pca), true) => {
+                let turns = QuarterTurns::new(self.layout.as_ref().expect("an ML model has a layout")).expect("a vehicle-axes model's layout is closed under quarter turns");
+                Some(Box::new(turns.perms().clone().map(|perm| pca.permuted_rows(&perm))))
+            }
+            _ => None,
+        };
         let no = self.outputs.count();
         let nm = match &self.predictor {
             Predictor::Ensemble(e) => e.members().len(),
@@ -112,8 +118,7 @@ impl Model {
             members: vec![0.0; nm * no],
             history: vec![0.0; self.spec.k * self.spec.distributions().saturating_sub(1)],
             flip: false,
-            turns,
-            turned: Vec::new(),
+            turned_rows,
         }
     }
 
@@ -184,10 +189,10 @@ impl Model {
     /// Projects a frame's distribution (in the model's axes: turned for the heading `theta` of
     /// the frame's raw pose when they are the vehicle's).
     fn project(&self, pca: &Pca, l: &[f32], theta: f64, ws: &mut Workspace) {
-        match &ws.turns {
-            // The turned distribution is not built (a scattered copy of every candidate):
-            // the projection reads each candidate's turned basis row instead.
-            Some(turns) => pca.project_permuted(l, turns.perm(theta), &mut ws.turned, &mut ws.projected, ws.flip),
+        match &ws.turned_rows {
+            // The turned distribution is not built (a scattered copy of every candidate): the
+            // projection reads each candidate's row of the turned basis instead.
+            Some(rows) => pca.project_rows(l, &rows[QuarterTurns::quarter(theta)], &mut ws.projected, ws.flip),
             None => pca.project_flip(l, &mut ws.projected, ws.flip),
         }
         ws.flip = !ws.flip;

@@ -121,21 +121,21 @@ impl Pca {
         }
         let mut pca = Pca { dim, k, mean, basis, variances, explained, floor, offsets: vec![0.0; lanes], by_candidate };
         let mut offsets = vec![0f32; lanes];
-        pca.project_lanes(&pca.mean, &mut offsets, false);
+        pca.project_lanes(&pca.by_candidate, &pca.mean, &mut offsets, false);
         pca.offsets = offsets;
         pca
     }
 
     /// `out[j] = Σ_{d : |l_d| ≥ floor} B[d][j] l[d]`, the visited candidates in order, one
     /// running sum. Requires `floor > 0`.
-    fn project_floored<R: Fn(usize) -> usize + Copy>(&self, l: &[f32], row: R, out: &mut [f32]) {
-        let lanes = self.by_candidate.len() / self.dim.max(1);
+    fn project_floored(&self, bt: &[f32], l: &[f32], out: &mut [f32]) {
+        let lanes = bt.len() / self.dim.max(1);
         match lanes {
-            8 => sparse_dispatch::<1, R>(&self.by_candidate, l, row, self.floor, out),
-            16 => sparse_dispatch::<2, R>(&self.by_candidate, l, row, self.floor, out),
-            24 => sparse_dispatch::<3, R>(&self.by_candidate, l, row, self.floor, out),
-            32 => sparse_dispatch::<4, R>(&self.by_candidate, l, row, self.floor, out),
-            _ => sparse_slices(&self.by_candidate, lanes, l, row, self.floor, out),
+            8 => sparse_dispatch::<1>(bt, l, self.floor, out),
+            16 => sparse_dispatch::<2>(bt, l, self.floor, out),
+            24 => sparse_dispatch::<3>(bt, l, self.floor, out),
+            32 => sparse_dispatch::<4>(bt, l, self.floor, out),
+            _ => sparse_slices(bt, lanes, l, self.floor, out),
         }
     }
 
@@ -143,10 +143,10 @@ impl Pca {
     /// fixed-order sum), computed in the order `flip` says. The result does not depend on
     /// `flip`; the memory traffic does: the half read last stays in L1 for the next frame when
     /// consecutive frames alternate (the 81 KB basis of 845 × 24 does not fit in L1).
-    fn project_lanes(&self, l: &[f32], out: &mut [f32], flip: bool) {
-        let lanes = self.by_candidate.len() / self.dim.max(1);
+    fn project_lanes(&self, bt: &[f32], l: &[f32], out: &mut [f32], flip: bool) {
+        let lanes = bt.len() / self.dim.max(1);
         let split = self.dim / 2;
-        let (bt_a, bt_b) = self.by_candidate.split_at(split * lanes);
+        let (bt_a, bt_b) = bt.split_at(split * lanes);
         let (l_a, l_b) = l.split_at(split);
         let mut a = [0f32; 32];
         let mut b = [0f32; 32];
@@ -183,21 +183,32 @@ impl Pca {
     /// alternate `flip` from frame to frame for speed.
     #[inline]
     pub fn project_flip(&self, likelihoods: &[f32], out: &mut [f32], flip: bool) {
-        self.project_with(likelihoods, None, &mut Vec::new(), out, flip)
+        self.project_with(&self.by_candidate, likelihoods, out, flip)
+    }
+
+    /// The candidate-major basis with the rows permuted for [`Pca::project_rows`]: row `d` is
+    /// candidate `perm[d]`'s.
+    pub fn permuted_rows(&self, perm: &[u32]) -> Vec<f32> {
+        assert_eq!(perm.len(), self.dim, "permutation length");
+        let lanes = self.by_candidate.len() / self.dim.max(1);
+        let mut rows = Vec::with_capacity(self.by_candidate.len());
+        for &to in perm {
+            rows.extend_from_slice(&self.by_candidate[to as usize * lanes..(to as usize + 1) * lanes]);
+        }
+        rows
     }
 
     /// The projection of the permuted vector `l'` with `l'[perm[d]] = l[d]` (a frame's
-    /// distribution turned into other axes, [`crate::layout::QuarterTurns`]), without building
-    /// it when the floor is set: the floored projection visits the candidates `d` of `l` above
-    /// the floor, in the order of `l`, with the basis row of `perm[d]`. (The sum order is that
-    /// of `l`, so the bits may differ from `project(l')`'s in the last place; both the fit's
-    /// features and every correction take this path.) Dense models permute into `scratch`.
-    pub fn project_permuted(&self, likelihoods: &[f32], perm: &[u32], scratch: &mut Vec<f32>, out: &mut [f32], flip: bool) {
-        assert_eq!(perm.len(), self.dim, "permutation length");
-        self.project_with(likelihoods, Some(perm), scratch, out, flip)
+    /// distribution turned into other axes, [`crate::layout::QuarterTurns`]) without building
+    /// it: the projection of `l` itself on `rows = permuted_rows(perm)`. (The sum runs in the
+    /// order of `l`, so the bits may differ from `project(l')`'s in the last place; the fit's
+    /// features and every correction take this path.)
+    pub fn project_rows(&self, likelihoods: &[f32], rows: &[f32], out: &mut [f32], flip: bool) {
+        assert_eq!(rows.len(), self.by_candidate.len(), "permuted basis size");
+        self.project_with(rows, likelihoods, out, flip)
     }
 
-    fn project_with(&self, likelihoods: &[f32], perm: Option<&[u32]>, scratch: &mut Vec<f32>, out: &mut [f32], flip: bool) {
+    fn project_with(&self, bt: &[f32], likelihoods: &[f32], out: &mut [f32], flip: bool) {
         assert_eq!(likelihoods.len(), self.dim, "likelihood vector length");
         let n = self.offsets.len();
         let (mut small, mut large) = ([0f32; 32], Vec::new());
@@ -207,18 +218,10 @@ impl Pca {
             large.resize(n, 0f32);
             &mut large
         };
-        match (perm, self.floor > 0.0) {
-            (None, true) => self.project_floored(likelihoods, |d| d, lanes),
-            (Some(p), true) => self.project_floored(likelihoods, |d| p[d] as usize, lanes),
-            (None, false) => self.project_lanes(likelihoods, lanes, flip),
-            (Some(p), false) => {
-                scratch.clear();
-                scratch.resize(self.dim, 0.0);
-                for (&to, &v) in p.iter().zip(likelihoods) {
-                    scratch[to as usize] = v;
-                }
-                self.project_lanes(scratch, lanes, flip);
-            }
+        if self.floor > 0.0 {
+            self.project_floored(bt, likelihoods, lanes);
+        } else {
+            self.project_lanes(bt, likelihoods, lanes, flip);
         }
         for j in 0..self.k {
             out[j] = lanes[j] - self.offsets[j];
@@ -295,10 +298,10 @@ const SPARSE_MAX: usize = 1024;
 /// that the test vectorises), the indices above it listed, and the listed candidates
 /// accumulated in candidate order into one sum, `G` groups of 8 lanes.
 #[inline(always)]
-fn sparse_kernel<const G: usize, R: Fn(usize) -> usize + Copy>(bt: &[f32], l: &[f32], row: R, floor: f32, out: &mut [f32]) {
+fn sparse_kernel<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
     let lanes = 8 * G;
     if l.len() > SPARSE_MAX {
-        return sparse_slices(bt, lanes, l, row, floor, out);
+        return sparse_slices(bt, lanes, l, floor, out);
     }
     // |v| ≥ floor on the IEEE bits: for non-negative floats the order of the bits is the order of
     // the values (a NaN counts as above the floor and propagates, as in the dense projection).
@@ -326,8 +329,7 @@ fn sparse_kernel<const G: usize, R: Fn(usize) -> usize + Copy>(bt: &[f32], l: &[
     for d in &idx[..n] {
         // SAFETY: entries `0..n` were written by the scan above.
         let d = unsafe { d.assume_init() } as usize;
-        let b = row(d);
-        let (r, v) = (&bt[b * lanes..(b + 1) * lanes], l[d]);
+        let (r, v) = (&bt[d * lanes..(d + 1) * lanes], l[d]);
         for g in 0..G {
             for j in 0..8 {
                 a[g][j] = r[g * 8 + j].mul_add(v, a[g][j]);
@@ -341,32 +343,31 @@ fn sparse_kernel<const G: usize, R: Fn(usize) -> usize + Copy>(bt: &[f32], l: &[
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn sparse_fma<const G: usize, R: Fn(usize) -> usize + Copy>(bt: &[f32], l: &[f32], row: R, floor: f32, out: &mut [f32]) {
-    sparse_kernel::<G, R>(bt, l, row, floor, out)
+unsafe fn sparse_fma<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
+    sparse_kernel::<G>(bt, l, floor, out)
 }
 
 /// `G` groups of 8 lanes.
-fn sparse_dispatch<const G: usize, R: Fn(usize) -> usize + Copy>(bt: &[f32], l: &[f32], row: R, floor: f32, out: &mut [f32]) {
+fn sparse_dispatch<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     {
         if crate::packed::simd_level() == crate::packed::Simd::Avx2 {
             // SAFETY: the CPU supports the features the function is compiled for (`simd_level`).
-            unsafe { sparse_fma::<G, R>(bt, l, row, floor, out) };
+            unsafe { sparse_fma::<G>(bt, l, floor, out) };
             return;
         }
     }
-    sparse_kernel::<G, R>(bt, l, row, floor, out)
+    sparse_kernel::<G>(bt, l, floor, out)
 }
 
 /// [`sparse_kernel`]'s arithmetic for any lane count (k > 32, or more than [`SPARSE_MAX`]
 /// candidates).
-fn sparse_slices(bt: &[f32], lanes: usize, l: &[f32], row: impl Fn(usize) -> usize, floor: f32, out: &mut [f32]) {
+fn sparse_slices(bt: &[f32], lanes: usize, l: &[f32], floor: f32, out: &mut [f32]) {
     out[..lanes].fill(0.0);
     for (d, &v) in l.iter().enumerate() {
         if v.to_bits() & 0x7fff_ffff >= floor.to_bits() {
-            let b = row(d);
             for j in 0..lanes {
-                out[j] = bt[b * lanes + j].mul_add(v, out[j]);
+                out[j] = bt[d * lanes + j].mul_add(v, out[j]);
             }
         }
     }
@@ -466,7 +467,7 @@ mod tests {
             // the portable kernel (software fma) gives the same bits as the dispatched one
             let lanes = k.div_ceil(8) * 8;
             let mut a = vec![0f32; lanes];
-            pca.project_lanes(&l, &mut a, false);
+            pca.project_lanes(&pca.by_candidate, &l, &mut a, false);
             let split = dim / 2;
             let (mut ha, mut hb) = (vec![0f32; lanes], vec![0f32; lanes]);
             project_slices(&pca.by_candidate[..split * lanes], lanes, &l[..split], &mut ha);
@@ -474,7 +475,7 @@ mod tests {
             let b: Vec<f32> = ha.iter().zip(&hb).map(|(x, y)| x + y).collect();
             assert_eq!(a, b, "k {k}");
             let mut c = vec![0f32; lanes];
-            pca.project_lanes(&l, &mut c, true);
+            pca.project_lanes(&pca.by_candidate, &l, &mut c, true);
             assert_eq!(a, c, "k {k}: the memory order does not change the bits");
         }
     }
@@ -502,8 +503,8 @@ mod tests {
             // the dispatched kernel gives the portable one's bits
             let lanes = k.div_ceil(8) * 8;
             let (mut p, mut q) = (vec![0f32; lanes], vec![0f32; lanes]);
-            floored.project_floored(&l, |d| d, &mut p);
-            sparse_slices(&floored.by_candidate, lanes, &l, |d| d, 1e-6, &mut q);
+            floored.project_floored(&floored.by_candidate, &l, &mut p);
+            sparse_slices(&floored.by_candidate, lanes, &l, 1e-6, &mut q);
             assert_eq!(p, q, "k {k}");
         }
     }
@@ -523,7 +524,7 @@ mod tests {
                 turned[perm[d] as usize] = l[d];
             }
             let (mut a, mut b) = (vec![0f32; k], vec![0f32; k]);
-            pca.project_permuted(&l, &perm, &mut Vec::new(), &mut a, false);
+            pca.project_rows(&l, &pca.permuted_rows(&perm), &mut a, false);
             pca.project(&turned, &mut b);
             for j in 0..k {
                 assert!((a[j] - b[j]).abs() < 1e-6, "k {k} floor {floor} j {j}: {} vs {}", a[j], b[j]);
