@@ -101,7 +101,7 @@ impl Model {
         let turned_rows = match (&self.pca, vehicle) {
             (Some(pca), true) => {
                 let turns = QuarterTurns::new(self.layout.as_ref().expect("an ML model has a layout")).expect("a vehicle-axes model's layout is closed under quarter turns");
-                Some(Box::new(turns.perms().clone().map(|perm| pca.permuted_rows(&perm))))
+                Some(Box::new(std::array::from_fn(|q| pca.permuted_rows(&turns.perms()[q]))))
             }
             _ => None,
         };
