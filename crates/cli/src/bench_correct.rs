@@ -162,6 +162,7 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
             crate::train::OptArg::Lbfgs => slamcorr_learn::Optimizer::Lbfgs,
             crate::train::OptArg::Lm => slamcorr_learn::Optimizer::Lm,
             crate::train::OptArg::LbfgsGn => slamcorr_learn::Optimizer::LbfgsGn,
+            crate::train::OptArg::Varpro => slamcorr_learn::Optimizer::Varpro,
         };
         cfg.ensemble.optim.lm_rows = args.lm_rows;
         cfg.ensemble.optim.lbfgs_memory = args.lbfgs_memory;

@@ -37,6 +37,8 @@ pub enum OptArg {
     Lm,
     /// L-BFGS preconditioned by a subsampled Gauss–Newton matrix.
     LbfgsGn,
+    /// L-BFGS on the hidden layer, the output layer solved exactly (variable projection).
+    Varpro,
 }
 
 #[derive(Args)]
@@ -284,6 +286,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         OptArg::Lbfgs => Optimizer::Lbfgs,
         OptArg::Lm => Optimizer::Lm,
         OptArg::LbfgsGn => Optimizer::LbfgsGn,
+        OptArg::Varpro => Optimizer::Varpro,
     };
     cfg.guard = DriftGuard { lin: filter(args.guard_lin)?, rot: filter(args.guard_rot)? };
 

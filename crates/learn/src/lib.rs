@@ -7,7 +7,8 @@
 //!   the candidate offsets turned into the vehicle's axes by default: `ml_axes`),
 //!   `dSML` (both), standardised with training statistics ([`Scaler`]).
 //! - Predictors: the Ensemble MLP ([`ensemble`], base learner [`mlp`], optimisers [`optim`]: Adam,
-//!   L-BFGS, Levenberg–Marquardt [`lm`] and L-BFGS on its Gauss–Newton curvature) and
+//!   L-BFGS, Levenberg–Marquardt [`lm`], L-BFGS on its Gauss–Newton curvature and L-BFGS on the
+//!   hidden layer with the output layer solved exactly, [`varpro`]) and
 //!   the baselines ([`baselines`]: constant bias, ridge).
 //! - [`Trainer`] (`Trainer::new(cfg)?.fit(&tracks)? -> Model`), model selection ([`select()`]),
 //!   the model file (safetensors + JSON metadata).
@@ -68,6 +69,7 @@ pub mod pca;
 pub mod rng;
 pub mod select;
 pub mod shrink;
+pub mod varpro;
 mod trainer;
 
 pub use correct::{correct, CorrectedPose, Corrector, Frame};

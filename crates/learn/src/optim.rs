@@ -3,10 +3,13 @@
 //! Levenberg–Marquardt ([`crate::lm`]) or L-BFGS started by Levenberg–Marquardt and
 //! preconditioned by its subsampled Gauss–Newton matrix (the initial inverse Hessian of the
 //! two-loop recursion is `(H + μ diag H)⁻¹`, refreshed every `gn_every` iterations, instead of
-//! `γI`). Which one the ensemble uses is chosen by measurement (BENCHMARKS.md, "learn" and
-//! "Training 5 × [30 × 25 × 2] on 17k frames": the second-order methods need 5–12× fewer
-//! iterations than L-BFGS, but each costs 8–230 gradient passes, so none is faster to the same
-//! held-out RMSE on one thread).
+//! `γI`), or L-BFGS on the hidden layer over the variable-projection objective
+//! ([`crate::varpro`]: the output layer solved by ridge least squares at every evaluation).
+//! Which one the ensemble uses is chosen by measurement (BENCHMARKS.md, "learn" and "Training 5
+//! × [30 × 25 × 2] on 17k frames": the second-order methods need 5–12× fewer iterations than
+//! L-BFGS, but each costs 8–230 gradient passes, so none is faster to the same held-out RMSE on
+//! one thread; variable projection costs about one gradient pass an iteration but needs more
+//! iterations than plain L-BFGS, not fewer).
 
 use crate::mlp::{loss, loss_grad, Mlp};
 use crate::packed::Packing;
@@ -27,6 +30,10 @@ pub enum Optimizer {
     /// the Gauss–Newton matrix of `lm_rows` rows at the last damping (module doc), refreshed
     /// every `gn_every` iterations; one epoch = one iteration of either.
     LbfgsGn,
+    /// Full-batch L-BFGS on the hidden layer only, the output layer solved exactly by ridge
+    /// least squares at every evaluation (variable projection, [`crate::varpro`]); one epoch =
+    /// one iteration.
+    Varpro,
 }
 
 /// Adam's step size over the training (SGDR, Loshchilov & Hutter 2017, without restarts).
@@ -127,7 +134,11 @@ pub struct MemberReport {
 pub fn train(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig, rng: &mut SplitMix64) -> (Mlp, MemberReport) {
     match cfg.optimizer {
         Optimizer::Adam => adam(init, x, y, fit_rows, val_rows, cfg, rng),
-        Optimizer::Lbfgs => lbfgs(init, x, y, fit_rows, val_rows, cfg, None),
+        Optimizer::Lbfgs => lbfgs(init, x, y, fit_rows, val_rows, cfg, None, None),
+        Optimizer::Varpro => {
+            let mut vp = crate::varpro::OutputSolve::new(init.packing(), x, y, fit_rows, cfg.l2);
+            lbfgs(init, x, y, fit_rows, val_rows, cfg, None, Some(&mut vp))
+        }
         Optimizer::LbfgsGn => {
             // Levenberg–Marquardt for the first `gn_every` iterations, then L-BFGS on its
             // curvature at its last damping
@@ -138,7 +149,7 @@ pub fn train(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32]
             }
             let mut curv = crate::lm::Curvature::new(&mlp, fit_rows.len(), cfg.lm_rows, cfg.l2);
             let rest = OptimConfig { max_epochs: cfg.max_epochs - first.max_epochs, ..cfg.clone() };
-            let (mlp, mut rep) = lbfgs(mlp, x, y, fit_rows, val_rows, &rest, Some((&mut curv, rng, mu)));
+            let (mlp, mut rep) = lbfgs(mlp, x, y, fit_rows, val_rows, &rest, Some((&mut curv, rng, mu)), None);
             rep.epochs += lm_rep.epochs;
             rep.best_epoch += lm_rep.epochs;
             (mlp, rep)
@@ -230,12 +241,24 @@ fn dot(a: &[f32], b: &[f32]) -> f64 {
     a.iter().zip(b).map(|(x, y)| *x as f64 * *y as f64).sum()
 }
 
-fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig, mut precond: Option<(&mut crate::lm::Curvature, &mut SplitMix64, f64)>) -> (Mlp, MemberReport) {
+/// `varpro`: the output layer is solved at every evaluation and L-BFGS moves the hidden layer
+/// only (its gradient and steps are zero on the output layer).
+#[allow(clippy::too_many_arguments)]
+fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig, mut precond: Option<(&mut crate::lm::Curvature, &mut SplitMix64, f64)>, mut varpro: Option<&mut crate::varpro::OutputSolve>) -> (Mlp, MemberReport) {
     let shape = init.packing();
     let mut p = init.packed().to_vec();
     let np = p.len();
+    let fixed = varpro.as_ref().map_or(np, |vp| vp.output_start());
     let mut g = vec![0f32; np];
-    let mut f = loss_grad(&shape, &p, x, y, fit_rows, cfg.l2, &mut g);
+    let mut eval = |p: &mut [f32], g: &mut [f32]| {
+        if let Some(vp) = varpro.as_mut() {
+            vp.solve(p);
+        }
+        let f = loss_grad(&shape, p, x, y, fit_rows, cfg.l2, g);
+        g[fixed..].fill(0.0);
+        f
+    };
+    let mut f = eval(&mut p, &mut g);
     let mut s_hist: Vec<Vec<f32>> = Vec::new();
     let mut y_hist: Vec<Vec<f32>> = Vec::new();
     let mut rho: Vec<f64> = Vec::new();
@@ -304,7 +327,7 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
             for i in 0..np {
                 trial[i] = p[i] + step * dir[i];
             }
-            let f_new = loss_grad(&shape, &trial, x, y, fit_rows, cfg.l2, &mut g_new);
+            let f_new = eval(&mut trial, &mut g_new);
             if f_new.is_finite() && f_new <= f + 1e-4 * step as f64 * slope {
                 accepted = Some(f_new);
                 break;
@@ -312,7 +335,7 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
             step *= 0.5;
         }
         let Some(f_new) = accepted else { break };
-        let s: Vec<f32> = trial.iter().zip(&p).map(|(a, b)| a - b).collect();
+        let s: Vec<f32> = trial.iter().zip(&p).enumerate().map(|(i, (a, b))| if i < fixed { a - b } else { 0.0 }).collect();
         let yv: Vec<f32> = g_new.iter().zip(&g).map(|(a, b)| a - b).collect();
         let sy = dot(&s, &yv);
         if sy > 1e-12 {
@@ -373,7 +396,7 @@ mod tests {
     #[test]
     fn both_optimisers_fit_a_smooth_function() {
         // The target variance is ~0.15 (half of it 0.075): both must do far better than the mean.
-        for opt in [Optimizer::Adam, Optimizer::Lbfgs, Optimizer::Lm, Optimizer::LbfgsGn] {
+        for opt in [Optimizer::Adam, Optimizer::Lbfgs, Optimizer::Lm, Optimizer::LbfgsGn, Optimizer::Varpro] {
             let l = fit(opt);
             assert!(l < 0.005, "{opt:?} val loss {l}");
         }
@@ -385,7 +408,7 @@ mod tests {
         let (x, y) = problem(300);
         let rows: Vec<u32> = (0..250).collect();
         let val: Vec<u32> = (250..300).collect();
-        for optimizer in [Optimizer::Adam, Optimizer::LbfgsGn] {
+        for optimizer in [Optimizer::Adam, Optimizer::LbfgsGn, Optimizer::Varpro] {
             // a curvature subsample smaller than the rows, so that the generator draws it
             let cfg = OptimConfig { optimizer, max_epochs: 20, gn_every: 5, lm_rows: 100, ..Default::default() };
             let run = || {
