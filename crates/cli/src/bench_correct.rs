@@ -73,7 +73,8 @@ pub enum ScheduleArg {
 }
 
 /// A synthetic SLAM track: displacement errors that oscillate and depend on the motion, and
-/// likelihoods `∝ exp(−d²/2 + noise)`, `d` the distance of a candidate to the frame's error in
+/// likelihoods `∝ exp(−d²/2 + noise)`, `d` the distance of a candidate to the frame's error (its
+/// position part turned into the map axes by the heading, as the SLAM's offsets are) in
 /// units of σ = 0.6 position steps and 1 heading step (peak mass ≈ 0.18, as on the simulated
 /// tracks' SLAM runs).
 fn synthetic(seed: u64, frames: usize) -> TrainTrack {
@@ -90,12 +91,15 @@ fn synthetic(seed: u64, frames: usize) -> TrainTrack {
         let delta = Pose2::new(v, 0.0, w);
         gt.push(gt[t - 1].compose(&delta));
         est.push(est[t - 1].compose(&delta.compose(&Pose2::new(e_x, 0.0, e_th).inverse())));
-        let (cx, ch) = (e_x / layout.position_step_m, e_th / layout.heading_step_rad);
+        // The SLAM's candidate offsets are along the map axes (DESIGN §4.2): the along-track
+        // error `e_x` shows at its map-axes offset for the pose's heading.
+        let th = est[t].theta;
+        let (cx, cy, ch) = (e_x * th.cos() / layout.position_step_m, e_x * th.sin() / layout.position_step_m, e_th / layout.heading_step_rad);
         let row = &mut values[t * layout.len()..(t + 1) * layout.len()];
         let mut sum = 0f32;
         for (h, dh) in layout.headings.iter().enumerate() {
             for (p, dp) in layout.positions.iter().enumerate() {
-                let d2 = ((dp[0] as f64 - cx).powi(2) + (dp[1] as f64).powi(2)) / 0.36 + (*dh as f64 - ch).powi(2);
+                let d2 = ((dp[0] as f64 - cx).powi(2) + (dp[1] as f64 - cy).powi(2)) / 0.36 + (*dh as f64 - ch).powi(2);
                 let v = (-0.5 * d2 + 0.5 * (r.next_f64() - 0.5)).exp() as f32;
                 row[h * layout.positions.len() + p] = v;
                 sum += v;
