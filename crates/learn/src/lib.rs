@@ -65,6 +65,8 @@ pub mod mlp;
 mod model;
 pub mod optim;
 pub mod packed;
+#[cfg(target_arch = "x86_64")]
+mod packed512;
 pub mod pca;
 pub mod rng;
 pub mod select;

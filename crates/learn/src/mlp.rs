@@ -3,7 +3,7 @@
 //!
 //! Hand-written (DESIGN §11): frameworks lose on nets this small. The hot loops (forward pass,
 //! fused forward + backward) are in [`crate::packed`], on a lane-padded copy of the parameters
-//! with fused multiply-adds (AVX2 + FMA chosen at run time, same bits on every machine).
+//! with fused multiply-adds (AVX2 + FMA or AVX-512 chosen at run time, same bits on every machine).
 //! Gradients are checked against central finite differences in the tests.
 //!
 //! Parameter layout (also the layout of the model file, numpy style `h = tanh(x @ W1 + b1)`,
@@ -126,18 +126,56 @@ pub fn tanh_fast(x: f32) -> f32 {
 /// Loss `L` (module doc) and its gradient (overwritten into `grad`), both in the packed layout of
 /// `pk`, on `rows` of the row-major matrices `x` (N × I) and `y` (N × O).
 pub fn loss_grad(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32], l2: f32, grad: &mut [f32]) -> f64 {
-    assert!(!rows.is_empty(), "loss on no rows");
-    let sq = pk.sq_error_grad(params, x, y, rows, grad);
-    let inv_n = 1.0 / rows.len() as f32;
+    let sq = self::grad(pk, params, x, y, rows, l2, grad);
     let mut weight_sq = 0f64;
-    for (i, g) in grad.iter_mut().enumerate() {
-        *g *= inv_n;
-        if l2 > 0.0 && pk.is_weight(i) {
-            *g = (l2 * inv_n).mul_add(params[i], *g);
-            weight_sq += (params[i] as f64).powi(2);
+    if l2 > 0.0 {
+        for (i, p) in params.iter().enumerate() {
+            if pk.is_weight(i) {
+                weight_sq += (*p as f64).powi(2);
+            }
         }
     }
     0.5 * sq / rows.len() as f64 + 0.5 * l2 as f64 * weight_sq / rows.len() as f64
+}
+
+/// The gradient of [`loss_grad`] alone (Adam's minibatches, which never read the loss: the
+/// penalty's sum of squares is a chain of dependent `f64` additions over every weight); returns
+/// the rows' sum of squared errors.
+pub fn grad(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32], l2: f32, grad: &mut [f32]) -> f64 {
+    assert!(!rows.is_empty(), "loss on no rows");
+    let sq = pk.sq_error_grad(params, x, y, rows, grad);
+    let inv_n = 1.0 / rows.len() as f32;
+    let penalty = if l2 > 0.0 { Some(l2 * inv_n) } else { None };
+    for range in pk.weight_ranges() {
+        scale(&mut grad[range.clone()], inv_n, penalty.map(|c| (c, &params[range])));
+    }
+    for range in pk.bias_ranges() {
+        scale(&mut grad[range], inv_n, None);
+    }
+    sq
+}
+
+/// `g ← g · s`, then `g ← c · p + g` (one fused multiply-add) with the penalty `(c, p)`; in FMA
+/// instructions when the CPU has them (elsewhere `mul_add` is a library call a value: 4 % of a
+/// minibatch gradient), the same bits.
+fn scale(g: &mut [f32], s: f32, penalty: Option<(f32, &[f32])>) {
+    #[inline(always)]
+    fn imp(g: &mut [f32], s: f32, penalty: Option<(f32, &[f32])>) {
+        match penalty {
+            Some((c, p)) => g.iter_mut().zip(p).for_each(|(g, p)| *g = c.mul_add(*p, *g * s)),
+            None => g.iter_mut().for_each(|g| *g *= s),
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    if crate::packed::simd_level() >= crate::packed::Simd::Avx2 {
+        #[target_feature(enable = "avx2,fma")]
+        fn fma(g: &mut [f32], s: f32, penalty: Option<(f32, &[f32])>) {
+            imp(g, s, penalty)
+        }
+        // SAFETY: the CPU has AVX2 and FMA (`simd_level`).
+        return unsafe { fma(g, s, penalty) };
+    }
+    imp(g, s, penalty)
 }
 
 /// Loss without the penalty (validation, line searches), packed parameters.

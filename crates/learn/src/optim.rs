@@ -217,7 +217,7 @@ fn adam(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg
         epochs = epoch;
         rng.shuffle(&mut order);
         for rows in order.chunks(batch) {
-            loss_grad(&shape, &p, x, y, rows, cfg.l2 * rows.len() as f32 / fit_rows.len() as f32, &mut g);
+            crate::mlp::grad(&shape, &p, x, y, rows, cfg.l2 * rows.len() as f32 / fit_rows.len() as f32, &mut g);
             step += 1;
             let c1 = 1.0 - b1.powi(step);
             let c2 = 1.0 - b2.powi(step);

@@ -1,7 +1,8 @@
 //! The hot loops of the perceptron ([`crate::mlp`], paper section IV-A): the forward pass of one
 //! row and the fused forward + backward pass of a block of rows, on a lane-padded parameter
 //! layout, in fused multiply-adds, compiled twice: for AVX2 + FMA (chosen at run time with
-//! `is_x86_feature_detected!`) and portable.
+//! `is_x86_feature_detected!`) and portable; the gradient and the ensemble's forward passes
+//! have a third copy in AVX-512 intrinsics ([`crate::packed512`], [`Simd`]).
 //!
 //! Hand-written because this is the measured hot loop of both training and online correction
 //! (DESIGN §11: frameworks lose on nets this small): the hidden layer lives in registers as
@@ -33,6 +34,20 @@ macro_rules! by_lanes {
             56 => $f::<56>($($a),*),
             64 => $f::<64>($($a),*),
             l => unreachable!("{l} lanes"),
+        }
+    };
+}
+
+/// Calls `$f::<V>` for `V` registers of 16 lanes (1–4: [`crate::packed512`]).
+#[cfg(target_arch = "x86_64")]
+macro_rules! by_vectors {
+    ($v:expr, $($f:ident)::+, ($($a:expr),*)) => {
+        match $v {
+            1 => $($f)::+::<1>($($a),*),
+            2 => $($f)::+::<2>($($a),*),
+            3 => $($f)::+::<3>($($a),*),
+            4 => $($f)::+::<4>($($a),*),
+            v => unreachable!("{v} registers"),
         }
     };
 }
@@ -72,6 +87,14 @@ impl Packing {
     }
     fn b2(&self) -> usize {
         self.w2() + self.shape.outputs * self.lanes
+    }
+    /// The packed ranges of the weights (`W1`, `W2`: penalised by L2).
+    pub fn weight_ranges(&self) -> [std::ops::Range<usize>; 2] {
+        [0..self.b1(), self.w2()..self.b2()]
+    }
+    /// The packed ranges of the biases (`b1`, `b2`).
+    pub fn bias_ranges(&self) -> [std::ops::Range<usize>; 2] {
+        [self.b1()..self.w2(), self.b2()..self.len()]
     }
     /// Whether packed index `i` is a weight (penalised by L2), not a bias.
     pub fn is_weight(&self, i: usize) -> bool {
@@ -132,6 +155,12 @@ impl Packing {
         assert!(!p.is_empty() && p.len() % self.len() == 0, "{} values for perceptrons of {}", p.len(), self.len());
         assert_eq!(x.len(), self.shape.inputs);
         let n = p.len() / self.len() * self.shape.outputs;
+        #[cfg(target_arch = "x86_64")]
+        if self.lanes % 16 == 0 && simd_level() == Simd::Avx512 {
+            // SAFETY: the CPU has AVX-512F and FMA (`simd_level`); `p` is whole packings of this
+            // shape (asserted), `x` has its inputs, `out[..n]` its outputs.
+            return unsafe { by_vectors!(self.lanes / 16, crate::packed512::forward_many, (p, self.len(), x, &mut out[..n])) };
+        }
         by_lanes!(self.lanes, forward_many_sel, (p, self.len(), x, &mut out[..n]))
     }
 
@@ -145,28 +174,43 @@ impl Packing {
     /// `Σ_r ‖f(x_r) − y_r‖²` over `rows`, and its half-gradient sum `Σ_r ∂(½‖e_r‖²)/∂p` written
     /// into `grad` (packed, overwritten). No averaging, no L2: [`crate::mlp`] adds those.
     pub fn sq_error_grad(&self, p: &[f32], x: &[f32], y: &[f32], rows: &[u32], grad: &mut [f32]) -> f64 {
-        self.sq_error_grad_with(p, x, y, rows, grad, false)
+        self.sq_error_grad_with(p, x, y, rows, grad, simd_level())
     }
 
-    fn sq_error_grad_with(&self, p: &[f32], x: &[f32], y: &[f32], rows: &[u32], grad: &mut [f32], portable: bool) -> f64 {
+    /// [`Packing::sq_error_grad`] through the copy `level` (at most the CPU's: tests compare
+    /// every copy the CPU runs).
+    fn sq_error_grad_with(&self, p: &[f32], x: &[f32], y: &[f32], rows: &[u32], grad: &mut [f32], level: Simd) -> f64 {
+        let level = level.min(simd_level());
         assert_eq!(p.len(), self.len());
         assert_eq!(grad.len(), self.len());
         grad.fill(0.0);
         let mut block = vec![0f32; self.len()];
         let mut total = 0f64;
-        let (ni, no) = (self.shape.inputs, self.shape.outputs);
         for rows in rows.chunks(BLOCK_ROWS) {
             block.fill(0.0);
-            total += if portable {
-                by_lanes!(self.lanes, grad_impl, (p, x, y, rows, ni, no, &mut block))
-            } else {
-                by_lanes!(self.lanes, grad_sel, (p, x, y, rows, ni, no, &mut block))
-            };
+            total += self.grad_block(level, p, x, y, rows, &mut block);
             for (g, b) in grad.iter_mut().zip(&block) {
                 *g += b;
             }
         }
         total
+    }
+
+    /// One block of [`Packing::sq_error_grad_with`] (`block` zeroed) through the copy `level`.
+    fn grad_block(&self, level: Simd, p: &[f32], x: &[f32], y: &[f32], rows: &[u32], block: &mut [f32]) -> f64 {
+        let (ni, no) = (self.shape.inputs, self.shape.outputs);
+        #[cfg(target_arch = "x86_64")]
+        match level {
+            // SAFETY (both): the CPU runs `level` (capped by `simd_level`); `p` and `block` are
+            // packings of this shape (asserted by the caller); rows out of `x` or `y` panic in
+            // the kernels' slicing.
+            Simd::Avx512 if self.lanes % 16 == 0 => {
+                return unsafe { by_vectors!(self.lanes / 16, crate::packed512::grad, (p, x, y, rows, ni, no, block)) };
+            }
+            Simd::Avx512 | Simd::Avx2 => return unsafe { by_lanes!(self.lanes, grad_fma, (p, x, y, rows, ni, no, block)) },
+            Simd::Portable => {}
+        }
+        by_lanes!(self.lanes, grad_impl, (p, x, y, rows, ni, no, block))
     }
 
     /// `Σ_r ‖f(x_r) − y_r‖²` over `rows`.
@@ -177,32 +221,41 @@ impl Packing {
     }
 }
 
-const MAX_OUTPUTS: usize = 8;
+pub(crate) const MAX_OUTPUTS: usize = 8;
 
-/// Which copy of the kernels runs (both give the same bits).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which copy of the kernels runs (all give the same bits). Ordered: a CPU that runs a copy runs
+/// the ones before it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Simd {
     /// Portable code (`f32::mul_add`: a hardware fma on aarch64, a software one on x86-64
     /// CPUs without FMA).
     Portable,
-    /// x86-64 with AVX2 and FMA (Haswell, 2013, and later). AVX-512 copies were measured and
-    /// dropped: the compiler turned the lane loops into gathers and scatters, 4–5× slower.
+    /// x86-64 with AVX2 and FMA (Haswell, 2013, and later): the lane loops, vectorised by the
+    /// compiler.
     Avx2,
+    /// x86-64 with AVX-512F as well (Skylake-SP, 2017, and later): the gradient and the
+    /// ensemble's forward passes of hidden layers of 16, 32, 48 or 64 lanes in intrinsics
+    /// ([`crate::packed512`]; the compiler's own AVX-512 vectorisation of the lane loops gathers
+    /// and scatters, 3.5× slower than the AVX2 copy); the AVX2 copy for the other widths.
+    Avx512,
 }
 
-/// The detected copy; the environment variable `SLAMCORR_SIMD=portable` forces the portable one
-/// (benchmarks, and checking that both give the same bits). Read once.
+/// The detected copy; the environment variable `SLAMCORR_SIMD=portable` or `avx2` caps it
+/// (benchmarks, and checking that all give the same bits). Read once.
 #[inline]
 pub fn simd_level() -> Simd {
     static LEVEL: std::sync::OnceLock<Simd> = std::sync::OnceLock::new();
     *LEVEL.get_or_init(|| {
-        if std::env::var("SLAMCORR_SIMD").as_deref() == Ok("portable") {
-            return Simd::Portable;
-        }
+        let cap = match std::env::var("SLAMCORR_SIMD").as_deref() {
+            Ok("portable") => Simd::Portable,
+            Ok("avx2") => Simd::Avx2,
+            _ => Simd::Avx512,
+        };
         #[cfg(target_arch = "x86_64")]
         {
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-                return Simd::Avx2;
+                let top = if std::is_x86_feature_detected!("avx512f") { Simd::Avx512 } else { Simd::Avx2 };
+                return top.min(cap);
             }
         }
         Simd::Portable
@@ -383,7 +436,7 @@ macro_rules! selector {
         fn $sel<const L: usize>($($a: $t),*) -> $r {
             #[cfg(target_arch = "x86_64")]
             {
-                if simd_level() == Simd::Avx2 {
+                if simd_level() >= Simd::Avx2 {
                     // SAFETY: the CPU has the features `$fast` is compiled for (`simd_level`).
                     return unsafe { $fast::<L>($($a),*) };
                 }
@@ -396,7 +449,11 @@ macro_rules! selector {
 selector!(forward_sel, forward_fma, forward_impl, (p: &[f32], x: &[f32], out: &mut [f32]) -> ());
 selector!(forward_many_sel, forward_many_fma, forward_many_impl, (p: &[f32], stride: usize, x: &[f32], out: &mut [f32]) -> ());
 selector!(loss_sel, loss_fma, loss_impl, (p: &[f32], x: &[f32], y: &[f32], rows: &[u32], ni: usize, no: usize) -> f64);
-selector!(grad_sel, grad_fma, grad_impl, (p: &[f32], x: &[f32], y: &[f32], rows: &[u32], ni: usize, no: usize, g: &mut [f32]) -> f64);
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn grad_fma<const L: usize>(p: &[f32], x: &[f32], y: &[f32], rows: &[u32], ni: usize, no: usize, g: &mut [f32]) -> f64 {
+    grad_impl::<L>(p, x, y, rows, ni, no, g)
+}
 
 #[cfg(test)]
 mod tests {
@@ -440,12 +497,15 @@ mod tests {
                 pk.forward(&all[m * pk.len()..(m + 1) * pk.len()], &x[30..60], &mut a);
                 assert_eq!(a, many[2 * m..2 * m + 2], "member {m}");
             }
-            let (mut ga, mut gb) = (vec![0f32; pk.len()], vec![0f32; pk.len()]);
-            let la = pk.sq_error_grad_with(&p, &x, &y, &rows, &mut ga, false);
-            let lb = pk.sq_error_grad_with(&p, &x, &y, &rows, &mut gb, true);
-            assert_eq!(la, lb);
-            assert_eq!(ga, gb, "hidden {hidden}");
-            assert!((la - pk.sq_error(&p, &x, &y, &rows)).abs() <= 1e-12 * la);
+            let mut gb = vec![0f32; pk.len()];
+            let lb = pk.sq_error_grad_with(&p, &x, &y, &rows, &mut gb, Simd::Portable);
+            for level in [Simd::Avx2, Simd::Avx512] {
+                let mut ga = vec![0f32; pk.len()];
+                let la = pk.sq_error_grad_with(&p, &x, &y, &rows, &mut ga, level);
+                assert_eq!(la, lb, "{level:?}");
+                assert_eq!(ga, gb, "hidden {hidden}, {level:?}");
+            }
+            assert!((lb - pk.sq_error(&p, &x, &y, &rows)).abs() <= 1e-12 * lb);
         }
     }
 }

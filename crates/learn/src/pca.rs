@@ -280,7 +280,7 @@ unsafe fn project_fma<const L: usize>(bt: &[f32], l: &[f32], out: &mut [f32]) {
 fn project_dispatch<const L: usize>(bt: &[f32], l: &[f32], out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     {
-        if crate::packed::simd_level() == crate::packed::Simd::Avx2 {
+        if crate::packed::simd_level() >= crate::packed::Simd::Avx2 {
             // SAFETY: the CPU supports the features the function is compiled for (`simd_level`).
             unsafe { project_fma::<L>(bt, l, out) };
             return;
@@ -351,7 +351,7 @@ unsafe fn sparse_fma<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mu
 fn sparse_dispatch<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     {
-        if crate::packed::simd_level() == crate::packed::Simd::Avx2 {
+        if crate::packed::simd_level() >= crate::packed::Simd::Avx2 {
             // SAFETY: the CPU supports the features the function is compiled for (`simd_level`).
             unsafe { sparse_fma::<G>(bt, l, floor, out) };
             return;

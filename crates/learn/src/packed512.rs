@@ -1,0 +1,230 @@
+//! AVX-512 copies of the perceptron's hot loops ([`crate::packed`], paper section IV-A) for
+//! hidden layers of 16, 32, 48 or 64 lanes (`V` = 1–4 registers of 16 `f32`), written in
+//! intrinsics: the compiler's own AVX-512 vectorisation of the portable lane loops gathers and
+//! scatters and is 3.5× slower than the AVX2 copy (measured with the `micro` example).
+//!
+//! **Same bits as the portable kernels.** Every lane runs the same sequence of fused
+//! multiply-adds, adds, multiplies and divisions as `packed.rs`, in the same order; the output
+//! dot products keep `dot_lanes`' eight partial sums over blocks of 8 lanes (the halves of the
+//! 16-lane registers, on 8-lane registers) and its reduction tree. The gradient works on blocks
+//! of `R` rows: their forward passes run side by side (each weight register loaded once for
+//! `R` rows) and each gradient register is loaded once, gets the `R` rows' multiply-adds in
+//! row order and is stored once: the same chain of operations on every sum as one row at a
+//! time, with a quarter of the loads and stores.
+use std::arch::x86_64::*;
+
+use crate::packed::MAX_OUTPUTS;
+
+/// Rows per block of the gradient (register budget: `R · V` pre-activations twice, `V ≤ 2`).
+const ROWS: usize = 4;
+
+/// [`crate::mlp::tanh_fast`] on 16 lanes, the same operations.
+#[inline]
+#[target_feature(enable = "avx512f")]
+fn tanh16(x: __m512) -> __m512 {
+    const C: f32 = 7.905_311;
+    // `x.clamp(−C, C)`: `max`/`min` return their second operand when one is NaN, so a NaN
+    // passes through as in `f32::clamp`.
+    let x = _mm512_min_ps(_mm512_set1_ps(C), _mm512_max_ps(_mm512_set1_ps(-C), x));
+    let x2 = _mm512_mul_ps(x, x);
+    let c = _mm512_set1_ps;
+    let mut p = _mm512_fmadd_ps(x2, c(-2.760_768_5e-16), c(2.000_188e-13));
+    p = _mm512_fmadd_ps(x2, p, c(-8.604_672e-11));
+    p = _mm512_fmadd_ps(x2, p, c(5.122_297e-8));
+    p = _mm512_fmadd_ps(x2, p, c(1.485_722_4e-5));
+    p = _mm512_fmadd_ps(x2, p, c(6.372_619_3e-4));
+    p = _mm512_fmadd_ps(x2, p, c(4.893_524_6e-3));
+    p = _mm512_mul_ps(p, x);
+    let mut q = _mm512_fmadd_ps(x2, c(1.198_258_4e-6), c(1.185_347_1e-4));
+    q = _mm512_fmadd_ps(x2, q, c(2.268_434_7e-3));
+    q = _mm512_fmadd_ps(x2, q, c(4.893_525e-3));
+    _mm512_div_ps(p, q)
+}
+
+/// Hidden activations of `R` rows (`xs`, `ni` values each): `tanh(b1 + Σ_even + Σ_odd)` as
+/// `preact_impl` computes them.
+///
+/// # Safety
+/// AVX-512F; `p` holds at least `(ni + 1) · 16V` values.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn hidden<const V: usize, const R: usize>(p: *const f32, ni: usize, xs: [&[f32]; R]) -> [[__m512; V]; R] {
+    let l = 16 * V;
+    let mut h = [[_mm512_setzero_ps(); V]; R];
+    let mut odd = [[_mm512_setzero_ps(); V]; R];
+    for v in 0..V {
+        let b = _mm512_loadu_ps(p.add(ni * l + 16 * v));
+        for hr in h.iter_mut() {
+            hr[v] = b;
+        }
+    }
+    let pairs = ni / 2;
+    for q in 0..pairs {
+        let (w0, w1) = (p.add(2 * q * l), p.add((2 * q + 1) * l));
+        for v in 0..V {
+            let (we, wo) = (_mm512_loadu_ps(w0.add(16 * v)), _mm512_loadu_ps(w1.add(16 * v)));
+            for r in 0..R {
+                h[r][v] = _mm512_fmadd_ps(we, _mm512_set1_ps(*xs[r].get_unchecked(2 * q)), h[r][v]);
+                odd[r][v] = _mm512_fmadd_ps(wo, _mm512_set1_ps(*xs[r].get_unchecked(2 * q + 1)), odd[r][v]);
+            }
+        }
+    }
+    if ni % 2 == 1 {
+        let w = p.add((ni - 1) * l);
+        for v in 0..V {
+            let wl = _mm512_loadu_ps(w.add(16 * v));
+            for r in 0..R {
+                h[r][v] = _mm512_fmadd_ps(wl, _mm512_set1_ps(*xs[r].get_unchecked(ni - 1)), h[r][v]);
+            }
+        }
+    }
+    for r in 0..R {
+        for v in 0..V {
+            h[r][v] = tanh16(_mm512_add_ps(h[r][v], odd[r][v]));
+        }
+    }
+    h
+}
+
+/// `dot_lanes(w, a)`: eight sums over the blocks of 8 lanes in order, then
+/// `((s0 + s4) + (s2 + s6)) + ((s1 + s5) + (s3 + s7))`.
+///
+/// # Safety
+/// AVX-512F; `w` holds `16V` values.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn dot<const V: usize>(w: *const f32, a: &[__m512; V]) -> f32 {
+    let mut s = _mm256_setzero_ps();
+    for (v, av) in a.iter().enumerate() {
+        s = _mm256_fmadd_ps(_mm256_loadu_ps(w.add(16 * v)), _mm512_castps512_ps256(*av), s);
+        s = _mm256_fmadd_ps(_mm256_loadu_ps(w.add(16 * v + 8)), _mm512_extractf32x8_ps::<1>(*av), s);
+    }
+    // [s0 + s4, s1 + s5, s2 + s6, s3 + s7]
+    let t = _mm_add_ps(_mm256_castps256_ps128(s), _mm256_extractf128_ps::<1>(s));
+    // [(s0 + s4) + (s2 + s6), (s1 + s5) + (s3 + s7)]
+    let u = _mm_add_ps(t, _mm_movehl_ps(t, t));
+    _mm_cvtss_f32(_mm_add_ss(u, _mm_shuffle_ps::<0b01>(u, u)))
+}
+
+/// `out_o = b2_o + W2[o] · a` (`output_impl`).
+///
+/// # Safety
+/// AVX-512F; `p` holds a packing of `ni` inputs, `16V` lanes and `out.len()` outputs.
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn outputs<const V: usize>(p: *const f32, ni: usize, a: &[__m512; V], out: &mut [f32]) {
+    let l = 16 * V;
+    let (w2, b2) = (ni * l + l, ni * l + l + out.len() * l);
+    for (o, v) in out.iter_mut().enumerate() {
+        *v = *p.add(b2 + o) + dot::<V>(p.add(w2 + o * l), a);
+    }
+}
+
+/// `grad_impl` of `packed.rs` on `16V` lanes: the same sums, blocks of [`ROWS`] rows.
+///
+/// # Safety
+/// AVX-512F and FMA; `p` and `g` hold a packing of `ni` inputs, `16V` lanes and `no ≤
+/// MAX_OUTPUTS` outputs; every row of `rows` indexes `x` (`ni` values a row) and `y` (`no`).
+#[target_feature(enable = "avx512f,fma")]
+pub(crate) unsafe fn grad<const V: usize>(p: &[f32], x: &[f32], y: &[f32], rows: &[u32], ni: usize, no: usize, g: &mut [f32]) -> f64 {
+    let mut total = 0f64;
+    let blocks = rows.chunks_exact(ROWS);
+    let tail = blocks.remainder();
+    for b in blocks {
+        grad_block::<V, ROWS>(p, x, y, b.try_into().expect("ROWS rows"), ni, no, g, &mut total);
+    }
+    for &r in tail {
+        grad_block::<V, 1>(p, x, y, [r], ni, no, g, &mut total);
+    }
+    total
+}
+
+/// One block of `R` rows; each row's squared error is added to `total` in row order.
+///
+/// # Safety
+/// As [`grad`].
+#[inline]
+#[target_feature(enable = "avx512f,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn grad_block<const V: usize, const R: usize>(p: &[f32], x: &[f32], y: &[f32], rows: [u32; R], ni: usize, no: usize, g: &mut [f32], total: &mut f64) {
+    let l = 16 * V;
+    let (ob1, ow2) = (ni * l, ni * l + l);
+    let ob2 = ow2 + no * l;
+    let xs: [&[f32]; R] = std::array::from_fn(|k| &x[rows[k] as usize * ni..(rows[k] as usize + 1) * ni]);
+    let ys: [&[f32]; R] = std::array::from_fn(|k| &y[rows[k] as usize * no..(rows[k] as usize + 1) * no]);
+    let (pp, gp) = (p.as_ptr(), g.as_mut_ptr());
+    let a = hidden::<V, R>(pp, ni, xs);
+    let mut back = [[_mm512_setzero_ps(); V]; R];
+    let mut rowsq = [0f32; R];
+    let mut e = [[0f32; MAX_OUTPUTS]; R];
+    for r in 0..R {
+        let mut out = [0f32; MAX_OUTPUTS];
+        outputs::<V>(pp, ni, &a[r], &mut out[..no]);
+        for o in 0..no {
+            e[r][o] = out[o] - ys[r][o];
+            rowsq[r] = e[r][o].mul_add(e[r][o], rowsq[r]);
+        }
+    }
+    for o in 0..no {
+        let w2 = pp.add(ow2 + o * l);
+        let gw2 = gp.add(ow2 + o * l);
+        for v in 0..V {
+            let w = _mm512_loadu_ps(w2.add(16 * v));
+            let mut gw = _mm512_loadu_ps(gw2.add(16 * v));
+            for r in 0..R {
+                let er = _mm512_set1_ps(e[r][o]);
+                gw = _mm512_fmadd_ps(er, a[r][v], gw);
+                back[r][v] = _mm512_fmadd_ps(w, er, back[r][v]);
+            }
+            _mm512_storeu_ps(gw2.add(16 * v), gw);
+        }
+        for er in &e {
+            *gp.add(ob2 + o) += er[o];
+        }
+    }
+    let one = _mm512_set1_ps(1.0);
+    let mut delta = [[_mm512_setzero_ps(); V]; R];
+    for r in 0..R {
+        for v in 0..V {
+            delta[r][v] = _mm512_mul_ps(back[r][v], _mm512_fnmadd_ps(a[r][v], a[r][v], one));
+        }
+    }
+    for v in 0..V {
+        let mut gb = _mm512_loadu_ps(gp.add(ob1 + 16 * v));
+        for d in &delta {
+            gb = _mm512_add_ps(gb, d[v]);
+        }
+        _mm512_storeu_ps(gp.add(ob1 + 16 * v), gb);
+    }
+    for i in 0..ni {
+        let gw = gp.add(i * l);
+        for v in 0..V {
+            let mut s = _mm512_loadu_ps(gw.add(16 * v));
+            for r in 0..R {
+                s = _mm512_fmadd_ps(delta[r][v], _mm512_set1_ps(*xs[r].get_unchecked(i)), s);
+            }
+            _mm512_storeu_ps(gw.add(16 * v), s);
+        }
+    }
+    for s in rowsq {
+        *total += s as f64;
+    }
+}
+
+/// `forward_many_impl` of `packed.rs` on `16V` lanes: `members` perceptrons (`stride` values
+/// each) on one row, outputs member-major.
+///
+/// # Safety
+/// AVX-512F and FMA; `p` holds whole packings of `x.len()` inputs, `16V` lanes and
+/// `out.len() / members` outputs, `stride` values apart.
+#[target_feature(enable = "avx512f,fma")]
+pub(crate) unsafe fn forward_many<const V: usize>(p: &[f32], stride: usize, x: &[f32], out: &mut [f32]) {
+    let ni = x.len();
+    let members = p.len() / stride;
+    let no = out.len() / members;
+    for m in 0..members {
+        let pm = p.as_ptr().add(m * stride);
+        let [a] = hidden::<V, 1>(pm, ni, [x]);
+        outputs::<V>(pm, ni, &a, &mut out[m * no..(m + 1) * no]);
+    }
+}
