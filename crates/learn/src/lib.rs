@@ -68,6 +68,8 @@ pub mod packed;
 #[cfg(target_arch = "x86_64")]
 mod packed512;
 pub mod pca;
+#[cfg(target_arch = "x86_64")]
+mod pca512;
 pub mod rng;
 pub mod select;
 pub mod shrink;

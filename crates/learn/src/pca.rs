@@ -351,6 +351,11 @@ unsafe fn sparse_fma<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mu
 fn sparse_dispatch<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     {
+        if crate::packed::simd_level() == crate::packed::Simd::Avx512 && l.len() <= crate::pca512::MAX && bt.len() >= l.len() * 8 * G && out.len() >= 8 * G {
+            // SAFETY: the CPU has AVX-512F and FMA (`simd_level`); the sizes are checked above.
+            unsafe { crate::pca512::sparse::<G>(bt, l, floor, out) };
+            return;
+        }
         if crate::packed::simd_level() >= crate::packed::Simd::Avx2 {
             // SAFETY: the CPU supports the features the function is compiled for (`simd_level`).
             unsafe { sparse_fma::<G>(bt, l, floor, out) };
@@ -483,7 +488,8 @@ mod tests {
     #[test]
     fn the_floored_projection_is_the_dense_one_of_the_floored_vector() {
         let mut r = SplitMix64::new(6);
-        for k in [3usize, 24, 40] {
+        // 8, 16, 24 and 32 lanes (every AVX-512 register split) and the generic path
+        for k in [3usize, 16, 24, 32, 40] {
             let dim = 845;
             let basis: Vec<f32> = (0..k * dim).map(|_| r.next_f64() as f32 - 0.5).collect();
             let mean: Vec<f32> = (0..dim).map(|_| r.next_f64() as f32 * 1e-3).collect();
@@ -506,6 +512,12 @@ mod tests {
             floored.project_floored(&floored.by_candidate, &l, &mut p);
             sparse_slices(&floored.by_candidate, lanes, &l, 1e-6, &mut q);
             assert_eq!(p, q, "k {k}");
+            // a NaN counts as above the floor in every copy (it propagates)
+            let mut bad = l.clone();
+            bad[5] = f32::NAN;
+            floored.project_floored(&floored.by_candidate, &bad, &mut p);
+            sparse_slices(&floored.by_candidate, lanes, &bad, 1e-6, &mut q);
+            assert!(p.iter().zip(&q).all(|(a, b)| a.is_nan() && b.is_nan()), "k {k}");
         }
     }
 
