@@ -26,34 +26,8 @@ pub struct BenchCorrectArgs {
     /// Timing repetitions (the median is reported).
     #[arg(long, default_value_t = 15)]
     reps: usize,
-    /// Optimiser of the training figure.
-    #[arg(long, value_enum, default_value_t = crate::train::OptArg::Adam)]
-    optimizer: crate::train::OptArg,
-    /// Early-stopping tolerance on the validation loss (standardised units).
-    #[arg(long, default_value_t = 1e-6)]
-    tol: f64,
-    /// Adam step size.
-    #[arg(long, default_value_t = 1e-3)]
-    lr: f32,
-    /// Adam step-size schedule: constant (scikit-learn's) or cosine decay to lr/100.
-    #[arg(long, value_enum, default_value_t = ScheduleArg::Constant)]
-    schedule: ScheduleArg,
-    /// Adam minibatch size.
-    #[arg(long, default_value_t = 200)]
-    batch: usize,
-    /// Rows of each Levenberg–Marquardt iteration's Gauss–Newton curvature.
-    #[arg(long, default_value_t = slamcorr_learn::optim::DEFAULT_LM_ROWS)]
-    lm_rows: usize,
-    /// L-BFGS history length.
-    #[arg(long, default_value_t = 10)]
-    lbfgs_memory: usize,
-    /// Levenberg–Marquardt iterations of lbfgs-gn, and its L-BFGS iterations between two
-    /// Gauss–Newton preconditioners.
-    #[arg(long, default_value_t = 10)]
-    gn_every: usize,
-    /// Epochs at most.
-    #[arg(long, default_value_t = 200)]
-    epochs: usize,
+    #[command(flatten)]
+    optim: crate::train::OptimArgs,
     /// Fraction of the training frames (whole tracks) held out for early stopping; 0 trains a
     /// fixed budget of `--epochs` on every frame (what `bench/sklearn_mlp.py fixed` does).
     #[arg(long, default_value_t = 0.15)]
@@ -64,12 +38,6 @@ pub struct BenchCorrectArgs {
     /// Write x_train, y_train, x_test, y_test (f32 .npy) into this directory.
     #[arg(long, value_name = "DIR")]
     dump: Option<PathBuf>,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum)]
-pub enum ScheduleArg {
-    Constant,
-    Cosine,
 }
 
 /// A synthetic SLAM track: displacement errors that oscillate and depend on the motion, and
@@ -152,25 +120,8 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
     for &(features, hidden) in runs {
         let mut cfg = TrainConfig::paper(features);
         cfg.ensemble.hidden = hidden;
-        cfg.ensemble.optim.tol = args.tol;
-        cfg.ensemble.optim.learning_rate = args.lr;
-        cfg.ensemble.optim.batch_size = args.batch;
-        cfg.ensemble.optim.max_epochs = args.epochs;
+        args.optim.apply(&mut cfg.ensemble.optim)?;
         cfg.ensemble.val_fraction = args.val;
-        cfg.ensemble.optim.schedule = match args.schedule {
-            ScheduleArg::Constant => slamcorr_learn::LrSchedule::Constant,
-            ScheduleArg::Cosine => slamcorr_learn::LrSchedule::Cosine,
-        };
-        cfg.ensemble.optim.optimizer = match args.optimizer {
-            crate::train::OptArg::Adam => slamcorr_learn::Optimizer::Adam,
-            crate::train::OptArg::Lbfgs => slamcorr_learn::Optimizer::Lbfgs,
-            crate::train::OptArg::Lm => slamcorr_learn::Optimizer::Lm,
-            crate::train::OptArg::LbfgsGn => slamcorr_learn::Optimizer::LbfgsGn,
-            crate::train::OptArg::Varpro => slamcorr_learn::Optimizer::Varpro,
-        };
-        cfg.ensemble.optim.lm_rows = args.lm_rows;
-        cfg.ensemble.optim.lbfgs_memory = args.lbfgs_memory;
-        cfg.ensemble.optim.gn_every = args.gn_every;
         let trainer = Trainer::new(cfg)?;
         let design = trainer.design(&train)?;
         let (ni, no) = (design.model.spec.inputs(), design.model.outputs.count());

@@ -41,6 +41,79 @@ pub enum OptArg {
     Varpro,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ScheduleArg {
+    Constant,
+    Cosine,
+}
+
+/// The optimiser of each ensemble member (`slamcorr train`, `slamcorr bench correct`); the
+/// defaults are `OptimConfig::default()`'s (scikit-learn's Adam). BENCHMARKS.md, "Training",
+/// has the measured fast setting `--lr 2e-2 --schedule cosine --epochs 120`.
+#[derive(Args)]
+pub struct OptimArgs {
+    /// Optimiser of each member.
+    #[arg(long, value_enum, default_value_t = OptArg::Adam)]
+    optimizer: OptArg,
+    /// Adam step size.
+    #[arg(long, default_value_t = 1e-3)]
+    lr: f32,
+    /// Adam step-size schedule: constant (scikit-learn's) or cosine decay to lr/100 over
+    /// `--epochs`.
+    #[arg(long, value_enum, default_value_t = ScheduleArg::Constant)]
+    schedule: ScheduleArg,
+    /// Adam minibatch size.
+    #[arg(long, default_value_t = 200)]
+    batch: usize,
+    /// Epochs (Adam) or iterations (the others) at most.
+    #[arg(long, default_value_t = 200)]
+    epochs: usize,
+    /// Early-stopping tolerance on the validation loss (standardised units).
+    #[arg(long, default_value_t = 1e-6)]
+    tol: f64,
+    /// Rows of each Levenberg–Marquardt iteration's Gauss–Newton curvature.
+    #[arg(long, default_value_t = learn::optim::DEFAULT_LM_ROWS)]
+    lm_rows: usize,
+    /// L-BFGS history length.
+    #[arg(long, default_value_t = 10)]
+    lbfgs_memory: usize,
+    /// Levenberg–Marquardt iterations of lbfgs-gn, and its L-BFGS iterations between two
+    /// Gauss–Newton preconditioners.
+    #[arg(long, default_value_t = 10)]
+    gn_every: usize,
+}
+
+impl OptimArgs {
+    /// Writes the settings into `o`.
+    pub fn apply(&self, o: &mut learn::optim::OptimConfig) -> Result<()> {
+        if !(self.lr.is_finite() && self.lr > 0.0) {
+            bail_input!("--lr {}: expected a positive step size", self.lr);
+        }
+        if self.batch == 0 || self.epochs == 0 || self.lbfgs_memory == 0 {
+            bail_input!("--batch, --epochs and --lbfgs-memory must be at least 1");
+        }
+        o.optimizer = match self.optimizer {
+            OptArg::Adam => Optimizer::Adam,
+            OptArg::Lbfgs => Optimizer::Lbfgs,
+            OptArg::Lm => Optimizer::Lm,
+            OptArg::LbfgsGn => Optimizer::LbfgsGn,
+            OptArg::Varpro => Optimizer::Varpro,
+        };
+        o.learning_rate = self.lr;
+        o.schedule = match self.schedule {
+            ScheduleArg::Constant => learn::LrSchedule::Constant,
+            ScheduleArg::Cosine => learn::LrSchedule::Cosine,
+        };
+        o.batch_size = self.batch;
+        o.max_epochs = self.epochs;
+        o.tol = self.tol;
+        o.lm_rows = self.lm_rows;
+        o.lbfgs_memory = self.lbfgs_memory;
+        o.gn_every = self.gn_every;
+        Ok(())
+    }
+}
+
 #[derive(Args)]
 pub struct TrainArgs {
     /// Model inputs: ds (last n displacements), ml (likelihoods on k principal components), dsml.
@@ -101,9 +174,8 @@ pub struct TrainArgs {
     /// Predictor.
     #[arg(long, value_enum, default_value_t = KindArg::Ensemble)]
     kind: KindArg,
-    /// Optimiser of each member.
-    #[arg(long, value_enum, default_value_t = OptArg::Adam)]
-    optimizer: OptArg,
+    #[command(flatten)]
+    optim: OptimArgs,
     /// Drift guard time constant of the along-track correction, frames (0: off).
     #[arg(long, value_name = "FRAMES", default_value_t = 5.0)]
     guard_lin: f64,
@@ -281,13 +353,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         KindArg::Bias => ModelKind::Bias,
         KindArg::Ridge => ModelKind::Ridge,
     };
-    cfg.ensemble.optim.optimizer = match args.optimizer {
-        OptArg::Adam => Optimizer::Adam,
-        OptArg::Lbfgs => Optimizer::Lbfgs,
-        OptArg::Lm => Optimizer::Lm,
-        OptArg::LbfgsGn => Optimizer::LbfgsGn,
-        OptArg::Varpro => Optimizer::Varpro,
-    };
+    args.optim.apply(&mut cfg.ensemble.optim)?;
     cfg.guard = DriftGuard { lin: filter(args.guard_lin)?, rot: filter(args.guard_rot)? };
 
     let mut tracks = Vec::new();

@@ -98,6 +98,28 @@ fn train_and_correct_kitti_and_the_model_is_deterministic() {
 }
 
 #[test]
+fn the_optimiser_options_reach_the_training() {
+    let dir = scratch("optim");
+    let (gt3, est3, gt5, est5) = (kitti("poses/03.txt"), kitti("simple_online/03.txt"), kitti("poses/05.txt"), kitti("simple_online/05.txt"));
+    let train = |name: &str, extra: &[&str]| {
+        let m = dir.join(name);
+        let mut args = vec!["train", "--features", "ds", "--format", "kitti", "--gt", &gt3, "--est", &est3, "--gt", &gt5, "--est", &est5, "--out", s(&m), "--seed", "3"];
+        args.extend_from_slice(extra);
+        let o = slamcorr(&args);
+        (o, m)
+    };
+    let (o, plain) = train("plain.model", &["--epochs", "4"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (o, cosine) = train("cosine.model", &["--epochs", "4", "--lr", "2e-2", "--schedule", "cosine"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_ne!(std::fs::read(&plain).unwrap(), std::fs::read(&cosine).unwrap(), "another step size and schedule, another model");
+    let (o, bad) = train("bad.model", &["--lr", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--lr 0"), "{}", stderr(&o));
+    assert!(!bad.exists(), "no model written on bad input");
+}
+
+#[test]
 fn bad_inputs_exit_2_with_a_clear_message() {
     let dir = scratch("bad");
     let run = run_dir(&dir.join("run"), 60, true);
