@@ -97,7 +97,9 @@ unsafe fn dot<const V: usize>(w: *const f32, a: &[__m512; V]) -> f32 {
     let mut s = _mm256_setzero_ps();
     for (v, av) in a.iter().enumerate() {
         s = _mm256_fmadd_ps(_mm256_loadu_ps(w.add(16 * v)), _mm512_castps512_ps256(*av), s);
-        s = _mm256_fmadd_ps(_mm256_loadu_ps(w.add(16 * v + 8)), _mm512_extractf32x8_ps::<1>(*av), s);
+        // the upper 8 lanes through the f64 view (AVX-512F; `extractf32x8` is AVX-512DQ)
+        let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(*av)));
+        s = _mm256_fmadd_ps(_mm256_loadu_ps(w.add(16 * v + 8)), hi, s);
     }
     // [s0 + s4, s1 + s5, s2 + s6, s3 + s7]
     let t = _mm_add_ps(_mm256_castps256_ps128(s), _mm256_extractf128_ps::<1>(s));
@@ -150,8 +152,12 @@ unsafe fn grad_block<const V: usize, const R: usize>(p: &[f32], x: &[f32], y: &[
     let l = 16 * V;
     let (ob1, ow2) = (ni * l, ni * l + l);
     let ob2 = ow2 + no * l;
-    let xs: [&[f32]; R] = std::array::from_fn(|k| &x[rows[k] as usize * ni..(rows[k] as usize + 1) * ni]);
-    let ys: [&[f32]; R] = std::array::from_fn(|k| &y[rows[k] as usize * no..(rows[k] as usize + 1) * no]);
+    let (mut xs, mut ys): ([&[f32]; R], [&[f32]; R]) = ([&[]; R], [&[]; R]);
+    for k in 0..R {
+        let r = rows[k] as usize;
+        xs[k] = &x[r * ni..(r + 1) * ni];
+        ys[k] = &y[r * no..(r + 1) * no];
+    }
     let (pp, gp) = (p.as_ptr(), g.as_mut_ptr());
     let a = hidden::<V, R>(pp, ni, xs);
     let mut back = [[_mm512_setzero_ps(); V]; R];
