@@ -39,6 +39,8 @@ pub enum OptArg {
     LbfgsGn,
     /// L-BFGS on the hidden layer, the output layer solved exactly (variable projection).
     Varpro,
+    /// Adam for --epochs, then L-BFGS for --polish iterations from its result.
+    AdamLbfgs,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -81,6 +83,9 @@ pub struct OptimArgs {
     /// Gauss–Newton preconditioners.
     #[arg(long, default_value_t = 10)]
     gn_every: usize,
+    /// L-BFGS iterations after Adam's epochs (adam-lbfgs).
+    #[arg(long, value_name = "N", default_value_t = 300)]
+    polish: usize,
 }
 
 impl OptimArgs {
@@ -98,6 +103,7 @@ impl OptimArgs {
             OptArg::Lm => Optimizer::Lm,
             OptArg::LbfgsGn => Optimizer::LbfgsGn,
             OptArg::Varpro => Optimizer::Varpro,
+            OptArg::AdamLbfgs => Optimizer::AdamLbfgs,
         };
         o.learning_rate = self.lr;
         o.schedule = match self.schedule {
@@ -110,6 +116,7 @@ impl OptimArgs {
         o.lm_rows = self.lm_rows;
         o.lbfgs_memory = self.lbfgs_memory;
         o.gn_every = self.gn_every;
+        o.polish_iterations = self.polish;
         Ok(())
     }
 }

@@ -34,6 +34,11 @@ pub enum Optimizer {
     /// least squares at every evaluation (variable projection, [`crate::varpro`]); one epoch =
     /// one iteration.
     Varpro,
+    /// Adam for `max_epochs` epochs, then full-batch L-BFGS for `polish_iterations` iterations
+    /// from Adam's result: the minibatch steps make the early progress cheaply (an epoch costs
+    /// one pass, as an L-BFGS iteration does, and moves much further), the quasi-Newton steps
+    /// go below the noise floor that minibatch gradients leave (BENCHMARKS.md, "Training").
+    AdamLbfgs,
 }
 
 /// Adam's step size over the training (SGDR, Loshchilov & Hutter 2017, without restarts).
@@ -89,6 +94,13 @@ pub struct OptimConfig {
     /// between two Gauss–Newton preconditioners.
     #[serde(default = "default_gn_every")]
     pub gn_every: usize,
+    /// L-BFGS iterations after Adam's epochs ([`Optimizer::AdamLbfgs`]).
+    #[serde(default = "default_polish")]
+    pub polish_iterations: usize,
+}
+
+fn default_polish() -> usize {
+    300
 }
 
 fn default_gn_every() -> usize {
@@ -117,6 +129,7 @@ impl Default for OptimConfig {
             tol: 1e-6,
             lm_rows: DEFAULT_LM_ROWS,
             gn_every: default_gn_every(),
+            polish_iterations: default_polish(),
         }
     }
 }
@@ -135,6 +148,17 @@ pub fn train(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32]
     match cfg.optimizer {
         Optimizer::Adam => adam(init, x, y, fit_rows, val_rows, cfg, rng),
         Optimizer::Lbfgs => lbfgs(init, x, y, fit_rows, val_rows, cfg, None, None),
+        Optimizer::AdamLbfgs => {
+            let (mlp, adam_rep) = adam(init, x, y, fit_rows, val_rows, cfg, rng);
+            if cfg.polish_iterations == 0 {
+                return (mlp, adam_rep);
+            }
+            let polish = OptimConfig { max_epochs: cfg.polish_iterations, ..cfg.clone() };
+            let (mlp, mut rep) = lbfgs(mlp, x, y, fit_rows, val_rows, &polish, None, None);
+            rep.epochs += adam_rep.epochs;
+            rep.best_epoch += adam_rep.epochs;
+            (mlp, rep)
+        }
         Optimizer::Varpro => {
             let mut vp = crate::varpro::OutputSolve::new(init.packing(), x, y, fit_rows, cfg.l2);
             lbfgs(init, x, y, fit_rows, val_rows, cfg, None, Some(&mut vp))
@@ -396,10 +420,31 @@ mod tests {
     #[test]
     fn both_optimisers_fit_a_smooth_function() {
         // The target variance is ~0.15 (half of it 0.075): both must do far better than the mean.
-        for opt in [Optimizer::Adam, Optimizer::Lbfgs, Optimizer::Lm, Optimizer::LbfgsGn, Optimizer::Varpro] {
+        for opt in [Optimizer::Adam, Optimizer::Lbfgs, Optimizer::Lm, Optimizer::LbfgsGn, Optimizer::Varpro, Optimizer::AdamLbfgs] {
             let l = fit(opt);
             assert!(l < 0.005, "{opt:?} val loss {l}");
         }
+    }
+
+    #[test]
+    fn the_lbfgs_polish_starts_from_adam_and_lowers_its_loss() {
+        let shape = MlpShape { inputs: 2, hidden: 8, outputs: 1 };
+        let (x, y) = problem(1000);
+        let rows: Vec<u32> = (0..1000).collect();
+        let run = |optimizer, polish_iterations| {
+            let cfg = OptimConfig { optimizer, max_epochs: 20, learning_rate: 1e-2, polish_iterations, ..Default::default() };
+            let mut rng = SplitMix64::new(2);
+            let init = Mlp::init(shape, &mut rng);
+            let (mlp, rep) = train(init, &x, &y, &rows, &[], &cfg, &mut rng);
+            (loss(&mlp.packing(), mlp.packed(), &x, &y, &rows), mlp.packed().to_vec(), rep.epochs)
+        };
+        let (adam, adam_p, _) = run(Optimizer::Adam, 0);
+        let (none, none_p, _) = run(Optimizer::AdamLbfgs, 0);
+        assert_eq!(adam_p, none_p, "no polish iterations: Adam's result");
+        assert_eq!(adam, none);
+        let (polished, _, epochs) = run(Optimizer::AdamLbfgs, 50);
+        assert_eq!(epochs, 70, "20 Adam epochs + 50 L-BFGS iterations");
+        assert!(polished < 0.8 * adam, "polished {polished} vs Adam {adam}");
     }
 
     #[test]
@@ -408,7 +453,7 @@ mod tests {
         let (x, y) = problem(300);
         let rows: Vec<u32> = (0..250).collect();
         let val: Vec<u32> = (250..300).collect();
-        for optimizer in [Optimizer::Adam, Optimizer::LbfgsGn, Optimizer::Varpro] {
+        for optimizer in [Optimizer::Adam, Optimizer::LbfgsGn, Optimizer::Varpro, Optimizer::AdamLbfgs] {
             // a curvature subsample smaller than the rows, so that the generator draws it
             let cfg = OptimConfig { optimizer, max_epochs: 20, gn_every: 5, lm_rows: 100, ..Default::default() };
             let run = || {
