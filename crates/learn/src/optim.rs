@@ -4,12 +4,17 @@
 //! preconditioned by its subsampled Gauss–Newton matrix (the initial inverse Hessian of the
 //! two-loop recursion is `(H + μ diag H)⁻¹`, refreshed every `gn_every` iterations, instead of
 //! `γI`), or L-BFGS on the hidden layer over the variable-projection objective
-//! ([`crate::varpro`]: the output layer solved by ridge least squares at every evaluation).
+//! ([`crate::varpro`]: the output layer solved by ridge least squares at every evaluation), or
+//! Adam followed by L-BFGS from its result ([`Optimizer::AdamLbfgs`]).
 //! Which one the ensemble uses is chosen by measurement (BENCHMARKS.md, "learn" and "Training 5
 //! × [30 × 25 × 2] on 17k frames": the second-order methods need 5–12× fewer iterations than
 //! L-BFGS, but each costs 8–230 gradient passes, so none is faster to the same held-out RMSE on
 //! one thread; variable projection costs about one gradient pass an iteration but needs more
-//! iterations than plain L-BFGS, not fewer).
+//! iterations than plain L-BFGS, not fewer). Adam with a cosine step size (`lr 2e-2`, 100–120
+//! epochs) reaches scikit-learn's 400-iteration L-BFGS error 11.5–14× faster on one thread;
+//! below Adam's minibatch noise floor the L-BFGS polish goes further. The default stays
+//! scikit-learn's Adam (lr 1e-3, constant, early stopping), on which the experiment's models
+//! were selected.
 
 use crate::mlp::{loss, loss_grad, Mlp};
 use crate::packed::Packing;
