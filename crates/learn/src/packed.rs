@@ -2,7 +2,7 @@
 //! row and the fused forward + backward pass of a block of rows, on a lane-padded parameter
 //! layout, in fused multiply-adds, compiled twice: for AVX2 + FMA (chosen at run time with
 //! `is_x86_feature_detected!`) and portable; the gradient and the ensemble's forward passes
-//! have a third copy in AVX-512 intrinsics ([`crate::packed512`], [`Simd`]).
+//! have a third copy in AVX-512 intrinsics (`packed512.rs`, [`Simd`]).
 //!
 //! Hand-written because this is the measured hot loop of both training and online correction
 //! (DESIGN §11: frameworks lose on nets this small): the hidden layer lives in registers as
@@ -38,7 +38,7 @@ macro_rules! by_lanes {
     };
 }
 
-/// Calls `$f::<V>` for `V` registers of 16 lanes (1–4: [`crate::packed512`]).
+/// Calls `$f::<V>` for `V` registers of 16 lanes (1–4: `packed512.rs`).
 #[cfg(target_arch = "x86_64")]
 macro_rules! by_vectors {
     ($v:expr, $($f:ident)::+, ($($a:expr),*)) => {
@@ -235,7 +235,7 @@ pub enum Simd {
     Avx2,
     /// x86-64 with AVX-512F as well (Skylake-SP, 2017, and later): the gradient and the
     /// ensemble's forward passes of hidden layers of 16, 32, 48 or 64 lanes in intrinsics
-    /// ([`crate::packed512`]; the compiler's own AVX-512 vectorisation of the lane loops gathers
+    /// (`packed512.rs`; the compiler's own AVX-512 vectorisation of the lane loops gathers
     /// and scatters, 3.5× slower than the AVX2 copy); the AVX2 copy for the other widths.
     Avx512,
 }
