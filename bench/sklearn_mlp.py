@@ -11,12 +11,16 @@ Usage:
   /tmp/skl-venv/bin/python bench/sklearn_mlp.py /tmp/dump defaults [--threads N] [--reps R]
   /tmp/skl-venv/bin/python bench/sklearn_mlp.py /tmp/dump fixed LR EPOCHS BATCH [--threads N] [--reps R]
   /tmp/skl-venv/bin/python bench/sklearn_mlp.py /tmp/dump lbfgs MAX_ITER [--threads N] [--reps R]
+  /tmp/skl-venv/bin/python bench/sklearn_mlp.py /tmp/dump lbfgs-port MAX_ITER [--threads N] [--reps R]
   /tmp/skl-venv/bin/python bench/sklearn_mlp.py /tmp/dump sweep [--threads N]
 
 "defaults": scikit-learn's defaults (Adam lr 1e-3, batch 200, <= 200 epochs) with its early
 stopping (10 % random validation rows, 10 epochs patience). "fixed": a fixed budget, no
 validation split, all rows bootstrapped (what `slamcorr bench correct --val 0` does).
 "lbfgs": scikit-learn's full-batch L-BFGS solver, MAX_ITER iterations (no early stopping).
+"lbfgs-port": "lbfgs" with scipy.optimize.minimize replaced by a numpy port of slamcorr's L-BFGS
+(two-loop recursion, memory 10, Armijo backtracking from the unit step): the same loss, initial
+weights and bootstraps, only the optimiser differs.
 "sweep": "fixed" over lr {1e-3, 3e-3, 1e-2, 3e-2} x epochs {15, 30, 60, 120} x batch {200}
 and "lbfgs" over max_iter {100, 200, 400, 800}, one repetition each: scikit-learn's best
 held-out RMSE over it is the time-to-accuracy threshold ("sweep-lbfgs": the L-BFGS part only).
@@ -50,6 +54,7 @@ import time  # noqa: E402
 import warnings  # noqa: E402
 
 import numpy as np  # noqa: E402
+import scipy.optimize  # noqa: E402
 import sklearn  # noqa: E402
 from sklearn.neural_network import MLPRegressor  # noqa: E402
 from threadpoolctl import threadpool_info  # noqa: E402
@@ -92,6 +97,40 @@ def lbfgs(iters):
         max_iter=iters, max_fun=10**9, tol=0.0, random_state=seed)
 
 
+def slamcorr_lbfgs(fun, x0, method=None, jac=None, options=None, args=()):
+    """scipy.optimize.minimize's interface, slamcorr's L-BFGS (crates/learn/src/optim.rs)."""
+    def fg(p):
+        f, g = fun(p, *args)
+        return float(f), np.asarray(g, np.float64)
+
+    p = np.asarray(x0, np.float64).copy()
+    f, g = fg(p)
+    s_hist, y_hist, rho = [], [], []
+    for _ in range(options["maxiter"]):
+        q, a = g.copy(), [0.0] * len(s_hist)
+        for k in reversed(range(len(s_hist))):
+            a[k] = rho[k] * (s_hist[k] @ q)
+            q -= a[k] * y_hist[k]
+        q *= (s_hist[-1] @ y_hist[-1]) / (y_hist[-1] @ y_hist[-1]) if s_hist else 1 / np.linalg.norm(g)
+        for k in range(len(s_hist)):
+            q += (a[k] - rho[k] * (y_hist[k] @ q)) * s_hist[k]
+        d, step = -q, 1.0
+        slope = g @ d
+        for _ in range(30):
+            f_new, g_new = fg(p + step * d)
+            if f_new <= f + 1e-4 * step * slope:
+                break
+            step *= 0.5
+        s, yv = step * d, g_new - g
+        if s @ yv > 1e-12:
+            if len(s_hist) == 10:
+                s_hist.pop(0), y_hist.pop(0), rho.pop(0)
+            s_hist.append(s), y_hist.append(yv), rho.append(1 / (s @ yv))
+        p, f, g = p + s, f_new, g_new
+    fun(p, *args)
+    return scipy.optimize.OptimizeResult(x=p, fun=f, nit=options["maxiter"], status=1, success=False, message="max_iter")
+
+
 def defaults(seed):
     return MLPRegressor(hidden_layer_sizes=(hidden,), activation="tanh", solver="adam",
                         early_stopping=True, random_state=seed)
@@ -116,6 +155,12 @@ elif mode == "fixed":
 elif mode == "lbfgs":
     iters = int(args[2])
     report(f"lbfgs max_iter {iters}", [run(lbfgs(iters), r) for r in range(reps)])
+elif mode == "lbfgs-port":
+    import sklearn.neural_network._multilayer_perceptron as mlp_module
+    from types import SimpleNamespace
+    mlp_module.scipy = SimpleNamespace(optimize=SimpleNamespace(minimize=slamcorr_lbfgs))
+    iters = int(args[2])
+    report(f"lbfgs-port max_iter {iters}", [run(lbfgs(iters), r) for r in range(reps)])
 elif mode == "sweep":
     for lr in (1e-3, 3e-3, 1e-2, 3e-2):
         for epochs in (15, 30, 60, 120):
@@ -126,4 +171,4 @@ elif mode == "sweep-lbfgs":
     for iters in (100, 200, 400, 800):
         report(f"lbfgs max_iter {iters}", [run(lbfgs(iters), 0)])
 else:
-    sys.exit(f"unknown mode {mode!r} (defaults, fixed, sweep)")
+    sys.exit(f"unknown mode {mode!r} (defaults, fixed, lbfgs, lbfgs-port, sweep, sweep-lbfgs)")

@@ -1,5 +1,7 @@
 //! Training of one perceptron with early stopping on a validation set (DESIGN §6): Adam
-//! (Kingma & Ba 2015, minibatches), L-BFGS (Nocedal 1980, full batch, Armijo backtracking),
+//! (Kingma & Ba 2015, minibatches), L-BFGS (Nocedal 1980, full batch, Armijo backtracking; its
+//! loss and gradient in one pass over the distinct rows of a bootstrap sample, each weighted by
+//! its count, [`CountedRows`]),
 //! Levenberg–Marquardt ([`crate::lm`]) or L-BFGS started by Levenberg–Marquardt and
 //! preconditioned by its subsampled Gauss–Newton matrix (the initial inverse Hessian of the
 //! two-loop recursion is `(H + μ diag H)⁻¹`, refreshed every `gn_every` iterations, instead of
@@ -11,7 +13,7 @@
 //! one thread; variable projection costs about one gradient pass an iteration but needs more
 //! iterations than plain L-BFGS, not fewer).
 
-use crate::mlp::{loss, loss_grad, Mlp};
+use crate::mlp::{loss, Mlp};
 use crate::packed::Packing;
 use crate::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
@@ -261,6 +263,59 @@ fn adam(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg
     (Mlp::from_packed(shape, stop.best), report)
 }
 
+/// The fitting rows of a bootstrap sample grouped by how often each occurs: the full-batch
+/// loss and gradient in one pass over the distinct rows (about 63 % of a bootstrap sample's),
+/// each group's sum weighted by its count. The same function as [`loss_grad`] on the rows with
+/// their repetitions, summed in another order.
+struct CountedRows {
+    /// (count, the rows that occur `count` times, ascending).
+    groups: Vec<(u32, Vec<u32>)>,
+    n: usize,
+}
+
+impl CountedRows {
+    fn new(rows: &[u32]) -> CountedRows {
+        let mut sorted = rows.to_vec();
+        sorted.sort_unstable();
+        let mut groups: Vec<(u32, Vec<u32>)> = Vec::new();
+        for run in sorted.chunk_by(|a, b| a == b) {
+            let count = run.len() as u32;
+            match groups.iter_mut().find(|(c, _)| *c == count) {
+                Some((_, g)) => g.push(run[0]),
+                None => groups.push((count, vec![run[0]])),
+            }
+        }
+        groups.sort_unstable_by_key(|(c, _)| *c);
+        CountedRows { groups, n: rows.len() }
+    }
+
+    /// [`loss_grad`] on the rows with their repetitions; `scratch` is a gradient-sized buffer.
+    #[allow(clippy::too_many_arguments)]
+    fn loss_grad(&self, pk: &Packing, p: &[f32], x: &[f32], y: &[f32], l2: f32, grad: &mut [f32], scratch: &mut [f32]) -> f64 {
+        grad.fill(0.0);
+        let mut sq = 0f64;
+        for (count, rows) in &self.groups {
+            sq += *count as f64 * pk.sq_error_grad(p, x, y, rows, scratch);
+            let c = *count as f32;
+            for (g, s) in grad.iter_mut().zip(scratch.iter()) {
+                *g = c.mul_add(*s, *g);
+            }
+        }
+        let inv_n = 1.0 / self.n as f32;
+        let mut weight_sq = 0f64;
+        for range in pk.weight_ranges() {
+            for (g, w) in grad[range.clone()].iter_mut().zip(&p[range]) {
+                *g = *g * inv_n + l2 * inv_n * w;
+                weight_sq += (*w as f64).powi(2);
+            }
+        }
+        for range in pk.bias_ranges() {
+            grad[range].iter_mut().for_each(|g| *g *= inv_n);
+        }
+        0.5 * (sq + l2 as f64 * weight_sq) / self.n as f64
+    }
+}
+
 fn dot(a: &[f32], b: &[f32]) -> f64 {
     a.iter().zip(b).map(|(x, y)| *x as f64 * *y as f64).sum()
 }
@@ -274,11 +329,13 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
     let np = p.len();
     let fixed = varpro.as_ref().map_or(np, |vp| vp.output_start());
     let mut g = vec![0f32; np];
+    let counted = CountedRows::new(fit_rows);
+    let mut scratch = vec![0f32; np];
     let mut eval = |p: &mut [f32], g: &mut [f32]| {
         if let Some(vp) = varpro.as_mut() {
             vp.solve(p);
         }
-        let f = loss_grad(&shape, p, x, y, fit_rows, cfg.l2, g);
+        let f = counted.loss_grad(&shape, p, x, y, cfg.l2, g, &mut scratch);
         g[fixed..].fill(0.0);
         f
     };
@@ -445,6 +502,25 @@ mod tests {
         let (polished, _, epochs) = run(Optimizer::AdamLbfgs, 50);
         assert_eq!(epochs, 70, "20 Adam epochs + 50 L-BFGS iterations");
         assert!(polished < 0.8 * adam, "polished {polished} vs Adam {adam}");
+    }
+
+    #[test]
+    fn counted_rows_give_the_loss_and_gradient_of_the_repeated_rows() {
+        let shape = MlpShape { inputs: 2, hidden: 8, outputs: 1 };
+        let (x, y) = problem(200);
+        let mut rng = SplitMix64::new(4);
+        let rows: Vec<u32> = (0..200).map(|_| rng.below(200) as u32).collect();
+        let mlp = Mlp::init(shape, &mut rng);
+        let pk = mlp.packing();
+        let (mut want, mut got, mut scratch) = (vec![0f32; pk.len()], vec![0f32; pk.len()], vec![0f32; pk.len()]);
+        let f_want = crate::mlp::loss_grad(&pk, mlp.packed(), &x, &y, &rows, 0.3, &mut want);
+        let counted = CountedRows::new(&rows);
+        assert!(counted.groups.len() > 2, "a bootstrap sample repeats rows");
+        let f_got = counted.loss_grad(&pk, mlp.packed(), &x, &y, 0.3, &mut got, &mut scratch);
+        assert!((f_want - f_got).abs() < 1e-6 * f_want, "{f_want} vs {f_got}");
+        for (w, g) in want.iter().zip(&got) {
+            assert!((w - g).abs() < 1e-5 * (1.0 + w.abs()), "{w} vs {g}");
+        }
     }
 
     #[test]
