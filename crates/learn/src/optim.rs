@@ -320,6 +320,21 @@ fn dot(a: &[f32], b: &[f32]) -> f64 {
     a.iter().zip(b).map(|(x, y)| *x as f64 * *y as f64).sum()
 }
 
+/// `a · b` in 8 interleaved partial sums (a single chain of dependent additions is
+/// latency-bound: the two-loop recursion's 2 × memory dot products an iteration cost as much
+/// as a fifth of the gradient at memory 80).
+fn dot_mixed(a: &[f32], b: &[f64]) -> f64 {
+    let mut acc = [0f64; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| *x as f64 * y).sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] as f64 * y[k];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
 /// `varpro`: the output layer is solved at every evaluation and L-BFGS moves the hidden layer
 /// only (its gradient and steps are zero on the output layer).
 #[allow(clippy::too_many_arguments)]
@@ -352,7 +367,7 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
         let mut q: Vec<f64> = g.iter().map(|&v| v as f64).collect();
         let mut alpha = vec![0f64; s_hist.len()];
         for k in (0..s_hist.len()).rev() {
-            alpha[k] = rho[k] * s_hist[k].iter().zip(&q).map(|(s, q)| *s as f64 * q).sum::<f64>();
+            alpha[k] = rho[k] * dot_mixed(&s_hist[k], &q);
             for (qi, yi) in q.iter_mut().zip(&y_hist[k]) {
                 *qi -= alpha[k] * *yi as f64;
             }
@@ -381,7 +396,7 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
             }
         }
         for k in 0..s_hist.len() {
-            let beta = rho[k] * y_hist[k].iter().zip(&q).map(|(yv, q)| *yv as f64 * q).sum::<f64>();
+            let beta = rho[k] * dot_mixed(&y_hist[k], &q);
             for (qi, si) in q.iter_mut().zip(&s_hist[k]) {
                 *qi += (alpha[k] - beta) * *si as f64;
             }
