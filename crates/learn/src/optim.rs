@@ -84,7 +84,8 @@ pub struct OptimConfig {
     pub batch_size: usize,
     /// L2 penalty on the weights (scikit-learn's `alpha`).
     pub l2: f32,
-    /// L-BFGS history length.
+    /// L-BFGS history length (10, scipy's, is short for the bench's [30 × 25 × 2]: 80 makes as
+    /// much progress an iteration as scipy's L-BFGS-B, BENCHMARKS.md "Training").
     pub lbfgs_memory: usize,
     /// A validation loss counts as a new best when it improves by more than this (absolute,
     /// standardised units; scikit-learn's `tol` is 1e-4 on its score).
@@ -323,16 +324,22 @@ fn dot(a: &[f32], b: &[f32]) -> f64 {
 /// `a · b` in 8 interleaved partial sums (a single chain of dependent additions is
 /// latency-bound: the two-loop recursion's 2 × memory dot products an iteration cost as much
 /// as a fifth of the gradient at memory 80).
-fn dot_mixed(a: &[f32], b: &[f64]) -> f64 {
+fn dot64(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0f64; 8];
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| *x as f64 * y).sum();
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
     for (x, y) in ca.zip(cb) {
         for k in 0..8 {
-            acc[k] += x[k] as f64 * y[k];
+            acc[k] += x[k] * y[k];
         }
     }
     acc.iter().sum::<f64>() + tail
+}
+
+/// `s · y` of the step `s = new − old` (zero from `fixed` on) and the gradient change
+/// `y = g_new − g`, in f64.
+fn dot64_with(new: &[f32], old: &[f32], g_new: &[f32], g: &[f32], fixed: usize) -> f64 {
+    (0..fixed).map(|i| (new[i] as f64 - old[i] as f64) * (g_new[i] as f64 - g[i] as f64)).sum()
 }
 
 /// `varpro`: the output layer is solved at every evaluation and L-BFGS moves the hidden layer
@@ -355,8 +362,9 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
         f
     };
     let mut f = eval(&mut p, &mut g);
-    let mut s_hist: Vec<Vec<f32>> = Vec::new();
-    let mut y_hist: Vec<Vec<f32>> = Vec::new();
+    // curvature pairs in f64: the two-loop recursion reads them 2 × memory times an iteration
+    let mut s_hist: Vec<Vec<f64>> = Vec::new();
+    let mut y_hist: Vec<Vec<f64>> = Vec::new();
     let mut rho: Vec<f64> = Vec::new();
     let mut stop = Stopper::new(&p);
     let (mut trial, mut g_new, mut dir) = (vec![0f32; np], vec![0f32; np], vec![0f32; np]);
@@ -367,9 +375,9 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
         let mut q: Vec<f64> = g.iter().map(|&v| v as f64).collect();
         let mut alpha = vec![0f64; s_hist.len()];
         for k in (0..s_hist.len()).rev() {
-            alpha[k] = rho[k] * dot_mixed(&s_hist[k], &q);
+            alpha[k] = rho[k] * dot64(&s_hist[k], &q);
             for (qi, yi) in q.iter_mut().zip(&y_hist[k]) {
-                *qi -= alpha[k] * *yi as f64;
+                *qi -= alpha[k] * yi;
             }
         }
         if let Some((curv, rng, mu)) = precond.as_mut() {
@@ -388,7 +396,7 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
             curv.solve(&mut q, true);
         } else {
             let gamma = match (s_hist.last(), y_hist.last()) {
-                (Some(s), Some(yv)) => dot(s, yv) / dot(yv, yv).max(1e-300),
+                (Some(s), Some(yv)) => dot64(s, yv) / dot64(yv, yv).max(1e-300),
                 _ => 1.0 / dot(&g, &g).sqrt().max(1e-12),
             };
             for qi in q.iter_mut() {
@@ -396,9 +404,9 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
             }
         }
         for k in 0..s_hist.len() {
-            let beta = rho[k] * dot_mixed(&y_hist[k], &q);
+            let beta = rho[k] * dot64(&y_hist[k], &q);
             for (qi, si) in q.iter_mut().zip(&s_hist[k]) {
-                *qi += (alpha[k] - beta) * *si as f64;
+                *qi += (alpha[k] - beta) * si;
             }
         }
         for (d, qi) in dir.iter_mut().zip(&q) {
@@ -431,14 +439,17 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
             step *= 0.5;
         }
         let Some(f_new) = accepted else { break };
-        let s: Vec<f32> = trial.iter().zip(&p).enumerate().map(|(i, (a, b))| if i < fixed { a - b } else { 0.0 }).collect();
-        let yv: Vec<f32> = g_new.iter().zip(&g).map(|(a, b)| a - b).collect();
-        let sy = dot(&s, &yv);
+        let sy = dot64_with(&trial, &p, &g_new, &g, fixed);
         if sy > 1e-12 {
-            if s_hist.len() == cfg.lbfgs_memory.max(1) {
-                s_hist.remove(0);
-                y_hist.remove(0);
+            let (mut s, mut yv) = if s_hist.len() == cfg.lbfgs_memory.max(1) {
                 rho.remove(0);
+                (s_hist.remove(0), y_hist.remove(0))
+            } else {
+                (vec![0f64; np], vec![0f64; np])
+            };
+            for i in 0..np {
+                s[i] = if i < fixed { trial[i] as f64 - p[i] as f64 } else { 0.0 };
+                yv[i] = g_new[i] as f64 - g[i] as f64;
             }
             s_hist.push(s);
             y_hist.push(yv);
