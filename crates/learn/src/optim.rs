@@ -1,5 +1,7 @@
 //! Training of one perceptron with early stopping on a validation set (DESIGN §6): Adam
-//! (Kingma & Ba 2015, minibatches), L-BFGS (Nocedal 1980, full batch, Armijo backtracking),
+//! (Kingma & Ba 2015, minibatches), L-BFGS (Nocedal 1980, full batch, Armijo backtracking; its
+//! loss and gradient in one pass over the distinct rows of a bootstrap sample, each weighted by
+//! its count, [`CountedRows`]),
 //! Levenberg–Marquardt ([`crate::lm`]) or L-BFGS started by Levenberg–Marquardt and
 //! preconditioned by its subsampled Gauss–Newton matrix (the initial inverse Hessian of the
 //! two-loop recursion is `(H + μ diag H)⁻¹`, refreshed every `gn_every` iterations, instead of
@@ -16,7 +18,7 @@
 //! scikit-learn's Adam (lr 1e-3, constant, early stopping), on which the experiment's models
 //! were selected.
 
-use crate::mlp::{loss, loss_grad, Mlp};
+use crate::mlp::{loss, Mlp};
 use crate::packed::Packing;
 use crate::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
@@ -87,7 +89,8 @@ pub struct OptimConfig {
     pub batch_size: usize,
     /// L2 penalty on the weights (scikit-learn's `alpha`).
     pub l2: f32,
-    /// L-BFGS history length.
+    /// L-BFGS history length (10, scipy's, is short for the bench's [30 × 25 × 2]: 80 makes as
+    /// much progress an iteration as scipy's L-BFGS-B, BENCHMARKS.md "Training").
     pub lbfgs_memory: usize,
     /// A validation loss counts as a new best when it improves by more than this (absolute,
     /// standardised units; scikit-learn's `tol` is 1e-4 on its score).
@@ -266,8 +269,82 @@ fn adam(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg
     (Mlp::from_packed(shape, stop.best), report)
 }
 
+/// The fitting rows of a bootstrap sample grouped by how often each occurs: the full-batch
+/// loss and gradient in one pass over the distinct rows (about 63 % of a bootstrap sample's),
+/// each group's sum weighted by its count. The same function as [`loss_grad`] on the rows with
+/// their repetitions, summed in another order.
+struct CountedRows {
+    /// (count, the rows that occur `count` times, ascending).
+    groups: Vec<(u32, Vec<u32>)>,
+    n: usize,
+}
+
+impl CountedRows {
+    fn new(rows: &[u32]) -> CountedRows {
+        let mut sorted = rows.to_vec();
+        sorted.sort_unstable();
+        let mut groups: Vec<(u32, Vec<u32>)> = Vec::new();
+        for run in sorted.chunk_by(|a, b| a == b) {
+            let count = run.len() as u32;
+            match groups.iter_mut().find(|(c, _)| *c == count) {
+                Some((_, g)) => g.push(run[0]),
+                None => groups.push((count, vec![run[0]])),
+            }
+        }
+        groups.sort_unstable_by_key(|(c, _)| *c);
+        CountedRows { groups, n: rows.len() }
+    }
+
+    /// [`loss_grad`] on the rows with their repetitions; `scratch` is a gradient-sized buffer.
+    #[allow(clippy::too_many_arguments)]
+    fn loss_grad(&self, pk: &Packing, p: &[f32], x: &[f32], y: &[f32], l2: f32, grad: &mut [f32], scratch: &mut [f32]) -> f64 {
+        grad.fill(0.0);
+        let mut sq = 0f64;
+        for (count, rows) in &self.groups {
+            sq += *count as f64 * pk.sq_error_grad(p, x, y, rows, scratch);
+            let c = *count as f32;
+            for (g, s) in grad.iter_mut().zip(scratch.iter()) {
+                *g = c.mul_add(*s, *g);
+            }
+        }
+        let inv_n = 1.0 / self.n as f32;
+        let mut weight_sq = 0f64;
+        for range in pk.weight_ranges() {
+            for (g, w) in grad[range.clone()].iter_mut().zip(&p[range]) {
+                *g = *g * inv_n + l2 * inv_n * w;
+                weight_sq += (*w as f64).powi(2);
+            }
+        }
+        for range in pk.bias_ranges() {
+            grad[range].iter_mut().for_each(|g| *g *= inv_n);
+        }
+        0.5 * (sq + l2 as f64 * weight_sq) / self.n as f64
+    }
+}
+
 fn dot(a: &[f32], b: &[f32]) -> f64 {
     a.iter().zip(b).map(|(x, y)| *x as f64 * *y as f64).sum()
+}
+
+/// `a · b` in 8 interleaved partial sums (a single chain of dependent additions is
+/// latency-bound: the two-loop recursion's 2 × memory dot products an iteration cost as much
+/// as a fifth of the gradient at memory 80).
+fn dot64(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0f64; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
+/// `s · y` of the step `s = new − old` (zero from `fixed` on) and the gradient change
+/// `y = g_new − g`, in f64.
+fn dot64_with(new: &[f32], old: &[f32], g_new: &[f32], g: &[f32], fixed: usize) -> f64 {
+    (0..fixed).map(|i| (new[i] as f64 - old[i] as f64) * (g_new[i] as f64 - g[i] as f64)).sum()
 }
 
 /// `varpro`: the output layer is solved at every evaluation and L-BFGS moves the hidden layer
@@ -279,17 +356,20 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
     let np = p.len();
     let fixed = varpro.as_ref().map_or(np, |vp| vp.output_start());
     let mut g = vec![0f32; np];
+    let counted = CountedRows::new(fit_rows);
+    let mut scratch = vec![0f32; np];
     let mut eval = |p: &mut [f32], g: &mut [f32]| {
         if let Some(vp) = varpro.as_mut() {
             vp.solve(p);
         }
-        let f = loss_grad(&shape, p, x, y, fit_rows, cfg.l2, g);
+        let f = counted.loss_grad(&shape, p, x, y, cfg.l2, g, &mut scratch);
         g[fixed..].fill(0.0);
         f
     };
     let mut f = eval(&mut p, &mut g);
-    let mut s_hist: Vec<Vec<f32>> = Vec::new();
-    let mut y_hist: Vec<Vec<f32>> = Vec::new();
+    // curvature pairs in f64: the two-loop recursion reads them 2 × memory times an iteration
+    let mut s_hist: Vec<Vec<f64>> = Vec::new();
+    let mut y_hist: Vec<Vec<f64>> = Vec::new();
     let mut rho: Vec<f64> = Vec::new();
     let mut stop = Stopper::new(&p);
     let (mut trial, mut g_new, mut dir) = (vec![0f32; np], vec![0f32; np], vec![0f32; np]);
@@ -300,9 +380,9 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
         let mut q: Vec<f64> = g.iter().map(|&v| v as f64).collect();
         let mut alpha = vec![0f64; s_hist.len()];
         for k in (0..s_hist.len()).rev() {
-            alpha[k] = rho[k] * s_hist[k].iter().zip(&q).map(|(s, q)| *s as f64 * q).sum::<f64>();
+            alpha[k] = rho[k] * dot64(&s_hist[k], &q);
             for (qi, yi) in q.iter_mut().zip(&y_hist[k]) {
-                *qi -= alpha[k] * *yi as f64;
+                *qi -= alpha[k] * yi;
             }
         }
         if let Some((curv, rng, mu)) = precond.as_mut() {
@@ -321,7 +401,7 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
             curv.solve(&mut q, true);
         } else {
             let gamma = match (s_hist.last(), y_hist.last()) {
-                (Some(s), Some(yv)) => dot(s, yv) / dot(yv, yv).max(1e-300),
+                (Some(s), Some(yv)) => dot64(s, yv) / dot64(yv, yv).max(1e-300),
                 _ => 1.0 / dot(&g, &g).sqrt().max(1e-12),
             };
             for qi in q.iter_mut() {
@@ -329,9 +409,9 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
             }
         }
         for k in 0..s_hist.len() {
-            let beta = rho[k] * y_hist[k].iter().zip(&q).map(|(yv, q)| *yv as f64 * q).sum::<f64>();
+            let beta = rho[k] * dot64(&y_hist[k], &q);
             for (qi, si) in q.iter_mut().zip(&s_hist[k]) {
-                *qi += (alpha[k] - beta) * *si as f64;
+                *qi += (alpha[k] - beta) * si;
             }
         }
         for (d, qi) in dir.iter_mut().zip(&q) {
@@ -364,14 +444,17 @@ fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cf
             step *= 0.5;
         }
         let Some(f_new) = accepted else { break };
-        let s: Vec<f32> = trial.iter().zip(&p).enumerate().map(|(i, (a, b))| if i < fixed { a - b } else { 0.0 }).collect();
-        let yv: Vec<f32> = g_new.iter().zip(&g).map(|(a, b)| a - b).collect();
-        let sy = dot(&s, &yv);
+        let sy = dot64_with(&trial, &p, &g_new, &g, fixed);
         if sy > 1e-12 {
-            if s_hist.len() == cfg.lbfgs_memory.max(1) {
-                s_hist.remove(0);
-                y_hist.remove(0);
+            let (mut s, mut yv) = if s_hist.len() == cfg.lbfgs_memory.max(1) {
                 rho.remove(0);
+                (s_hist.remove(0), y_hist.remove(0))
+            } else {
+                (vec![0f64; np], vec![0f64; np])
+            };
+            for i in 0..np {
+                s[i] = if i < fixed { trial[i] as f64 - p[i] as f64 } else { 0.0 };
+                yv[i] = g_new[i] as f64 - g[i] as f64;
             }
             s_hist.push(s);
             y_hist.push(yv);
@@ -450,6 +533,25 @@ mod tests {
         let (polished, _, epochs) = run(Optimizer::AdamLbfgs, 50);
         assert_eq!(epochs, 70, "20 Adam epochs + 50 L-BFGS iterations");
         assert!(polished < 0.8 * adam, "polished {polished} vs Adam {adam}");
+    }
+
+    #[test]
+    fn counted_rows_give_the_loss_and_gradient_of_the_repeated_rows() {
+        let shape = MlpShape { inputs: 2, hidden: 8, outputs: 1 };
+        let (x, y) = problem(200);
+        let mut rng = SplitMix64::new(4);
+        let rows: Vec<u32> = (0..200).map(|_| rng.below(200) as u32).collect();
+        let mlp = Mlp::init(shape, &mut rng);
+        let pk = mlp.packing();
+        let (mut want, mut got, mut scratch) = (vec![0f32; pk.len()], vec![0f32; pk.len()], vec![0f32; pk.len()]);
+        let f_want = crate::mlp::loss_grad(&pk, mlp.packed(), &x, &y, &rows, 0.3, &mut want);
+        let counted = CountedRows::new(&rows);
+        assert!(counted.groups.len() > 2, "a bootstrap sample repeats rows");
+        let f_got = counted.loss_grad(&pk, mlp.packed(), &x, &y, 0.3, &mut got, &mut scratch);
+        assert!((f_want - f_got).abs() < 1e-6 * f_want, "{f_want} vs {f_got}");
+        for (w, g) in want.iter().zip(&got) {
+            assert!((w - g).abs() < 1e-5 * (1.0 + w.abs()), "{w} vs {g}");
+        }
     }
 
     #[test]
