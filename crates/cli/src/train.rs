@@ -77,14 +77,14 @@ pub struct OptimArgs {
     #[arg(long, default_value_t = learn::optim::DEFAULT_LM_ROWS)]
     lm_rows: usize,
     /// L-BFGS history length.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 80)]
     lbfgs_memory: usize,
     /// Levenberg–Marquardt iterations of lbfgs-gn, and its L-BFGS iterations between two
     /// Gauss–Newton preconditioners.
     #[arg(long, default_value_t = 10)]
     gn_every: usize,
     /// L-BFGS iterations after Adam's epochs (adam-lbfgs).
-    #[arg(long, value_name = "N", default_value_t = 300)]
+    #[arg(long, value_name = "N", default_value_t = 250)]
     polish: usize,
 }
 

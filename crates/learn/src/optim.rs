@@ -13,8 +13,9 @@
 //! L-BFGS, but each costs 8–230 gradient passes, so none is faster to the same held-out RMSE on
 //! one thread; variable projection costs about one gradient pass an iteration but needs more
 //! iterations than plain L-BFGS, not fewer). Adam with a cosine step size (`lr 2e-2`, 100–120
-//! epochs) reaches scikit-learn's 400-iteration L-BFGS error 11.5–14× faster on one thread;
-//! below Adam's minibatch noise floor the L-BFGS polish goes further. The default stays
+//! epochs) reaches scikit-learn's 400-iteration L-BFGS error 11–13× faster on one thread;
+//! below Adam's minibatch noise floor (~0.0385 there) the L-BFGS polish (250 iterations at
+//! memory 80) reaches its 800-iteration error 11× faster. The default stays
 //! scikit-learn's Adam (lr 1e-3, constant, early stopping), on which the experiment's models
 //! were selected.
 
@@ -89,8 +90,8 @@ pub struct OptimConfig {
     pub batch_size: usize,
     /// L2 penalty on the weights (scikit-learn's `alpha`).
     pub l2: f32,
-    /// L-BFGS history length (10, scipy's, is short for the bench's [30 × 25 × 2]: 80 makes as
-    /// much progress an iteration as scipy's L-BFGS-B, BENCHMARKS.md "Training").
+    /// L-BFGS history length. 80 by default: 10, scipy's, is short for [30 × 25 × 2] nets (at
+    /// 80 an iteration makes as much progress as scipy's L-BFGS-B, BENCHMARKS.md "Training").
     pub lbfgs_memory: usize,
     /// A validation loss counts as a new best when it improves by more than this (absolute,
     /// standardised units; scikit-learn's `tol` is 1e-4 on its score).
@@ -108,7 +109,7 @@ pub struct OptimConfig {
 }
 
 fn default_polish() -> usize {
-    300
+    250
 }
 
 fn default_gn_every() -> usize {
@@ -133,7 +134,7 @@ impl Default for OptimConfig {
             schedule: LrSchedule::Constant,
             batch_size: 200,
             l2: 1e-4,
-            lbfgs_memory: 10,
+            lbfgs_memory: 80,
             tol: 1e-6,
             lm_rows: DEFAULT_LM_ROWS,
             gn_every: default_gn_every(),
