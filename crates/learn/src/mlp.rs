@@ -127,15 +127,7 @@ pub fn tanh_fast(x: f32) -> f32 {
 /// `pk`, on `rows` of the row-major matrices `x` (N × I) and `y` (N × O).
 pub fn loss_grad(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32], l2: f32, grad: &mut [f32]) -> f64 {
     let sq = self::grad(pk, params, x, y, rows, l2, grad);
-    let mut weight_sq = 0f64;
-    if l2 > 0.0 {
-        for (i, p) in params.iter().enumerate() {
-            if pk.is_weight(i) {
-                weight_sq += (*p as f64).powi(2);
-            }
-        }
-    }
-    0.5 * sq / rows.len() as f64 + 0.5 * l2 as f64 * weight_sq / rows.len() as f64
+    penalised_loss(pk, params, sq, l2, rows.len())
 }
 
 /// The gradient of [`loss_grad`] alone (Adam's minibatches, which never read the loss: the
@@ -144,7 +136,27 @@ pub fn loss_grad(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32
 pub fn grad(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32], l2: f32, grad: &mut [f32]) -> f64 {
     assert!(!rows.is_empty(), "loss on no rows");
     let sq = pk.sq_error_grad(params, x, y, rows, grad);
-    let inv_n = 1.0 / rows.len() as f32;
+    finish_grad(pk, params, l2, rows.len(), grad);
+    sq
+}
+
+/// The loss `L` from the rows' sum of squared errors `sq` over `n` rows (module doc).
+pub(crate) fn penalised_loss(pk: &Packing, params: &[f32], sq: f64, l2: f32, n: usize) -> f64 {
+    let mut weight_sq = 0f64;
+    if l2 > 0.0 {
+        for range in pk.weight_ranges() {
+            for w in &params[range] {
+                weight_sq += (*w as f64).powi(2);
+            }
+        }
+    }
+    0.5 * sq / n as f64 + 0.5 * l2 as f64 * weight_sq / n as f64
+}
+
+/// Turns the half-gradient sum of `n` rows (packed) into the gradient of `L`: the average, plus
+/// the penalty's gradient on the weights.
+pub(crate) fn finish_grad(pk: &Packing, params: &[f32], l2: f32, n: usize, grad: &mut [f32]) {
+    let inv_n = 1.0 / n as f32;
     let penalty = if l2 > 0.0 { Some(l2 * inv_n) } else { None };
     for range in pk.weight_ranges() {
         scale(&mut grad[range.clone()], inv_n, penalty.map(|c| (c, &params[range])));
@@ -152,7 +164,6 @@ pub fn grad(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32], l2
     for range in pk.bias_ranges() {
         scale(&mut grad[range], inv_n, None);
     }
-    sq
 }
 
 /// `g ← g · s`, then `g ← c · p + g` (one fused multiply-add) with the penalty `(c, p)`; in FMA

@@ -308,18 +308,8 @@ impl CountedRows {
                 *g = c.mul_add(*s, *g);
             }
         }
-        let inv_n = 1.0 / self.n as f32;
-        let mut weight_sq = 0f64;
-        for range in pk.weight_ranges() {
-            for (g, w) in grad[range.clone()].iter_mut().zip(&p[range]) {
-                *g = *g * inv_n + l2 * inv_n * w;
-                weight_sq += (*w as f64).powi(2);
-            }
-        }
-        for range in pk.bias_ranges() {
-            grad[range].iter_mut().for_each(|g| *g *= inv_n);
-        }
-        0.5 * (sq + l2 as f64 * weight_sq) / self.n as f64
+        crate::mlp::finish_grad(pk, p, l2, self.n, grad);
+        crate::mlp::penalised_loss(pk, p, sq, l2, self.n)
     }
 }
 
