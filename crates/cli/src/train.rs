@@ -50,7 +50,8 @@ pub enum ScheduleArg {
 }
 
 /// The optimiser of each ensemble member (`slamcorr train`, `slamcorr bench correct`); the
-/// defaults are `OptimConfig::default()`'s (scikit-learn's Adam). BENCHMARKS.md, "Training",
+/// defaults are `OptimConfig::default()`'s (scikit-learn's Adam; the optimiser's default is
+/// `OptArg::Adam`, the same). BENCHMARKS.md, "Training",
 /// has the measured fast setting `--lr 2e-2 --schedule cosine --epochs 120`.
 #[derive(Args)]
 pub struct OptimArgs {
@@ -58,34 +59,39 @@ pub struct OptimArgs {
     #[arg(long, value_enum, default_value_t = OptArg::Adam)]
     optimizer: OptArg,
     /// Adam step size.
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = defaults().learning_rate)]
     lr: f32,
     /// Adam step-size schedule: constant (scikit-learn's) or cosine decay to lr/100 over
     /// `--epochs`.
     #[arg(long, value_enum, default_value_t = ScheduleArg::Constant)]
     schedule: ScheduleArg,
     /// Adam minibatch size.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = defaults().batch_size)]
     batch: usize,
     /// Epochs (Adam) or iterations (the others) at most.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = defaults().max_epochs)]
     epochs: usize,
     /// Early-stopping tolerance on the validation loss (standardised units).
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value_t = defaults().tol)]
     tol: f64,
     /// Rows of each Levenberg–Marquardt iteration's Gauss–Newton curvature.
-    #[arg(long, default_value_t = learn::optim::DEFAULT_LM_ROWS)]
+    #[arg(long, default_value_t = defaults().lm_rows)]
     lm_rows: usize,
     /// L-BFGS history length.
-    #[arg(long, default_value_t = 80)]
+    #[arg(long, default_value_t = defaults().lbfgs_memory)]
     lbfgs_memory: usize,
     /// Levenberg–Marquardt iterations of lbfgs-gn, and its L-BFGS iterations between two
     /// Gauss–Newton preconditioners.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = defaults().gn_every)]
     gn_every: usize,
     /// L-BFGS iterations after Adam's epochs (adam-lbfgs).
-    #[arg(long, value_name = "N", default_value_t = 250)]
+    #[arg(long, value_name = "N", default_value_t = defaults().polish_iterations)]
     polish: usize,
+}
+
+/// The library's defaults, which the options' defaults are.
+fn defaults() -> learn::optim::OptimConfig {
+    learn::optim::OptimConfig::default()
 }
 
 impl OptimArgs {
