@@ -51,8 +51,9 @@ pub enum ScheduleArg {
 
 /// The optimiser of each ensemble member (`slamcorr train`, `slamcorr bench correct`); the
 /// defaults are `OptimConfig::default()`'s (scikit-learn's Adam; the optimiser's default is
-/// `OptArg::Adam`, the same). BENCHMARKS.md, "Training",
-/// has the measured fast setting `--lr 2e-2 --schedule cosine --epochs 120`.
+/// `OptArg::Adam`, the same). BENCHMARKS.md, "Training", has the measured fast settings
+/// `--lr 2e-2 --schedule cosine --epochs 100` and `--optimizer adam-lbfgs --lr 2e-2 --schedule
+/// cosine --epochs 80`.
 #[derive(Args)]
 pub struct OptimArgs {
     /// Optimiser of each member.

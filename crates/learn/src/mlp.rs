@@ -107,21 +107,26 @@ impl Mlp {
 /// gives the same bits on every machine ([`crate::packed`]).
 #[inline(always)]
 pub fn tanh_fast(x: f32) -> f32 {
-    const C: f32 = 7.905_311;
-    let x = x.clamp(-C, C);
+    let x = x.clamp(-TANH_CLAMP, TANH_CLAMP);
     let x2 = x * x;
-    let mut p = x2.mul_add(-2.760_768_5e-16, 2.000_188e-13);
-    p = x2.mul_add(p, -8.604_672e-11);
-    p = x2.mul_add(p, 5.122_297e-8);
-    p = x2.mul_add(p, 1.485_722_4e-5);
-    p = x2.mul_add(p, 6.372_619_3e-4);
-    p = x2.mul_add(p, 4.893_524_6e-3);
+    let mut p = x2.mul_add(TANH_P[0], TANH_P[1]);
+    for c in &TANH_P[2..] {
+        p = x2.mul_add(p, *c);
+    }
     p *= x;
-    let mut q = x2.mul_add(1.198_258_4e-6, 1.185_347_1e-4);
-    q = x2.mul_add(q, 2.268_434_7e-3);
-    q = x2.mul_add(q, 4.893_525e-3);
+    let mut q = x2.mul_add(TANH_Q[0], TANH_Q[1]);
+    for c in &TANH_Q[2..] {
+        q = x2.mul_add(q, *c);
+    }
     p / q
 }
+
+/// [`tanh_fast`]'s clamp (tanh is ±1 in f32 beyond it) and its numerator (odd, `x ·` a
+/// polynomial in `x²`) and denominator coefficients, highest degree first (Horner). Shared with
+/// the AVX-512 copy (`packed512.rs`).
+pub(crate) const TANH_CLAMP: f32 = 7.905_311;
+pub(crate) const TANH_P: [f32; 7] = [-2.760_768_5e-16, 2.000_188e-13, -8.604_672e-11, 5.122_297e-8, 1.485_722_4e-5, 6.372_619_3e-4, 4.893_524_6e-3];
+pub(crate) const TANH_Q: [f32; 4] = [1.198_258_4e-6, 1.185_347_1e-4, 2.268_434_7e-3, 4.893_525e-3];
 
 /// Loss `L` (module doc) and its gradient (overwritten into `grad`), both in the packed layout of
 /// `pk`, on `rows` of the row-major matrices `x` (N × I) and `y` (N × O).

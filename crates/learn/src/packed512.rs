@@ -13,6 +13,7 @@
 //! time, with a quarter of the loads and stores.
 use std::arch::x86_64::*;
 
+use crate::mlp::{TANH_CLAMP, TANH_P, TANH_Q};
 use crate::packed::MAX_OUTPUTS;
 
 /// Rows per block of the gradient (register budget: `R · V` pre-activations twice, `V ≤ 2`).
@@ -22,22 +23,20 @@ const ROWS: usize = 4;
 #[inline]
 #[target_feature(enable = "avx512f")]
 fn tanh16(x: __m512) -> __m512 {
-    const C: f32 = 7.905_311;
+    let c = _mm512_set1_ps;
     // `x.clamp(−C, C)`: `max`/`min` return their second operand when one is NaN, so a NaN
     // passes through as in `f32::clamp`.
-    let x = _mm512_min_ps(_mm512_set1_ps(C), _mm512_max_ps(_mm512_set1_ps(-C), x));
+    let x = _mm512_min_ps(c(TANH_CLAMP), _mm512_max_ps(c(-TANH_CLAMP), x));
     let x2 = _mm512_mul_ps(x, x);
-    let c = _mm512_set1_ps;
-    let mut p = _mm512_fmadd_ps(x2, c(-2.760_768_5e-16), c(2.000_188e-13));
-    p = _mm512_fmadd_ps(x2, p, c(-8.604_672e-11));
-    p = _mm512_fmadd_ps(x2, p, c(5.122_297e-8));
-    p = _mm512_fmadd_ps(x2, p, c(1.485_722_4e-5));
-    p = _mm512_fmadd_ps(x2, p, c(6.372_619_3e-4));
-    p = _mm512_fmadd_ps(x2, p, c(4.893_524_6e-3));
+    let mut p = _mm512_fmadd_ps(x2, c(TANH_P[0]), c(TANH_P[1]));
+    for k in &TANH_P[2..] {
+        p = _mm512_fmadd_ps(x2, p, c(*k));
+    }
     p = _mm512_mul_ps(p, x);
-    let mut q = _mm512_fmadd_ps(x2, c(1.198_258_4e-6), c(1.185_347_1e-4));
-    q = _mm512_fmadd_ps(x2, q, c(2.268_434_7e-3));
-    q = _mm512_fmadd_ps(x2, q, c(4.893_525e-3));
+    let mut q = _mm512_fmadd_ps(x2, c(TANH_Q[0]), c(TANH_Q[1]));
+    for k in &TANH_Q[2..] {
+        q = _mm512_fmadd_ps(x2, q, c(*k));
+    }
     _mm512_div_ps(p, q)
 }
 
