@@ -291,7 +291,7 @@ fn project_dispatch<const L: usize>(bt: &[f32], l: &[f32], out: &mut [f32]) {
 
 /// Candidates the stack index list of [`sparse_kernel`] holds (larger layouts take
 /// [`sparse_slices`], the same arithmetic).
-const SPARSE_MAX: usize = 1024;
+pub(crate) const SPARSE_MAX: usize = 1024;
 
 /// The floored projection (see [`Pca::project_floored`]): blocks of 32 likelihoods are tested
 /// at once by their largest magnitude (most blocks are wholly below the floor; on the bits, so
@@ -351,7 +351,7 @@ unsafe fn sparse_fma<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mu
 fn sparse_dispatch<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     {
-        if crate::packed::simd_level() == crate::packed::Simd::Avx512 && l.len() <= crate::pca512::MAX && bt.len() >= l.len() * 8 * G && out.len() >= 8 * G {
+        if crate::packed::simd_level() == crate::packed::Simd::Avx512 && l.len() <= SPARSE_MAX && bt.len() >= l.len() * 8 * G && out.len() >= 8 * G {
             // SAFETY: the CPU has AVX-512F and FMA (`simd_level`); the sizes are checked above.
             unsafe { crate::pca512::sparse::<G>(bt, l, floor, out) };
             return;

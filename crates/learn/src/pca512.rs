@@ -9,8 +9,9 @@
 //! IEEE bits, NaN included), visited in candidate order, one fused multiply-add per lane each.
 use std::arch::x86_64::*;
 
-/// Candidates the stack index list holds (the caller sends larger layouts elsewhere).
-pub(crate) const MAX: usize = 1024;
+// Candidates the stack index list holds: `pca.rs`'s (the caller sends larger layouts
+// elsewhere).
+use crate::pca::SPARSE_MAX as MAX;
 
 /// `out[..8G] = Σ_{d : |l_d| ≥ floor} bt[d][..8G] · l_d`, `G` groups of 8 lanes (1–4).
 ///
