@@ -62,7 +62,11 @@ fn synthetic(seed: u64, frames: usize) -> TrainTrack {
         // The SLAM's candidate offsets are along the map axes (DESIGN §4.2): the along-track
         // error `e_x` shows at its map-axes offset for the pose's heading.
         let th = est[t].theta;
-        let (cx, cy, ch) = (e_x * th.cos() / layout.position_step_m, e_x * th.sin() / layout.position_step_m, e_th / layout.heading_step_rad);
+        let (cx, cy, ch) = (
+            e_x * th.cos() / layout.position_step_m,
+            e_x * th.sin() / layout.position_step_m,
+            e_th / layout.heading_step_rad,
+        );
         let row = &mut values[t * layout.len()..(t + 1) * layout.len()];
         let mut sum = 0f32;
         for (h, dh) in layout.headings.iter().enumerate() {
@@ -75,7 +79,12 @@ fn synthetic(seed: u64, frames: usize) -> TrainTrack {
         }
         row.iter_mut().for_each(|v| *v /= sum);
     }
-    TrainTrack { name: format!("synthetic-{seed}"), reference: gt, estimate: est, likelihoods: Some(Likelihoods { candidates: 845, values }) }
+    TrainTrack {
+        name: format!("synthetic-{seed}"),
+        reference: gt,
+        estimate: est,
+        likelihoods: Some(Likelihoods { candidates: 845, values }),
+    }
 }
 
 fn npy(rows: usize, cols: usize, data: &[f32]) -> Vec<u8> {
@@ -115,8 +124,12 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
     let train: Vec<TrainTrack> = (0..4).map(|s| synthetic(s, per)).collect();
     let test = synthetic(99, 3000);
     let threads = std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "all cores".into());
-    eprintln!("bench correct: training threads (RAYON_NUM_THREADS) {threads}, kernels {:?}", slamcorr_learn::packed::simd_level());
-    let runs: &[(Features, usize)] = if args.train_only { &[(Features::DSML, 25)] } else { &[(Features::DSML, 25), (Features::DS, 4)] };
+    eprintln!(
+        "bench correct: training threads (RAYON_NUM_THREADS) {threads}, kernels {:?}",
+        slamcorr_learn::packed::simd_level()
+    );
+    let runs: &[(Features, usize)] =
+        if args.train_only { &[(Features::DSML, 25)] } else { &[(Features::DSML, 25), (Features::DS, 4)] };
     for &(features, hidden) in runs {
         let mut cfg = TrainConfig::paper(features);
         cfg.ensemble.hidden = hidden;
@@ -137,7 +150,8 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
             for t in m.spec.first_frame()..test.estimate.len() {
                 m.x_scaler.apply(&design_raw(m, &test, t, &mut ws), &mut row);
                 xt.extend_from_slice(&row);
-                m.outputs.target(&slamcorr_learn::features::frame_error(&test.reference, &test.estimate, t), &mut target);
+                m.outputs
+                    .target(&slamcorr_learn::features::frame_error(&test.reference, &test.estimate, t), &mut target);
                 m.y_scaler.apply(&target, &mut yrow);
                 yt.extend_from_slice(&yrow);
             }
@@ -166,7 +180,9 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
         for t in model.spec.first_frame()..test.estimate.len() {
             model.raw_inputs(&test.estimate, t, Some(l), &mut ws);
             model.predict(&mut ws, &mut mean, &mut spread);
-            model.outputs.target(&slamcorr_learn::features::frame_error(&test.reference, &test.estimate, t), &mut target);
+            model
+                .outputs
+                .target(&slamcorr_learn::features::frame_error(&test.reference, &test.estimate, t), &mut target);
             for o in 0..no {
                 sq += ((mean[o] - target[o]) / model.y_scaler.std[o]).powi(2);
                 count += 1;
@@ -210,7 +226,11 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
         }
         let fastest = times.iter().copied().fold(f64::INFINITY, f64::min);
         let above = match &model.pca {
-            Some(p) => format!(", {:.1} % of the likelihoods above the floor {:e}", 100.0 * l.values.iter().filter(|v| v.abs() >= p.floor).count() as f64 / l.values.len() as f64, p.floor),
+            Some(p) => format!(
+                ", {:.1} % of the likelihoods above the floor {:e}",
+                100.0 * l.values.iter().filter(|v| v.abs() >= p.floor).count() as f64 / l.values.len() as f64,
+                p.floor
+            ),
             None => String::new(),
         };
         println!(

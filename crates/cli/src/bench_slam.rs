@@ -40,7 +40,11 @@ fn path() -> Vec<Pose2> {
 fn scans(beams: usize) -> Vec<(Scan, Pose2)> {
     let hall = Scene::hall();
     let start = path()[0];
-    path().iter().enumerate().map(|(k, p)| (hall.scan(p, 0.05 * k as f64, beams, 270f64.to_radians(), 30.0), p.relative_to(&start))).collect()
+    path()
+        .iter()
+        .enumerate()
+        .map(|(k, p)| (hall.scan(p, 0.05 * k as f64, beams, 270f64.to_radians(), 30.0), p.relative_to(&start)))
+        .collect()
 }
 
 const WARMUP: usize = 40;
@@ -91,7 +95,15 @@ fn score_only(data: &[(Scan, Pose2)]) -> anyhow::Result<Rates> {
     let reps = 200;
     let (t0, c0) = (Instant::now(), thread_cpu_s());
     for _ in 0..reps {
-        score_fine(&view, slam.candidates(), 1, &pts, Centre { x_m: last.x, y_m: last.y, theta_rad: last.theta }, &mut out, None);
+        score_fine(
+            &view,
+            slam.candidates(),
+            1,
+            &pts,
+            Centre { x_m: last.x, y_m: last.y, theta_rad: last.theta },
+            &mut out,
+            None,
+        );
     }
     Ok(rates(f64::from(reps), t0, c0))
 }
@@ -131,7 +143,8 @@ pub fn run(args: &BenchSlamArgs) -> anyhow::Result<()> {
     figures.insert("threads".into(), serde_json::json!(1));
     if let Some(path) = &args.json {
         let text = serde_json::to_string_pretty(&serde_json::Value::Object(figures))? + "\n";
-        slamcorr_io::write_bytes_atomic(path, text.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
+        slamcorr_io::write_bytes_atomic(path, text.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
 }

@@ -97,10 +97,9 @@ pub fn run(args: &ConvertArgs) -> Result<()> {
     let explicit_out = match args.out_format {
         Some(f) => match f.trajectory() {
             Some(t) => Some(t),
-            None => crate::bail_input!(
-                "{}: a trajectory converts to tum, kitti or csv, not to {f:?}",
-                args.input.display()
-            ),
+            None => {
+                crate::bail_input!("{}: a trajectory converts to tum, kitti or csv, not to {f:?}", args.input.display())
+            }
         },
         None => None,
     };

@@ -62,7 +62,12 @@ pub fn run(input: &Path, output: &Path, target: LogTarget, sensor: &str, input_o
         LogTarget::Track => {
             let data = read_log(input, &options)?;
             let name = input.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            let meta = TrackMeta { sensor: sensor.to_string(), rate_hz: 0.0, source: format!("convert {name}"), ..TrackMeta::default() };
+            let meta = TrackMeta {
+                sensor: sensor.to_string(),
+                rate_hz: 0.0,
+                source: format!("convert {name}"),
+                ..TrackMeta::default()
+            };
             let (track, stats) = track_from_log(data, meta);
             write_track(output, &track)?;
             println!(

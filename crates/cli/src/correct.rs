@@ -46,17 +46,28 @@ pub fn run(args: &CorrectArgs) -> Result<()> {
         }
         (None, Some(dir)) => {
             let r = load_run(dir, model.spec.features.uses_likelihoods())?;
-            (dir.join("trajectory.tum"), r.trajectory, args.format.unwrap_or(TrajectoryFormat::Tum), r.likelihoods, r.layout)
+            (
+                dir.join("trajectory.tum"),
+                r.trajectory,
+                args.format.unwrap_or(TrajectoryFormat::Tum),
+                r.likelihoods,
+                r.layout,
+            )
         }
         _ => bail_input!("give --est FILE or --run DIR"),
     };
     // The data offers dS always, and ML when it carries likelihoods: refuse what the model
     // cannot use with a message naming both.
-    let offered = if model.spec.features.uses_likelihoods() && likelihoods.is_some() { model.spec.features } else { Features::DS };
+    let offered = if model.spec.features.uses_likelihoods() && likelihoods.is_some() {
+        model.spec.features
+    } else {
+        Features::DS
+    };
     model
         .check_compatible(offered, layout.as_ref())
         .map_err(|e| BadInput(format!("{}: {e} (input {})", args.model.display(), name.display())))?;
-    let out = learn::correct(&model, &name.display().to_string(), est.poses(), likelihoods.as_ref()).map_err(|e| BadInput(e.to_string()))?;
+    let out = learn::correct(&model, &name.display().to_string(), est.poses(), likelihoods.as_ref())
+        .map_err(|e| BadInput(e.to_string()))?;
     let corrected = Trajectory::new(est.stamps().to_vec(), out.iter().map(|c| c.pose).collect());
     write_trajectory(&args.out, format, &corrected)?;
     let n = out.iter().filter(|c| c.corrected).count();

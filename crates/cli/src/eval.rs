@@ -132,11 +132,22 @@ fn associate(args: &EvalArgs, gt: &Loaded, est: &Loaded, corrected: Option<&Load
         None => None,
         Some(c) => Some(match_corrected(args, &est_sel, est, c, by_index)?),
     };
-    Ok(Associated { gt: gt_sel, est: est_sel, corrected: corrected_sel, method: if by_index { "index" } else { "timestamp" } })
+    Ok(Associated {
+        gt: gt_sel,
+        est: est_sel,
+        corrected: corrected_sel,
+        method: if by_index { "index" } else { "timestamp" },
+    })
 }
 
 /// The corrected estimate at the associated frames of the raw one.
-fn match_corrected(args: &EvalArgs, est_sel: &Trajectory, est: &Loaded, corrected: &Loaded, by_index: bool) -> Result<Trajectory> {
+fn match_corrected(
+    args: &EvalArgs,
+    est_sel: &Trajectory,
+    est: &Loaded,
+    corrected: &Loaded,
+    by_index: bool,
+) -> Result<Trajectory> {
     let c = &corrected.trajectory;
     if by_index || !corrected.format.has_stamps() {
         if c.len() != est.trajectory.len() {
@@ -248,9 +259,14 @@ fn render_table(raw: &Scores, corrected: Option<&Scores>) -> String {
     let blocks: [(&str, fn(&metrics::ErrorTable) -> &metrics::ComponentStats, f64); 2] =
         [("lin (cm)", |t| &t.lin_m, CM), ("rot (deg)", |t| &t.rot_rad, DEG)];
     for (name, pick, scale) in blocks {
-        let _ = writeln!(out, "{name:<11} {:>10} {:>10} {:>10} {:>9} {:>9} {:>10}", "MAE", "RMSE", "MSD", "NMAE", "NRMSE", "dMSD");
+        let _ = writeln!(
+            out,
+            "{name:<11} {:>10} {:>10} {:>10} {:>9} {:>9} {:>10}",
+            "MAE", "RMSE", "MSD", "NMAE", "NRMSE", "dMSD"
+        );
         let r = pick(&raw.table);
-        let _ = writeln!(out, "{:<11} {:>10.5} {:>10.5} {:>10.5}", "SLAM", r.mae * scale, r.rmse * scale, r.msd * scale);
+        let _ =
+            writeln!(out, "{:<11} {:>10.5} {:>10.5} {:>10.5}", "SLAM", r.mae * scale, r.rmse * scale, r.msd * scale);
         if let Some(c) = corrected {
             let cs = pick(&c.table);
             let rel = metrics::compare(r, cs);
@@ -271,8 +287,14 @@ fn render_table(raw: &Scores, corrected: Option<&Scores>) -> String {
 }
 
 fn render_trajectory_block(args: &EvalArgs, raw: &Scores, corrected: Option<&Scores>) -> String {
-    let delta_unit = match args.delta_unit { DeltaUnit::F => "frames", DeltaUnit::M => "m" };
-    let align = match args.align { Align::None => "none", Align::Se2 => "se2" };
+    let delta_unit = match args.delta_unit {
+        DeltaUnit::F => "frames",
+        DeltaUnit::M => "m",
+    };
+    let align = match args.align {
+        Align::None => "none",
+        Align::Se2 => "se2",
+    };
     let rows: [(String, fn(&Scores) -> Option<f64>); 6] = [
         (format!("RPE trans RMSE (m), delta {} {delta_unit}", args.delta), |s| Some(s.rpe.trans.rmse)),
         ("RPE rot RMSE (deg)".into(), |s| Some(s.rpe.rot.rmse * DEG)),
@@ -282,7 +304,8 @@ fn render_trajectory_block(args: &EvalArgs, raw: &Scores, corrected: Option<&Sco
         ("KITTI r_err (deg/100 m)".into(), |s| s.kitti.as_ref().map(|k| k.r_err_deg_per_100m)),
     ];
     let mut out = String::new();
-    let _ = writeln!(out, "{:<40} {:>12} {:>12}", "trajectory", "SLAM", if corrected.is_some() { "corrected" } else { "" });
+    let _ =
+        writeln!(out, "{:<40} {:>12} {:>12}", "trajectory", "SLAM", if corrected.is_some() { "corrected" } else { "" });
     let cell = |v: Option<f64>| v.map_or_else(|| "n/a".to_string(), |v| format!("{v:.6}"));
     for (name, get) in rows {
         let c = corrected.map(|c| cell(get(c))).unwrap_or_default();
@@ -298,8 +321,14 @@ fn path_points(t: &Trajectory) -> Vec<(f64, f64)> {
     t.poses().iter().map(|p| (p.x, p.y)).collect()
 }
 
-fn write_plots(dir: &Path, title: &str, paths: &[(&str, &Trajectory)], errors: &[(&str, &metrics::FrameErrors)]) -> Result<()> {
-    let series: Vec<PathSeries> = paths.iter().map(|(n, t)| PathSeries { name: n.to_string(), points: path_points(t) }).collect();
+fn write_plots(
+    dir: &Path,
+    title: &str,
+    paths: &[(&str, &Trajectory)],
+    errors: &[(&str, &metrics::FrameErrors)],
+) -> Result<()> {
+    let series: Vec<PathSeries> =
+        paths.iter().map(|(n, t)| PathSeries { name: n.to_string(), points: path_points(t) }).collect();
     let png = path_figure(&format!("{title}: trajectories"), &series)?;
     write_bytes_atomic(&dir.join("trajectory.png"), &png)?;
     if !errors.is_empty() {
@@ -308,12 +337,25 @@ fn write_plots(dir: &Path, title: &str, paths: &[(&str, &Trajectory)], errors: &
             x_label: unit.to_string(),
             series: errors
                 .iter()
-                .map(|(n, e)| HistogramSeries { name: n.to_string(), values: pick(e).iter().map(|v| v * scale).collect() })
+                .map(|(n, e)| HistogramSeries {
+                    name: n.to_string(),
+                    values: pick(e).iter().map(|v| v * scale).collect(),
+                })
                 .collect(),
         };
         let panels = [
-            panel("along-track error ε_d", "ε_d (cm); the 1 % tails are folded into the end bins", metrics::FrameErrors::lin_m, CM),
-            panel("heading error ε_θ", "ε_θ (deg); the 1 % tails are folded into the end bins", metrics::FrameErrors::rot_rad, DEG),
+            panel(
+                "along-track error ε_d",
+                "ε_d (cm); the 1 % tails are folded into the end bins",
+                metrics::FrameErrors::lin_m,
+                CM,
+            ),
+            panel(
+                "heading error ε_θ",
+                "ε_θ (deg); the 1 % tails are folded into the end bins",
+                metrics::FrameErrors::rot_rad,
+                DEG,
+            ),
         ];
         let png = histogram_figure(&format!("{title}: per-frame errors"), &panels)?;
         write_bytes_atomic(&dir.join("errors.png"), &png)?;
@@ -331,11 +373,19 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let est_format = resolve_format(&args.est, args.est_format, args.format, "--est-format or --format")?;
     let est = load(&args.est, est_format, args.times.as_deref())?;
     let corrected = match &args.corrected {
-        Some(p) => Some(load(p, resolve_format(p, args.est_format, args.format, "--est-format or --format")?, args.times.as_deref())?),
+        Some(p) => Some(load(
+            p,
+            resolve_format(p, args.est_format, args.format, "--est-format or --format")?,
+            args.times.as_deref(),
+        )?),
         None => None,
     };
     let gt = match &args.gt {
-        Some(p) => Some(load(p, resolve_format(p, args.gt_format, args.format, "--gt-format or --format")?, args.times.as_deref())?),
+        Some(p) => Some(load(
+            p,
+            resolve_format(p, args.gt_format, args.format, "--gt-format or --format")?,
+            args.times.as_deref(),
+        )?),
         None => None,
     };
     let title = args.est.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();

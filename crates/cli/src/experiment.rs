@@ -98,7 +98,14 @@ fn protocol(scale: ExpScale, seed: u64) -> Result<Vec<ProtocolTrack>> {
             let all = paper_protocol(Scale::Quick, seed)?;
             let mut out: Vec<ProtocolTrack> = all.iter().filter(|t| t.split == Split::Train).take(4).cloned().collect();
             out.extend(all.iter().filter(|t| t.split == Split::Test).take(2).cloned());
-            let spec = TrackSpec::new("validation-01-circuit", WorldKind::Circuit, SensorPreset::IbeoLuxX5, 120.0, seed, None)?;
+            let spec = TrackSpec::new(
+                "validation-01-circuit",
+                WorldKind::Circuit,
+                SensorPreset::IbeoLuxX5,
+                120.0,
+                seed,
+                None,
+            )?;
             out.push(ProtocolTrack { split: Split::Validation, spec, target_frames: 0 });
             Ok(out)
         }
@@ -242,7 +249,13 @@ fn chosen_score(record: &SelectionRecord) -> &learn::Scored {
     record
         .scores
         .iter()
-        .find(|s| s.n == c.spec.n && s.k == c.spec.k && s.ml_frames == c.spec.ml_frames && s.hidden == c.ensemble.hidden && s.guard == c.guard)
+        .find(|s| {
+            s.n == c.spec.n
+                && s.k == c.spec.k
+                && s.ml_frames == c.spec.ml_frames
+                && s.hidden == c.ensemble.hidden
+                && s.guard == c.guard
+        })
         .unwrap_or(&record.scores[0])
 }
 
@@ -279,7 +292,14 @@ fn load_pair(track_dir: &Path, slam_dir: &Path, likelihoods: bool) -> Result<Loa
     let gt_path = track_dir.join(slamcorr_io::track::GROUNDTRUTH_TUM);
     let gt = read_trajectory(&gt_path, TrajectoryFormat::Tum, None)?;
     let run = crate::train::load_run(slam_dir, likelihoods)?;
-    let poses = crate::train::pair(&gt_path, &gt, TrajectoryFormat::Tum, &slam_dir.join("trajectory.tum"), &run.trajectory, true)?;
+    let poses = crate::train::pair(
+        &gt_path,
+        &gt,
+        TrajectoryFormat::Tum,
+        &slam_dir.join("trajectory.tum"),
+        &run.trajectory,
+        true,
+    )?;
     Ok(Loaded { reference: Trajectory::new(run.trajectory.stamps().to_vec(), poses), run })
 }
 
@@ -292,7 +312,11 @@ pub(crate) fn anchored(gt: &Trajectory, est: &Trajectory) -> Trajectory {
 }
 
 /// Scores of one estimate against the ground truth; relative fields against `raw` when given.
-pub(crate) fn score(gt: &Trajectory, est: &Trajectory, raw: Option<&metrics::ErrorTable>) -> Result<(ModuleScores, metrics::ErrorTable, metrics::FrameErrors)> {
+pub(crate) fn score(
+    gt: &Trajectory,
+    est: &Trajectory,
+    raw: Option<&metrics::ErrorTable>,
+) -> Result<(ModuleScores, metrics::ErrorTable, metrics::FrameErrors)> {
     let errors = metrics::frame_errors(gt, est).context("frame errors")?;
     let t = metrics::error_table(&errors);
     let rpe = metrics::rpe(gt, est, &metrics::RpeParams::default()).map_err(|e| BadInput(format!("RPE: {e}")))?;
@@ -338,15 +362,18 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
 
     // 1. Simulation, one cached stage per track.
     let t0 = Instant::now();
-    let sim_keys: Vec<String> = tracks.iter().map(|t| key_of(&format!("simulate v1 {:?} {:?}", t.split, t.spec))).collect();
-    let mut todo: Vec<usize> = (0..tracks.len()).filter(|&i| args.force || !cached(&lay.track(&tracks[i]), &sim_keys[i])).collect();
+    let sim_keys: Vec<String> =
+        tracks.iter().map(|t| key_of(&format!("simulate v1 {:?} {:?}", t.split, t.spec))).collect();
+    let mut todo: Vec<usize> =
+        (0..tracks.len()).filter(|&i| args.force || !cached(&lay.track(&tracks[i]), &sim_keys[i])).collect();
     todo.sort_by_key(|&i| std::cmp::Reverse(tracks[i].spec.length_m as u64));
     let b = bar("simulate", todo.len());
     parallel(todo.len(), jobs, &|j| {
         let t = &tracks[todo[j]];
         let dir = lay.track(t);
         b.set_message(t.spec.name.clone());
-        crate::simulate::simulate_one(&t.spec, Some(t.split), &dir, &ProgressBar::hidden()).with_context(|| format!("simulating {}", t.spec.name))?;
+        crate::simulate::simulate_one(&t.spec, Some(t.split), &dir, &ProgressBar::hidden())
+            .with_context(|| format!("simulating {}", t.spec.name))?;
         mark(&dir, &sim_keys[todo[j]], &format!("{:?}", t.spec))?;
         b.inc(1);
         Ok(())
@@ -358,7 +385,8 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     let t0 = Instant::now();
     let slam_cfg = toml::to_string(&slamcorr_slam::SlamConfig::default())?;
     let slam_keys: Vec<String> = sim_keys.iter().map(|k| key_of(&format!("slam v1 {k} {slam_cfg}"))).collect();
-    let mut todo: Vec<usize> = (0..tracks.len()).filter(|&i| args.force || !cached(&lay.slam(&tracks[i].spec.name), &slam_keys[i])).collect();
+    let mut todo: Vec<usize> =
+        (0..tracks.len()).filter(|&i| args.force || !cached(&lay.slam(&tracks[i].spec.name), &slam_keys[i])).collect();
     // Longest first, so the long validation circuit does not run alone at the end.
     todo.sort_by_key(|&i| std::cmp::Reverse(tracks[i].spec.length_m as u64));
     let b = bar("slam", todo.len());
@@ -380,13 +408,23 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     let train: Vec<usize> = (0..tracks.len()).filter(|&i| tracks[i].split == Split::Train).collect();
     let train_key = key_of(&train.iter().map(|&i| slam_keys[i].as_str()).collect::<Vec<_>>().join(" "));
     let learned: Vec<Module> = Module::ALL.into_iter().filter(|m| *m != Module::Slam).collect();
-    let configs: BTreeMap<Module, TrainConfig> = learned.iter().filter_map(|&m| module_config(m, args.seed).map(|c| (m, c))).collect();
-    let model_keys: BTreeMap<Module, String> =
-        configs
-            .iter()
-            .map(|(m, c)| Ok((*m, key_of(&format!("train v3 {train_key} {} {}", serde_json::to_string(c)?, serde_json::to_string(&selection_grid(*m, scale))?)))))
-            .collect::<Result<_>>()?;
-    let todo: Vec<Module> = learned.iter().copied().filter(|m| args.force || !cached(&lay.model(*m), &model_keys[m])).collect();
+    let configs: BTreeMap<Module, TrainConfig> =
+        learned.iter().filter_map(|&m| module_config(m, args.seed).map(|c| (m, c))).collect();
+    let model_keys: BTreeMap<Module, String> = configs
+        .iter()
+        .map(|(m, c)| {
+            Ok((
+                *m,
+                key_of(&format!(
+                    "train v3 {train_key} {} {}",
+                    serde_json::to_string(c)?,
+                    serde_json::to_string(&selection_grid(*m, scale))?
+                )),
+            ))
+        })
+        .collect::<Result<_>>()?;
+    let todo: Vec<Module> =
+        learned.iter().copied().filter(|m| args.force || !cached(&lay.model(*m), &model_keys[m])).collect();
     let mut train_frames = 0;
     let mut train_tracks_data = Vec::new();
     // The candidate layout the SLAM really used (its slam.toml), as `slamcorr train` takes it:
@@ -397,7 +435,10 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         let l = load_pair(&lay.track(t), &lay.slam(&t.spec.name), true)?;
         match (&run_layout, &l.run.layout) {
             (None, Some(x)) => run_layout = Some(x.clone()),
-            (Some(a), Some(b)) if a != b => bail_input!("{}: candidate layout (slam.toml) differs from the first training run's", lay.slam(&t.spec.name).display()),
+            (Some(a), Some(b)) if a != b => bail_input!(
+                "{}: candidate layout (slam.toml) differs from the first training run's",
+                lay.slam(&t.spec.name).display()
+            ),
             _ => {}
         }
         train_frames += l.run.trajectory.len();
@@ -426,10 +467,15 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         };
         let grid = selection_grid(m, scale);
         let (chosen, scores) = match &grid {
-            Some(g) => learn::select(&configs[&m], g, &tracks, &mut |_, _| {}).with_context(|| format!("model selection for {}", m.label()))?,
+            Some(g) => learn::select(&configs[&m], g, &tracks, &mut |_, _| {})
+                .with_context(|| format!("model selection for {}", m.label()))?,
             None => (configs[&m].clone(), Vec::new()),
         };
-        let trainer = if grid.is_some() { learn::Trainer::new(chosen.clone()).map_err(|e| BadInput(e.to_string()))? } else { trainer };
+        let trainer = if grid.is_some() {
+            learn::Trainer::new(chosen.clone()).map_err(|e| BadInput(e.to_string()))?
+        } else {
+            trainer
+        };
         let model = trainer.fit(&tracks).with_context(|| format!("training {}", m.label()))?;
         let dir = lay.model(m);
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -451,7 +497,14 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         models.insert(m, crate::correct::load_model(&lay.model(m).join("model.safetensors"))?);
     }
     let eval: Vec<usize> = (0..tracks.len()).filter(|&i| tracks[i].split != Split::Train).collect();
-    let mut results = Results { format_version: 1, scale: scale.name().into(), seed: args.seed, train_tracks: train.len(), train_frames, ..Results::default() };
+    let mut results = Results {
+        format_version: 1,
+        scale: scale.name().into(),
+        seed: args.seed,
+        train_tracks: train.len(),
+        train_frames,
+        ..Results::default()
+    };
     let b = bar("evaluate", eval.len());
     let mut test_index = 0;
     for &i in &eval {
@@ -464,7 +517,8 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         rows.insert(Module::Slam, raw);
         for (&m, model) in &models {
             let likelihoods = if model.spec.features.uses_likelihoods() { l.run.likelihoods.as_ref() } else { None };
-            let out = learn::correct(model, name, l.run.trajectory.poses(), likelihoods).map_err(|e| BadInput(e.to_string()))?;
+            let out = learn::correct(model, name, l.run.trajectory.poses(), likelihoods)
+                .map_err(|e| BadInput(e.to_string()))?;
             let corrected = Trajectory::new(l.run.trajectory.stamps().to_vec(), out.iter().map(|c| c.pose).collect());
             let path = lay.corrected(name, m);
             if let Some(p) = path.parent() {
@@ -481,7 +535,10 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
             }
         };
         let length_m = l.reference.path_lengths_m().last().copied().unwrap_or(0.0);
-        results.track_info.insert(name.clone(), TrackInfo { split: t.split.name().into(), frames: l.reference.len(), length_m, paper_table });
+        results.track_info.insert(
+            name.clone(),
+            TrackInfo { split: t.split.name().into(), frames: l.reference.len(), length_m, paper_table },
+        );
         results.tracks.insert(name.clone(), rows);
         b.inc(1);
     }
@@ -491,7 +548,8 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     for m in configs.keys() {
         let path = lay.model(*m).join("selection.json");
         let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-        let record: SelectionRecord = serde_json::from_str(&text).with_context(|| format!("{}: not a selection record", path.display()))?;
+        let record: SelectionRecord =
+            serde_json::from_str(&text).with_context(|| format!("{}: not a selection record", path.display()))?;
         let c = &record.chosen;
         let selection = match &record.grid {
             Some(g) if !record.scores.is_empty() => {
@@ -544,13 +602,22 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     // 5. Real-data sections.
     let t0 = Instant::now();
     if scale == ExpScale::Tiny {
-        results.sections.push(slamcorr_report::Section { title: "KITTI odometry".into(), skipped: Some("not run at the test suite's tiny scale".into()), ..Default::default() });
+        results.sections.push(slamcorr_report::Section {
+            title: "KITTI odometry".into(),
+            skipped: Some("not run at the test suite's tiny scale".into()),
+            ..Default::default()
+        });
     } else {
-        let s = crate::experiment_real::kitti_section(&args.data, &lay.root, args.force, args.seed, &mut results.figures)?;
+        let s =
+            crate::experiment_real::kitti_section(&args.data, &lay.root, args.force, args.seed, &mut results.figures)?;
         results.sections.push(s);
     }
     if scale == ExpScale::Tiny {
-        results.sections.push(slamcorr_report::Section { title: "Freiburg".into(), skipped: Some("not run at the test suite's tiny scale".into()), ..Default::default() });
+        results.sections.push(slamcorr_report::Section {
+            title: "Freiburg".into(),
+            skipped: Some("not run at the test suite's tiny scale".into()),
+            ..Default::default()
+        });
     } else {
         results.sections.push(crate::experiment_real::freiburg_section(&args.data, &lay.root, args.force, jobs)?);
     }
@@ -570,7 +637,15 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     let summary: Vec<String> = results
         .tracks
         .iter()
-        .filter_map(|(n, rows)| rows.get(&Module::Dsml).map(|s| format!("{n} lin {:.1} % rot {:.1} %", s.lin.nrmse_pct.unwrap_or(f64::NAN), s.rot.nrmse_pct.unwrap_or(f64::NAN))))
+        .filter_map(|(n, rows)| {
+            rows.get(&Module::Dsml).map(|s| {
+                format!(
+                    "{n} lin {:.1} % rot {:.1} %",
+                    s.lin.nrmse_pct.unwrap_or(f64::NAN),
+                    s.rot.nrmse_pct.unwrap_or(f64::NAN)
+                )
+            })
+        })
         .collect();
     println!(
         "experiment ({} scale) in {:.1} s -> {}; +dSML NRMSE: {}",

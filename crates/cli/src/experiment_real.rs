@@ -42,7 +42,13 @@ fn load(data: &Path, kind: &str, seq: &str) -> Result<Trajectory> {
 }
 
 /// The KITTI section; `figures` receives the names of the figures written (relative to `out`).
-pub(crate) fn kitti_section(data: &Path, out: &Path, force: bool, seed: u64, figures: &mut Vec<String>) -> Result<Section> {
+pub(crate) fn kitti_section(
+    data: &Path,
+    out: &Path,
+    force: bool,
+    seed: u64,
+    figures: &mut Vec<String>,
+) -> Result<Section> {
     let data = data.join("kitti");
     let mut section = Section {
         title: "KITTI odometry: SiMpLE estimates, +dS trained on 00–07, tested on 08–10".into(),
@@ -64,7 +70,16 @@ No likelihoods exist for these estimates, so there are no +ML / +dSML rows. The 
         return Ok(section);
     }
     let stamp = |p: &Path| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
-    let files: String = TRAIN.iter().map(|s| format!("{s}:{}:{} ", stamp(&data.join("poses").join(format!("{s}.txt"))), stamp(&data.join("simple_online").join(format!("{s}.txt"))))).collect();
+    let files: String = TRAIN
+        .iter()
+        .map(|s| {
+            format!(
+                "{s}:{}:{} ",
+                stamp(&data.join("poses").join(format!("{s}.txt"))),
+                stamp(&data.join("simple_online").join(format!("{s}.txt")))
+            )
+        })
+        .collect();
     let modules = [Module::Ds, Module::Bias, Module::Ridge];
     let mut tracks: Option<Vec<TrainTrack>> = None;
     let mut models = BTreeMap::new();
@@ -77,7 +92,12 @@ No likelihoods exist for these estimates, so there are no +ML / +dSML rows. The 
             if tracks.is_none() {
                 let mut v = Vec::new();
                 for s in TRAIN {
-                    v.push(TrainTrack { name: s.into(), reference: load(&data, "poses", s)?.poses().to_vec(), estimate: load(&data, "simple_online", s)?.poses().to_vec(), likelihoods: None });
+                    v.push(TrainTrack {
+                        name: s.into(),
+                        reference: load(&data, "poses", s)?.poses().to_vec(),
+                        estimate: load(&data, "simple_online", s)?.poses().to_vec(),
+                        likelihoods: None,
+                    });
                 }
                 tracks = Some(v);
             }
@@ -95,7 +115,12 @@ No likelihoods exist for these estimates, so there are no +ML / +dSML rows. The 
         let gt = load(&data, "poses", seq)?;
         let est = load(&data, "simple_online", seq)?;
         if gt.len() != est.len() {
-            crate::bail_input!("{}: {} poses for {} ground-truth poses", data.join("simple_online").join(format!("{seq}.txt")).display(), est.len(), gt.len());
+            crate::bail_input!(
+                "{}: {} poses for {} ground-truth poses",
+                data.join("simple_online").join(format!("{seq}.txt")).display(),
+                est.len(),
+                gt.len()
+            );
         }
         let (raw, raw_table, _) = score(&gt, &est, None)?;
         let mut rows = BTreeMap::new();
@@ -127,7 +152,10 @@ No likelihoods exist for these estimates, so there are no +ML / +dSML rows. The 
             figures.push(f);
         }
         let length_m = gt.path_lengths_m().last().copied().unwrap_or(0.0);
-        section.track_info.insert(name.clone(), TrackInfo { split: "kitti-test".into(), frames: gt.len(), length_m, paper_table: None });
+        section.track_info.insert(
+            name.clone(),
+            TrackInfo { split: "kitti-test".into(), frames: gt.len(), length_m, paper_table: None },
+        );
         section.tracks.insert(name, rows);
     }
     Ok(section)
@@ -156,7 +184,9 @@ model is applied (no ground-truth trajectory to train on)."
     };
     let missing: Vec<String> = FREIBURG
         .iter()
-        .flat_map(|(n, _)| [data.join("bags").join(format!("{n}.orig.bag")), data.join("relations").join(format!("{n}.relations"))])
+        .flat_map(|(n, _)| {
+            [data.join("bags").join(format!("{n}.orig.bag")), data.join("relations").join(format!("{n}.relations"))]
+        })
         .filter(|p| !p.is_file())
         .map(|p| p.display().to_string())
         .collect();
@@ -169,7 +199,11 @@ model is applied (no ground-truth trajectory to train on)."
         let name = FREIBURG[i].0;
         let bag = data.join("bags").join(format!("{name}.orig.bag"));
         let dir = out.join("freiburg").join(name);
-        let key = key_of(&format!("freiburg slam v1 {} {} {cfg}", name, std::fs::metadata(&bag).map(|m| m.len()).unwrap_or(0)));
+        let key = key_of(&format!(
+            "freiburg slam v1 {} {} {cfg}",
+            name,
+            std::fs::metadata(&bag).map(|m| m.len()).unwrap_or(0)
+        ));
         if force || !cached(&dir, &key) {
             let a = crate::slam_cmd::SlamArgs::quiet_default(Some(bag.clone()), None, dir.clone());
             crate::slam_cmd::run(&a).with_context(|| format!("SLAM on {}", bag.display()))?;
@@ -178,10 +212,12 @@ model is applied (no ground-truth trajectory to train on)."
         Ok(())
     })?;
     for (name, published) in FREIBURG {
-        let traj = read_trajectory(&out.join("freiburg").join(name).join("trajectory.tum"), TrajectoryFormat::Tum, None)?;
+        let traj =
+            read_trajectory(&out.join("freiburg").join(name).join("trajectory.tum"), TrajectoryFormat::Tum, None)?;
         let rel_path = data.join("relations").join(format!("{name}.relations"));
         let relations = slamcorr_io::read_relations(&rel_path)?;
-        let r = slamcorr_metrics::relations_error(&traj, &relations, 0.01).with_context(|| format!("relations {}", rel_path.display()))?;
+        let r = slamcorr_metrics::relations_error(&traj, &relations, 0.01)
+            .with_context(|| format!("relations {}", rel_path.display()))?;
         section.relations.insert(
             name.to_string(),
             slamcorr_report::RelationScores {

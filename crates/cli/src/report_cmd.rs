@@ -9,7 +9,10 @@ use anyhow::{Context, Result};
 use slamcorr_geom::Trajectory;
 use slamcorr_io::{read_trajectory, write_bytes_atomic, TrajectoryFormat};
 use slamcorr_metrics as metrics;
-use slamcorr_report::{histogram_figure, likelihood_figure, path_figure, LikelihoodPanel, render_report, HistogramPanel, HistogramSeries, Module, PathSeries, Results};
+use slamcorr_report::{
+    histogram_figure, likelihood_figure, path_figure, render_report, HistogramPanel, HistogramSeries, LikelihoodPanel,
+    Module, PathSeries, Results,
+};
 
 use crate::bail_input;
 use crate::common::BadInput;
@@ -70,12 +73,25 @@ pub(crate) fn write_all(lay: &Layout, r: &mut Results) -> Result<()> {
             x_label: unit.into(),
             series: [("SLAM", &e_raw), ("SLAM+dSML", &e_fix)]
                 .iter()
-                .map(|(n, e)| HistogramSeries { name: n.to_string(), values: pick(e).iter().map(|v| v * scale).collect() })
+                .map(|(n, e)| HistogramSeries {
+                    name: n.to_string(),
+                    values: pick(e).iter().map(|v| v * scale).collect(),
+                })
                 .collect(),
         };
         let panels = [
-            panel("along-track error", "error (cm); 1 % tails folded into the end bins", metrics::FrameErrors::lin_m, CM),
-            panel("heading error", "error (deg); 1 % tails folded into the end bins", metrics::FrameErrors::rot_rad, DEG),
+            panel(
+                "along-track error",
+                "error (cm); 1 % tails folded into the end bins",
+                metrics::FrameErrors::lin_m,
+                CM,
+            ),
+            panel(
+                "heading error",
+                "error (deg); 1 % tails folded into the end bins",
+                metrics::FrameErrors::rot_rad,
+                DEG,
+            ),
         ];
         let png = histogram_figure(&format!("{name}: per-frame errors, SLAM vs SLAM+dSML"), &panels)?;
         let f = format!("figures/{name}-errors.png");
@@ -115,7 +131,9 @@ fn likelihood_png(name: &str, slam_dir: &Path) -> Result<Option<Vec<u8>>> {
         let (k, p) = row.iter().enumerate().fold((0, f32::MIN), |a, (k, &p)| if p > a.1 { (k, p) } else { a });
         (k, p)
     };
-    let by_peak = |better: fn(f32, f32) -> bool| (1..rows).fold(1, |best, t| if better(peak(t).1, peak(best).1) { t } else { best });
+    let by_peak = |better: fn(f32, f32) -> bool| {
+        (1..rows).fold(1, |best, t| if better(peak(t).1, peak(best).1) { t } else { best })
+    };
     let distinctive = by_peak(|a, b| a > b);
     let ambiguous = by_peak(|a, b| a < b);
     let panel = |t: usize, what: &str| {
@@ -129,10 +147,16 @@ fn likelihood_png(name: &str, slam_dir: &Path) -> Result<Option<Vec<u8>>> {
             .positions
             .iter()
             .enumerate()
-            .map(|(i, d)| (d[0] as f64 * layout.position_step_m, d[1] as f64 * layout.position_step_m, row[index(h, i)] as f64))
+            .map(|(i, d)| {
+                (d[0] as f64 * layout.position_step_m, d[1] as f64 * layout.position_step_m, row[index(h, i)] as f64)
+            })
             .collect();
         let heading_deg = layout.headings[h] as f64 * layout.heading_step_rad * DEG;
-        LikelihoodPanel { title: format!("frame {t} ({what}): peak {p:.3}, heading {heading_deg:+.1}°"), cells, step_m: layout.position_step_m }
+        LikelihoodPanel {
+            title: format!("frame {t} ({what}): peak {p:.3}, heading {heading_deg:+.1}°"),
+            cells,
+            step_m: layout.position_step_m,
+        }
     };
     let panels = [panel(distinctive, "distinctive"), panel(ambiguous, "ambiguous")];
     Ok(Some(likelihood_figure(&format!("{name}: likelihood over the positions at the best heading"), &panels)?))

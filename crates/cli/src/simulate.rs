@@ -65,7 +65,13 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             let spec = TrackSpec { name, ..spec };
             if args.dry_run {
                 let sim = Simulation::new(&spec)?;
-                println!("{}: {} frames, {:.0} m, {:.1} s", spec.name, sim.frames(), sim.meta.length_m, sim.meta.duration_s);
+                println!(
+                    "{}: {} frames, {:.0} m, {:.1} s",
+                    spec.name,
+                    sim.frames(),
+                    sim.meta.length_m,
+                    sim.meta.duration_s
+                );
                 return Ok(());
             }
             let bar = progress_bar(0);
@@ -73,7 +79,13 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             bar.finish_and_clear();
             println!(
                 "simulated {} ({} {}): {} frames × {} beams, {:.0} m in {:.1} s -> {}",
-                meta.name, meta.world, meta.sensor, meta.frames, meta.beams, meta.length_m, meta.duration_s,
+                meta.name,
+                meta.world,
+                meta.sensor,
+                meta.frames,
+                meta.beams,
+                meta.length_m,
+                meta.duration_s,
                 args.out.display()
             );
             Ok(())
@@ -93,7 +105,12 @@ fn progress_bar(total: u64) -> ProgressBar {
 }
 
 /// Simulates one track and writes its directory; returns its metadata.
-pub(crate) fn simulate_one(spec: &TrackSpec, split: Option<Split>, dir: &Path, bar: &ProgressBar) -> Result<slamcorr_sim::TrackMeta> {
+pub(crate) fn simulate_one(
+    spec: &TrackSpec,
+    split: Option<Split>,
+    dir: &Path,
+    bar: &ProgressBar,
+) -> Result<slamcorr_sim::TrackMeta> {
     let sim = Simulation::new(spec)?;
     if split.is_none() {
         bar.set_length(sim.frames() as u64);
@@ -147,9 +164,14 @@ fn run_protocol(args: &SimulateArgs) -> Result<()> {
     }
     let mut tracks = paper_protocol(scale, args.seed)?;
     if let Some(only) = &args.split {
-        let split = [Split::Train, Split::Test, Split::Validation].into_iter().find(|s| s.name() == only).ok_or_else(|| {
-            slamcorr_sim::Error::Unknown { field: "split", value: only.clone(), expected: "train, test, validation" }
-        })?;
+        let split =
+            [Split::Train, Split::Test, Split::Validation].into_iter().find(|s| s.name() == only).ok_or_else(|| {
+                slamcorr_sim::Error::Unknown {
+                    field: "split",
+                    value: only.clone(),
+                    expected: "train, test, validation",
+                }
+            })?;
         tracks.retain(|t| t.split == split);
     }
     // Plan every track first (cheap): frame counts for the progress bar and the summary.
@@ -158,7 +180,11 @@ fn run_protocol(args: &SimulateArgs) -> Result<()> {
         .map(|t| Simulation::new(&t.spec).map(|s| (s.frames(), s.meta.length_m, s.meta.duration_s)))
         .collect::<std::result::Result<_, _>>()?;
     let summary = |split: Split| {
-        let (n, f, l) = tracks.iter().zip(&sims).filter(|(t, _)| t.split == split).fold((0, 0, 0.0), |a, (_, s)| (a.0 + 1, a.1 + s.0, a.2 + s.1));
+        let (n, f, l) = tracks
+            .iter()
+            .zip(&sims)
+            .filter(|(t, _)| t.split == split)
+            .fold((0, 0, 0.0), |a, (_, s)| (a.0 + 1, a.1 + s.0, a.2 + s.1));
         format!("{}: {n} tracks, {f} frames, {:.2} km", split.name(), l / 1000.0)
     };
     let lines: Vec<String> = [Split::Train, Split::Test, Split::Validation]
@@ -168,7 +194,16 @@ fn run_protocol(args: &SimulateArgs) -> Result<()> {
         .collect();
     if args.dry_run {
         for (t, s) in tracks.iter().zip(&sims) {
-            println!("{:10} {:26} {:12} {:6} frames (target {:6}) {:7.0} m {:7.1} s", t.split.name(), t.spec.name, t.spec.sensor, s.0, t.target_frames, s.1, s.2);
+            println!(
+                "{:10} {:26} {:12} {:6} frames (target {:6}) {:7.0} m {:7.1} s",
+                t.split.name(),
+                t.spec.name,
+                t.spec.sensor,
+                s.0,
+                t.target_frames,
+                s.1,
+                s.2
+            );
         }
         for l in &lines {
             println!("{l}");
@@ -202,7 +237,17 @@ fn run_protocol(args: &SimulateArgs) -> Result<()> {
     }
     let mut csv = String::from("split,name,world,sensor,seed,frames,length_m,duration_s\n");
     for (t, s) in tracks.iter().zip(&sims) {
-        csv.push_str(&format!("{},{},{},{},{},{},{:.3},{:.3}\n", t.split.name(), t.spec.name, t.spec.world, t.spec.sensor, t.spec.seed, s.0, s.1, s.2));
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{:.3},{:.3}\n",
+            t.split.name(),
+            t.spec.name,
+            t.spec.world,
+            t.spec.sensor,
+            t.spec.seed,
+            s.0,
+            s.1,
+            s.2
+        ));
     }
     slamcorr_io::write_bytes_atomic(&args.out.join("protocol.csv"), csv.as_bytes())?;
     println!("simulated the paper protocol ({}) into {}", args.scale, args.out.display());

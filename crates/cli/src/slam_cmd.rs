@@ -201,8 +201,11 @@ fn slam_toml(slam: &Slam, input: &str, frames: usize) -> Result<String> {
             heading_step_deg: set.heading_step_rad.to_degrees(),
             position_axes: "map",
             position_offsets_steps: set.offsets.iter().map(|&(i, j)| [i, j]).collect(),
-            heading_offsets_deg: (0..set.heading_count).map(|h| (set.heading_offset_rad(h).to_degrees() * 1e9).round() / 1e9).collect(),
-            distribution: "p_k = exp((s_k - s_max) / (field.temperature * beams)) / sum, s_k = summed log-likelihood of the beams",
+            heading_offsets_deg: (0..set.heading_count)
+                .map(|h| (set.heading_offset_rad(h).to_degrees() * 1e9).round() / 1e9)
+                .collect(),
+            distribution:
+                "p_k = exp((s_k - s_max) / (field.temperature * beams)) / sum, s_k = summed log-likelihood of the beams",
             first_frame: "uniform",
         },
         config: slam.config().clone(),
@@ -345,7 +348,10 @@ pub fn run(args: &SlamArgs) -> Result<String> {
     };
     let mut slam = match built {
         Ok(s) => s,
-        Err(e) => bail_input!("{}: {e}", args.config.as_ref().map_or("built-in config".to_string(), |p| p.display().to_string())),
+        Err(e) => bail_input!(
+            "{}: {e}",
+            args.config.as_ref().map_or("built-in config".to_string(), |p| p.display().to_string())
+        ),
     };
 
     let n = input.scans.len();
@@ -363,7 +369,8 @@ pub fn run(args: &SlamArgs) -> Result<String> {
     // Replays continue the odometry and the clock where the previous pass ended.
     let first_odom = input.odometry.iter().flatten().next().copied();
     let last_odom = input.odometry.iter().rev().flatten().next().copied();
-    let (t0, t1) = input.scans.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, s| (a.0.min(s.stamp_s), a.1.max(s.stamp_s)));
+    let (t0, t1) =
+        input.scans.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, s| (a.0.min(s.stamp_s), a.1.max(s.stamp_s)));
     let period_s = t1 - t0 + 1.0;
     let mut odom_offset = Pose2::identity();
     let started = Instant::now();

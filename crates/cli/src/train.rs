@@ -15,7 +15,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use slamcorr_geom::Trajectory;
 use slamcorr_io::{write_bytes_atomic, TrajectoryFormat};
 use slamcorr_learn as learn;
-use slamcorr_learn::{CandidateLayout, DriftGuard, Features, Filter, Likelihoods, ModelKind, Optimizer, Outputs, TrainConfig, TrainTrack};
+use slamcorr_learn::{
+    CandidateLayout, DriftGuard, Features, Filter, Likelihoods, ModelKind, Optimizer, Outputs, TrainConfig, TrainTrack,
+};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -221,7 +223,9 @@ pub(crate) fn run_layout(dir: &Path, candidates: usize) -> Result<CandidateLayou
     let order = match c.order.as_str() {
         "heading_major" => learn::CandidateOrder::HeadingMajor,
         "position_major" => learn::CandidateOrder::PositionMajor,
-        other => bail_input!("{}: candidates.order {other:?}: expected heading_major or position_major", path.display()),
+        other => {
+            bail_input!("{}: candidates.order {other:?}: expected heading_major or position_major", path.display())
+        }
     };
     if !(c.heading_step_deg > 0.0 && c.position_step_m > 0.0) {
         bail_input!("{}: candidates.position_step_m and heading_step_deg must be positive", path.display());
@@ -230,7 +234,11 @@ pub(crate) fn run_layout(dir: &Path, candidates: usize) -> Result<CandidateLayou
     for &deg in &c.heading_offsets_deg {
         let steps = deg / c.heading_step_deg;
         if (steps - steps.round()).abs() > 1e-6 {
-            bail_input!("{}: heading offset {deg}° is not a whole number of {}° steps", path.display(), c.heading_step_deg);
+            bail_input!(
+                "{}: heading offset {deg}° is not a whole number of {}° steps",
+                path.display(),
+                c.heading_step_deg
+            );
         }
         headings.push(steps.round() as i32);
     }
@@ -267,7 +275,10 @@ pub(crate) fn load_run(dir: &Path, need_likelihoods: bool) -> Result<Run> {
     let l_path = dir.join("likelihoods.npy");
     if !l_path.is_file() {
         if need_likelihoods {
-            bail_input!("{}: missing; ml and dsml models need the SLAM's likelihoods (run slamcorr slam)", l_path.display());
+            bail_input!(
+                "{}: missing; ml and dsml models need the SLAM's likelihoods (run slamcorr slam)",
+                l_path.display()
+            );
         }
         return Ok(Run { trajectory, likelihoods: None, layout: None });
     }
@@ -282,14 +293,26 @@ pub(crate) fn load_run(dir: &Path, need_likelihoods: bool) -> Result<Run> {
         bail_input!("{}: shape {shape:?}: expected 2 dimensions (frames × candidates)", l_path.display());
     };
     if rows != trajectory.len() {
-        bail_input!("{}: {rows} likelihood rows for the {} poses of {}", l_path.display(), trajectory.len(), traj_path.display());
+        bail_input!(
+            "{}: {rows} likelihood rows for the {} poses of {}",
+            l_path.display(),
+            trajectory.len(),
+            traj_path.display()
+        );
     }
     let layout = run_layout(dir, cols)?;
     Ok(Run { trajectory, likelihoods: Some(Likelihoods { candidates: cols, values }), layout: Some(layout) })
 }
 
 /// Pairs ground truth and estimate frame by frame (see the module doc).
-pub(crate) fn pair(gt_path: &Path, gt: &Trajectory, gt_format: TrajectoryFormat, est_name: &Path, est: &Trajectory, est_stamped: bool) -> Result<Vec<slamcorr_geom::Pose2>> {
+pub(crate) fn pair(
+    gt_path: &Path,
+    gt: &Trajectory,
+    gt_format: TrajectoryFormat,
+    est_name: &Path,
+    est: &Trajectory,
+    est_stamped: bool,
+) -> Result<Vec<slamcorr_geom::Pose2>> {
     if !gt_format.has_stamps() || !est_stamped {
         if gt.len() != est.len() {
             bail_input!(
@@ -337,7 +360,10 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         bail_input!("{} --gt for {} --est/--run: pairs are taken in order, one each", args.gt.len(), sources.len());
     }
     if args.features.uses_likelihoods() && args.run.is_empty() {
-        bail_input!("--features {} needs the SLAM's likelihoods: give --run DIR (a slamcorr slam output), not --est", args.features);
+        bail_input!(
+            "--features {} needs the SLAM's likelihoods: give --run DIR (a slamcorr slam output), not --est",
+            args.features
+        );
     }
     let mut cfg = TrainConfig::paper(args.features);
     cfg.mirror = args.mirror;
@@ -396,15 +422,19 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             }
         }
         let reference = pair(gt_path, &gt.trajectory, gt_format, src, &est, stamped)?;
-        let track = TrainTrack { name: src.display().to_string(), reference, estimate: est.poses().to_vec(), likelihoods };
-        learn::check_track(&track, &cfg.spec, cfg.layout.as_ref().filter(|_| args.features.uses_likelihoods())).map_err(|e| BadInput(e.to_string()))?;
+        let track =
+            TrainTrack { name: src.display().to_string(), reference, estimate: est.poses().to_vec(), likelihoods };
+        learn::check_track(&track, &cfg.spec, cfg.layout.as_ref().filter(|_| args.features.uses_likelihoods()))
+            .map_err(|e| BadInput(e.to_string()))?;
         tracks.push(track);
     }
     let frames: usize = tracks.iter().map(|t| t.estimate.len()).sum();
     let start = Instant::now();
     if args.select {
         let grid = learn::SelectConfig::default();
-        let bar = ProgressBar::new(0).with_style(ProgressStyle::with_template("selecting {bar:30} {pos}/{len} folds {elapsed}").expect("template"));
+        let bar = ProgressBar::new(0).with_style(
+            ProgressStyle::with_template("selecting {bar:30} {pos}/{len} folds {elapsed}").expect("template"),
+        );
         let (best, scores) = learn::select(&cfg, &grid, &tracks, &mut |done, total| {
             bar.set_length(total as u64);
             bar.set_position(done as u64);

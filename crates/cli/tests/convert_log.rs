@@ -18,7 +18,14 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn convert(input: &Path, output: &Path) {
-    let out = Command::new(env!("CARGO_BIN_EXE_slamcorr")).arg("convert").arg("--in").arg(input).arg("--out").arg(output).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_slamcorr"))
+        .arg("convert")
+        .arg("--in")
+        .arg(input)
+        .arg("--out")
+        .arg(output)
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
@@ -36,11 +43,17 @@ fn mit_csail_bag_to_carmen_keeps_every_scan_and_odometry() {
         assert_eq!((x.range_min_m, x.range_max_m), (y.range_min_m, y.range_max_m));
         // 361 beams over 180° is the FLASER convention: written as FLASER, read back on the
         // exact convention (the bag's f32 angles differ from it by < 1e-7 rad).
-        assert!((x.angle_min_rad - y.angle_min_rad).abs() < 1e-7 && (x.angle_increment_rad - y.angle_increment_rad).abs() < 1e-9);
+        assert!(
+            (x.angle_min_rad - y.angle_min_rad).abs() < 1e-7
+                && (x.angle_increment_rad - y.angle_increment_rad).abs() < 1e-9
+        );
     }
     assert_eq!(a.odometry.len(), b.odometry.len());
     for (x, y) in a.odometry.iter().zip(&b.odometry) {
-        assert_eq!((x.stamp_s, x.odom_from_robot.x, x.odom_from_robot.y), (y.stamp_s, y.odom_from_robot.x, y.odom_from_robot.y));
+        assert_eq!(
+            (x.stamp_s, x.odom_from_robot.x, x.odom_from_robot.y),
+            (y.stamp_s, y.odom_from_robot.x, y.odom_from_robot.y)
+        );
         assert!((x.odom_from_robot.theta - y.odom_from_robot.theta).abs() < 1e-12);
     }
 }
@@ -51,7 +64,10 @@ fn intel_bag_to_gzip_carmen_keeps_counts_angles_and_backward_steps() {
     convert(&data().join("bags/intel.orig.bag"), &gz);
     assert_eq!(&std::fs::read(&gz).unwrap()[..2], &[0x1f, 0x8b]);
     let s = LogSummary::of(LaserLog::open(&gz, &LogOptions::default()).unwrap()).unwrap();
-    assert_eq!((s.format.as_str(), s.scans, s.beams_min, s.odometry, s.backward_steps), ("carmen", 13631, 180, 26915, 631));
+    assert_eq!(
+        (s.format.as_str(), s.scans, s.beams_min, s.odometry, s.backward_steps),
+        ("carmen", 13631, 180, 26915, 631)
+    );
     // The bag's 180 beams span -90..+90 degrees (not the FLASER 1-degree convention): ROBOTLASER1
     // keeps the angles.
     assert!((s.angle_max_deg - 90.0).abs() < 1e-4, "{}", s.angle_max_deg);
@@ -100,7 +116,11 @@ fn kitti_drive_to_track_keeps_the_per_beam_time_offsets() {
         std::fs::copy(src.join(f), drive.join(f)).unwrap();
     }
     for i in 0..2 {
-        std::fs::copy(kitti.join(format!("velodyne/00000{i}.bin")), drive.join(format!("velodyne_points/data/000000000{i}.bin"))).unwrap();
+        std::fs::copy(
+            kitti.join(format!("velodyne/00000{i}.bin")),
+            drive.join(format!("velodyne_points/data/000000000{i}.bin")),
+        )
+        .unwrap();
     }
     let out = tmp("kitti-track");
     convert(&drive, &out);
@@ -114,7 +134,14 @@ fn kitti_drive_to_track_keeps_the_per_beam_time_offsets() {
     assert!((gt.poses()[0].theta + 2.6087069803847).abs() < 1e-9);
     assert_eq!(t.scans[0].ranges_m.iter().filter(|r| r.is_finite()).count(), 3359);
 
-    let info = Command::new(env!("CARGO_BIN_EXE_slamcorr")).args(["info", "--json", "-"]).arg(kitti.join("velodyne/000000.bin")).output().unwrap();
+    let info = Command::new(env!("CARGO_BIN_EXE_slamcorr"))
+        .args(["info", "--json", "-"])
+        .arg(kitti.join("velodyne/000000.bin"))
+        .output()
+        .unwrap();
     let v: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
-    assert_eq!((v["format"].as_str(), v["scans"].as_u64(), v["beams_max"].as_u64()), (Some("kitti-raw"), Some(1), Some(4000)));
+    assert_eq!(
+        (v["format"].as_str(), v["scans"].as_u64(), v["beams_max"].as_u64()),
+        (Some("kitti-raw"), Some(1), Some(4000))
+    );
 }

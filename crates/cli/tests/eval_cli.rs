@@ -43,8 +43,15 @@ fn kitti_08_simple_matches_the_independent_implementation() {
     let gt = shared_data("kitti/poses/08.txt");
     let est = shared_data("kitti/simple_online/08.txt");
     let out = slamcorr(&[
-        "eval", "--format", "kitti", "--gt", gt.to_str().unwrap(), "--est", est.to_str().unwrap(),
-        "--json", json.to_str().unwrap(),
+        "eval",
+        "--format",
+        "kitti",
+        "--gt",
+        gt.to_str().unwrap(),
+        "--est",
+        est.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
@@ -54,7 +61,8 @@ fn kitti_08_simple_matches_the_independent_implementation() {
     assert_rel(get(&v, "rot.rmse_deg"), 0.0289923, 1e-4, "rot RMSE");
     assert_rel(get(&v, "kitti.t_err_pct"), 0.603911, 1e-4, "t_err");
     assert_rel(get(&v, "kitti.r_err_deg_per_100m"), 0.136958, 1e-4, "r_err");
-    for key in ["lin.mae_cm", "rot.mae_deg", "rot.msd_deg", "rpe.trans_m.rmse", "rpe.rot_deg.rmse", "ape.trans_m.rmse"] {
+    for key in ["lin.mae_cm", "rot.mae_deg", "rot.msd_deg", "rpe.trans_m.rmse", "rpe.rot_deg.rmse", "ape.trans_m.rmse"]
+    {
         assert!(get(&v, key).is_finite(), "{key}");
     }
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -70,8 +78,19 @@ fn corrected_equal_to_raw_gives_100_percent_and_figures() {
     let gt = shared_data("kitti/poses/04.txt");
     let est = shared_data("kitti/simple_online/04.txt");
     let out = slamcorr(&[
-        "eval", "--format", "kitti", "--gt", gt.to_str().unwrap(), "--est", est.to_str().unwrap(),
-        "--corrected", est.to_str().unwrap(), "--json", json.to_str().unwrap(), "--plot", dir.to_str().unwrap(),
+        "eval",
+        "--format",
+        "kitti",
+        "--gt",
+        gt.to_str().unwrap(),
+        "--est",
+        est.to_str().unwrap(),
+        "--corrected",
+        est.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+        "--plot",
+        dir.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
@@ -94,8 +113,17 @@ fn tum_by_timestamp_equals_kitti_by_index() {
     let dir = scratch("tum");
     let conv = |input: &Path, out: &Path| {
         let o = slamcorr(&[
-            "convert", "--in", input.to_str().unwrap(), "--in-format", "kitti", "--times",
-            shared_data("kitti/times/04.txt").to_str().unwrap(), "--out", out.to_str().unwrap(), "--out-format", "tum",
+            "convert",
+            "--in",
+            input.to_str().unwrap(),
+            "--in-format",
+            "kitti",
+            "--times",
+            shared_data("kitti/times/04.txt").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--out-format",
+            "tum",
         ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(String::from_utf8_lossy(&o.stdout).starts_with("converted 271 poses"));
@@ -111,14 +139,18 @@ fn tum_by_timestamp_equals_kitti_by_index() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
     };
-    let a = run(&["eval", "--format", "tum", "--gt", gt_tum.to_str().unwrap(), "--est", est_tum.to_str().unwrap()], "a.json");
+    let a = run(
+        &["eval", "--format", "tum", "--gt", gt_tum.to_str().unwrap(), "--est", est_tum.to_str().unwrap()],
+        "a.json",
+    );
     let gt = shared_data("kitti/poses/04.txt");
     let est = shared_data("kitti/simple_online/04.txt");
     let b = run(&["eval", "--format", "kitti", "--gt", gt.to_str().unwrap(), "--est", est.to_str().unwrap()], "b.json");
     assert_eq!(a["association"]["method"], "timestamp");
     assert_eq!(b["association"]["method"], "index");
     assert_eq!(a["frames"], b["frames"]);
-    for key in ["lin.rmse_cm", "lin.msd_cm", "rot.rmse_deg", "kitti.t_err_pct", "rpe.trans_m.rmse", "ape.trans_m.rmse"] {
+    for key in ["lin.rmse_cm", "lin.msd_cm", "rot.rmse_deg", "kitti.t_err_pct", "rpe.trans_m.rmse", "ape.trans_m.rmse"]
+    {
         let (x, y) = (get(&a, key), get(&b, key));
         assert!((x - y).abs() <= 1e-9 * y.abs().max(1e-12), "{key}: {x} vs {y}");
     }
@@ -132,7 +164,8 @@ fn eval_bad(name: &str, gt: &str, est: &str, format: &str) -> (Option<i32>, Stri
     let (gt_path, est_path) = (dir.join(format!("gt.{ext}")), dir.join(format!("est.{ext}")));
     std::fs::write(&gt_path, gt).unwrap();
     std::fs::write(&est_path, est).unwrap();
-    let out = slamcorr(&["eval", "--format", format, "--gt", gt_path.to_str().unwrap(), "--est", est_path.to_str().unwrap()]);
+    let out =
+        slamcorr(&["eval", "--format", format, "--gt", gt_path.to_str().unwrap(), "--est", est_path.to_str().unwrap()]);
     (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned(), dir)
 }
 

@@ -6,7 +6,8 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const MODULES: [(&str, &str); 6] = [("slam", "SLAM"), ("ds", "+dS"), ("ml", "+ML"), ("dsml", "+dSML"), ("bias", "bias"), ("ridge", "ridge")];
+const MODULES: [(&str, &str); 6] =
+    [("slam", "SLAM"), ("ds", "+dS"), ("ml", "+ML"), ("dsml", "+dSML"), ("bias", "bias"), ("ridge", "ridge")];
 
 fn slamcorr(args: &[&str], dir: &Path) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_slamcorr")).args(args).arg(dir).output().unwrap();
@@ -30,8 +31,12 @@ fn num(v: &Value, path: &[&str]) -> f64 {
 fn row<'a>(md: &'a str, track: &str, unit: &str, label: &str) -> Vec<&'a str> {
     let start = md.find(&format!("analogue: {track} ")).unwrap_or_else(|| panic!("no section for {track}"));
     let section = &md[start..];
-    let block = &section[section.find(&format!("| {unit} |")).unwrap_or_else(|| panic!("no {unit} block for {track}"))..];
-    let line = block.lines().find(|l| l.starts_with(&format!("| {label} |"))).unwrap_or_else(|| panic!("no {label} row for {track}"));
+    let block =
+        &section[section.find(&format!("| {unit} |")).unwrap_or_else(|| panic!("no {unit} block for {track}"))..];
+    let line = block
+        .lines()
+        .find(|l| l.starts_with(&format!("| {label} |")))
+        .unwrap_or_else(|| panic!("no {label} row for {track}"));
     line.split('|').map(str::trim).filter(|c| !c.is_empty()).collect()
 }
 
@@ -58,7 +63,10 @@ fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
             assert_eq!(lin[3], format!("{:.3}", num(m, &["lin", "msd_cm"])), "{name} {key} lin MSD");
             assert_eq!(rot[1], format!("{:.4}", num(m, &["rot", "mae_deg"])), "{name} {key} rot MAE");
             assert_eq!(rot[3], format!("{:.4}", num(m, &["rot", "msd_deg"])), "{name} {key} rot MSD");
-            assert!(num(m, &["lin", "rmse_cm"]) > 0.0 && num(m, &["rot", "rmse_deg"]) > 0.0, "{name} {key}: zero error?");
+            assert!(
+                num(m, &["lin", "rmse_cm"]) > 0.0 && num(m, &["rot", "rmse_deg"]) > 0.0,
+                "{name} {key}: zero error?"
+            );
             if key == "slam" {
                 assert_eq!(&lin[4..7], &["-", "-", "-"], "{name}: the SLAM row has no relative columns");
                 continue;
@@ -80,7 +88,8 @@ fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
     // Model selection (+dS at this scale): both candidates scored under each of the 4 drift
     // guards, the chosen n and guard are the best admissible CV score's (drift ratios ≤ 1.01; with
     // none admissible, the smallest worse ratio), and Table VI says so.
-    let sel: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("models/ds/selection.json")).unwrap()).unwrap();
+    let sel: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("models/ds/selection.json")).unwrap()).unwrap();
     let scores = sel["scores"].as_array().unwrap();
     assert_eq!(scores.len(), 2 * 4, "{sel}");
     let ok = |s: &&Value| num(s, &["t_ratio"]) <= 1.01 && num(s, &["r_ratio"]) <= 1.01;

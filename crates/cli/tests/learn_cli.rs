@@ -77,15 +77,38 @@ fn train_and_correct_kitti_and_the_model_is_deterministic() {
     let (m1, m2, out) = (dir.join("a.model"), dir.join("b.model"), dir.join("04.txt"));
     for m in [&m1, &m2] {
         let o = slamcorr(&[
-            "train", "--features", "ds", "--format", "kitti",
-            "--gt", &kitti("poses/03.txt"), "--est", &kitti("simple_online/03.txt"),
-            "--gt", &kitti("poses/05.txt"), "--est", &kitti("simple_online/05.txt"),
-            "--out", s(m), "--seed", "3",
+            "train",
+            "--features",
+            "ds",
+            "--format",
+            "kitti",
+            "--gt",
+            &kitti("poses/03.txt"),
+            "--est",
+            &kitti("simple_online/03.txt"),
+            "--gt",
+            &kitti("poses/05.txt"),
+            "--est",
+            &kitti("simple_online/05.txt"),
+            "--out",
+            s(m),
+            "--seed",
+            "3",
         ]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
     assert_eq!(std::fs::read(&m1).unwrap(), std::fs::read(&m2).unwrap(), "same command, same bytes");
-    let o = slamcorr(&["correct", "--model", s(&m1), "--format", "kitti", "--est", &kitti("simple_online/04.txt"), "--out", s(&out)]);
+    let o = slamcorr(&[
+        "correct",
+        "--model",
+        s(&m1),
+        "--format",
+        "kitti",
+        "--est",
+        &kitti("simple_online/04.txt"),
+        "--out",
+        s(&out),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&out).unwrap();
     assert_eq!(text.lines().count(), 271, "one pose per input pose");
@@ -100,10 +123,29 @@ fn train_and_correct_kitti_and_the_model_is_deterministic() {
 #[test]
 fn the_optimiser_options_reach_the_training() {
     let dir = scratch("optim");
-    let (gt3, est3, gt5, est5) = (kitti("poses/03.txt"), kitti("simple_online/03.txt"), kitti("poses/05.txt"), kitti("simple_online/05.txt"));
+    let (gt3, est3, gt5, est5) =
+        (kitti("poses/03.txt"), kitti("simple_online/03.txt"), kitti("poses/05.txt"), kitti("simple_online/05.txt"));
     let train = |name: &str, extra: &[&str]| {
         let m = dir.join(name);
-        let mut args = vec!["train", "--features", "ds", "--format", "kitti", "--gt", &gt3, "--est", &est3, "--gt", &gt5, "--est", &est5, "--out", s(&m), "--seed", "3"];
+        let mut args = vec![
+            "train",
+            "--features",
+            "ds",
+            "--format",
+            "kitti",
+            "--gt",
+            &gt3,
+            "--est",
+            &est3,
+            "--gt",
+            &gt5,
+            "--est",
+            &est5,
+            "--out",
+            s(&m),
+            "--seed",
+            "3",
+        ];
         args.extend_from_slice(extra);
         let o = slamcorr(&args);
         (o, m)
@@ -112,7 +154,11 @@ fn the_optimiser_options_reach_the_training() {
     assert!(o.status.success(), "{}", stderr(&o));
     let (o, cosine) = train("cosine.model", &["--epochs", "4", "--lr", "2e-2", "--schedule", "cosine"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_ne!(std::fs::read(&plain).unwrap(), std::fs::read(&cosine).unwrap(), "another step size and schedule, another model");
+    assert_ne!(
+        std::fs::read(&plain).unwrap(),
+        std::fs::read(&cosine).unwrap(),
+        "another step size and schedule, another model"
+    );
     let (o, bad) = train("bad.model", &["--lr", "0"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--lr 0"), "{}", stderr(&o));
@@ -126,7 +172,25 @@ fn bad_inputs_exit_2_with_a_clear_message() {
     let bare = run_dir(&dir.join("bare"), 60, false);
     let dsml = dir.join("dsml.model");
     let gt = run.join("gt.tum");
-    let o = slamcorr(&["train", "--features", "dsml", "--gt", s(&gt), "--run", s(&run), "--gt", s(&gt), "--run", s(&run), "--k", "4", "--hidden", "3", "--out", s(&dsml)]);
+    let o = slamcorr(&[
+        "train",
+        "--features",
+        "dsml",
+        "--gt",
+        s(&gt),
+        "--run",
+        s(&run),
+        "--gt",
+        s(&gt),
+        "--run",
+        s(&run),
+        "--k",
+        "4",
+        "--hidden",
+        "3",
+        "--out",
+        s(&dsml),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
 
     // a model for other features: dsml model on a trajectory without likelihoods
@@ -144,7 +208,8 @@ fn bad_inputs_exit_2_with_a_clear_message() {
     assert!(stderr(&o).contains("cut.model") && stderr(&o).contains("truncated"), "{}", stderr(&o));
 
     // a run directory without likelihoods
-    let o = slamcorr(&["train", "--features", "ml", "--gt", s(&gt), "--run", s(&bare), "--out", s(&dir.join("x.model"))]);
+    let o =
+        slamcorr(&["train", "--features", "ml", "--gt", s(&gt), "--run", s(&bare), "--out", s(&dir.join("x.model"))]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("likelihoods.npy: missing"), "{}", stderr(&o));
     let o = slamcorr(&["correct", "--model", s(&dsml), "--run", s(&bare), "--out", s(&out)]);
@@ -156,7 +221,17 @@ fn bad_inputs_exit_2_with_a_clear_message() {
     let o = slamcorr(&["correct", "--model", s(&dsml), "--run", s(&short), "--out", s(&out)]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("3 frames") && stderr(&o).contains("at least 4"), "{}", stderr(&o));
-    let o = slamcorr(&["train", "--features", "ds", "--gt", s(&short.join("gt.tum")), "--est", s(&short.join("trajectory.tum")), "--out", s(&dir.join("y.model"))]);
+    let o = slamcorr(&[
+        "train",
+        "--features",
+        "ds",
+        "--gt",
+        s(&short.join("gt.tum")),
+        "--est",
+        s(&short.join("trajectory.tum")),
+        "--out",
+        s(&dir.join("y.model")),
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("at least 4"), "{}", stderr(&o));
     assert!(!out.exists(), "no output written on bad input");
@@ -172,6 +247,9 @@ fn the_paper_layout_is_the_order_the_slam_writes() {
     let offsets: Vec<[i32; 2]> = set.offsets.iter().map(|&(i, j)| [i, j]).collect();
     assert_eq!(offsets, paper.positions);
     assert_eq!(set.heading_count, paper.headings.len());
-    assert!((set.heading_step_rad - paper.heading_step_rad).abs() < 1e-15 && (set.position_step_m - paper.position_step_m).abs() < 1e-15);
+    assert!(
+        (set.heading_step_rad - paper.heading_step_rad).abs() < 1e-15
+            && (set.position_step_m - paper.position_step_m).abs() < 1e-15
+    );
     assert_eq!(paper.order, slamcorr_learn::CandidateOrder::HeadingMajor);
 }

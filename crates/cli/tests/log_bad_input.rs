@@ -90,17 +90,24 @@ fn unknown_compression() {
 fn wrong_message_type() {
     let (code, err) = info(&data().join("bags/mit-csail.orig.bag"), &["--scan-topic", "/odom"]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains("wrong message type: topic \"/odom\" is nav_msgs/Odometry, expected sensor_msgs/LaserScan"), "{err}");
+    assert!(
+        err.contains("wrong message type: topic \"/odom\" is nav_msgs/Odometry, expected sensor_msgs/LaserScan"),
+        "{err}"
+    );
     assert!(err.contains("mit-csail.orig.bag: byte "), "{err}");
 }
 
 #[test]
 fn flaser_with_fewer_ranges_than_announced() {
     let path = tmp("short.clf");
-    std::fs::write(&path, "# header\nFLASER 4 1 2 3 4 0 0 0 0 0 0 1.0 h 1.0\nFLASER 4 1 2 3 0 0 0 0 0 0 1.2 h 1.2\n").unwrap();
+    std::fs::write(&path, "# header\nFLASER 4 1 2 3 4 0 0 0 0 0 0 1.0 h 1.0\nFLASER 4 1 2 3 0 0 0 0 0 0 1.2 h 1.2\n")
+        .unwrap();
     let (code, err) = info(&path, &[]);
     assert_eq!(code, 2, "{err}");
-    assert!(err.contains(&format!("{}:3: FLASER has 14 fields, expected 15: FLASER 4 announces 4 ranges", path.display())), "{err}");
+    assert!(
+        err.contains(&format!("{}:3: FLASER has 14 fields, expected 15: FLASER 4 announces 4 ranges", path.display())),
+        "{err}"
+    );
 }
 
 #[test]

@@ -23,21 +23,47 @@ fn same_command_twice_gives_identical_bytes_and_the_track_round_trips() {
     let tmp = std::env::temp_dir().join(format!("slamcorr-sim-cli-{}", std::process::id()));
     let (a, b) = (tmp.join("a"), tmp.join("b"));
     for dir in [&a, &b] {
-        let out = slamcorr(&["simulate", "--world", "city", "--sensor", "hdl64-cut", "--length-m", "40", "--seed", "7", "--out", dir.to_str().unwrap()]);
+        let out = slamcorr(&[
+            "simulate",
+            "--world",
+            "city",
+            "--sensor",
+            "hdl64-cut",
+            "--length-m",
+            "40",
+            "--seed",
+            "7",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     }
     let (fa, fb) = (files(&a), files(&b));
     let names: Vec<&str> = fa.iter().map(|f| f.0.as_str()).collect();
-    assert_eq!(names, ["groundtruth.tum", "odometry.tum", "scans.npy", "time_offsets.npy", "times.txt", "track.toml", "world.png"]);
+    assert_eq!(
+        names,
+        ["groundtruth.tum", "odometry.tum", "scans.npy", "time_offsets.npy", "times.txt", "track.toml", "world.png"]
+    );
     assert_eq!(fa, fb, "two runs of the same command differ");
 
     // The directory holds exactly the simulator's track.
     let read = slamcorr_io::read_track(&a).unwrap();
-    let spec = slamcorr_sim::TrackSpec::new("x", slamcorr_sim::WorldKind::City, slamcorr_sim::SensorPreset::Hdl64Cut, 40.0, 7, None).unwrap();
+    let spec = slamcorr_sim::TrackSpec::new(
+        "x",
+        slamcorr_sim::WorldKind::City,
+        slamcorr_sim::SensorPreset::Hdl64Cut,
+        40.0,
+        7,
+        None,
+    )
+    .unwrap();
     let mem = slamcorr_sim::simulate(&spec).unwrap();
     assert_eq!(read.scans.len(), mem.scans.len());
     for (r, m) in read.scans.iter().zip(&mem.scans) {
-        assert_eq!(r.ranges_m.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), m.ranges_m.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+        assert_eq!(
+            r.ranges_m.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            m.ranges_m.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
         assert_eq!(r.time_offsets_s, m.time_offsets_s);
         assert_eq!(r.stamp_s, m.stamp_s);
         assert_eq!(r.angle_increment_rad, m.angle_increment_rad);
@@ -46,7 +72,10 @@ fn same_command_twice_gives_identical_bytes_and_the_track_round_trips() {
     let gt = read.ground_truth.unwrap();
     assert_eq!(gt.len(), mem.groundtruth.len());
     for (r, m) in gt.poses().iter().zip(mem.groundtruth.poses()) {
-        assert!((r.x - m.x).abs() < 1e-6 && (r.y - m.y).abs() < 1e-6 && (r.theta - m.theta).abs() < 1e-6, "{r:?} vs {m:?}");
+        assert!(
+            (r.x - m.x).abs() < 1e-6 && (r.y - m.y).abs() < 1e-6 && (r.theta - m.theta).abs() < 1e-6,
+            "{r:?} vs {m:?}"
+        );
     }
     assert_eq!(read.meta.sensor, "hdl64-cut");
     assert_eq!(read.meta.seed, Some(7));
@@ -57,8 +86,14 @@ fn same_command_twice_gives_identical_bytes_and_the_track_round_trips() {
 #[test]
 fn bad_arguments_exit_2_with_a_clear_message() {
     let cases: [(&[&str], &str); 5] = [
-        (&["simulate", "--world", "town", "--out", "/tmp/never"], "unknown world `town` (expected one of: city, residential, road, circuit)"),
-        (&["simulate", "--world", "city", "--length-m", "-5", "--out", "/tmp/never"], "length_m = -5 is invalid: must be at least 10"),
+        (
+            &["simulate", "--world", "town", "--out", "/tmp/never"],
+            "unknown world `town` (expected one of: city, residential, road, circuit)",
+        ),
+        (
+            &["simulate", "--world", "city", "--length-m", "-5", "--out", "/tmp/never"],
+            "length_m = -5 is invalid: must be at least 10",
+        ),
         (&["simulate", "--world", "city", "--sensor", "sick", "--out", "/tmp/never"], "unknown sensor `sick`"),
         (&["simulate", "--protocol", "paper", "--scale", "huge", "--out", "/tmp/never"], "unknown scale `huge`"),
         (&["simulate", "--protocol", "kitti", "--out", "/tmp/never"], "unknown protocol `kitti`"),

@@ -26,7 +26,10 @@ fn slam(out: &Path, extra: &[&str]) -> (i32, String) {
         .args(extra)
         .output()
         .unwrap();
-    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned() + &String::from_utf8_lossy(&o.stdout))
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned() + &String::from_utf8_lossy(&o.stdout),
+    )
 }
 
 #[test]
@@ -42,7 +45,8 @@ fn one_and_two_threads_write_identical_bytes_and_the_documented_order() {
     assert_eq!(code, 0, "{msg}");
     assert!(!c.join(".tiles").exists(), "the spill directory is removed at the end");
     for f in ["trajectory.tum", "likelihoods.npy", "slam.toml", "map.png"] {
-        let (x, y, z) = (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap(), std::fs::read(c.join(f)).unwrap());
+        let (x, y, z) =
+            (std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap(), std::fs::read(c.join(f)).unwrap());
         assert!(x == y, "{f} differs between 1 and 2 threads");
         assert!(x == z, "{f} differs with --spill-tiles");
     }
@@ -53,7 +57,8 @@ fn one_and_two_threads_write_identical_bytes_and_the_documented_order() {
         let s: f64 = row.iter().map(|&p| f64::from(p)).sum();
         assert!((s - 1.0).abs() < 1e-4, "row sums to {s}");
     }
-    let traj = slamcorr_io::read_trajectory(&a.join("trajectory.tum"), slamcorr_io::TrajectoryFormat::Tum, None).unwrap();
+    let traj =
+        slamcorr_io::read_trajectory(&a.join("trajectory.tum"), slamcorr_io::TrajectoryFormat::Tum, None).unwrap();
     assert_eq!(traj.len(), 250);
     // slam.toml says heading-major with the diamond in (j, i) order and ±3.2° headings.
     let text = std::fs::read_to_string(a.join("slam.toml")).unwrap();
@@ -63,7 +68,12 @@ fn one_and_two_threads_write_identical_bytes_and_the_documented_order() {
     assert_eq!(c["count"].as_integer(), Some(845));
     assert_eq!(c["positions"].as_integer(), Some(13));
     assert_eq!(c["headings"].as_integer(), Some(65));
-    let offsets: Vec<Vec<i64>> = c["position_offsets_steps"].as_array().unwrap().iter().map(|v| v.as_array().unwrap().iter().map(|x| x.as_integer().unwrap()).collect()).collect();
+    let offsets: Vec<Vec<i64>> = c["position_offsets_steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_array().unwrap().iter().map(|x| x.as_integer().unwrap()).collect())
+        .collect();
     assert_eq!(offsets[0], vec![0, -2]);
     assert_eq!(offsets[1], vec![-1, -1]);
     assert_eq!(offsets[6], vec![0, 0]);

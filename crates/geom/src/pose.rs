@@ -46,11 +46,7 @@ impl Pose2 {
     #[inline]
     pub fn compose(&self, other: &Pose2) -> Pose2 {
         let (s, c) = self.theta.sin_cos();
-        Pose2::new(
-            self.x + c * other.x - s * other.y,
-            self.y + s * other.x + c * other.y,
-            self.theta + other.theta,
-        )
+        Pose2::new(self.x + c * other.x - s * other.y, self.y + s * other.x + c * other.y, self.theta + other.theta)
     }
 
     /// The inverse transform: `self ⊕ self.inverse() = identity`.
@@ -131,9 +127,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn close(a: &Pose2, b: &Pose2, tol: f64) -> bool {
-        (a.x - b.x).abs() < tol
-            && (a.y - b.y).abs() < tol
-            && wrap_angle(a.theta - b.theta).abs() < tol
+        (a.x - b.x).abs() < tol && (a.y - b.y).abs() < tol && wrap_angle(a.theta - b.theta).abs() < tol
     }
 
     fn pose() -> impl Strategy<Value = Pose2> {

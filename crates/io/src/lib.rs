@@ -34,8 +34,6 @@ pub mod trajectory;
 pub use atomic::{read_text, write_atomic, write_bytes_atomic};
 pub use error::{Error, Result};
 pub use log::{read_log, GroundTruth, LaserLog, LogData, LogFormat, LogOptions, LogRecord, LogSummary};
-pub use track::{read_track, track_from_log, write_track, Track, TrackMeta};
 pub use relations::{read_relations, write_relations};
-pub use trajectory::{
-    parse_trajectory, read_times, read_trajectory, write_times, write_trajectory, TrajectoryFormat,
-};
+pub use track::{read_track, track_from_log, write_track, Track, TrackMeta};
+pub use trajectory::{parse_trajectory, read_times, read_trajectory, write_times, write_trajectory, TrajectoryFormat};

@@ -106,12 +106,19 @@ pub fn decode<T: NpyElement>(bytes: &[u8], path: &Path) -> Result<(Vec<usize>, V
         .filter(|s| !s.is_empty())
         .map(|s| s.parse().map_err(|_| err(hstart as u64, format!("shape entry {s:?} is not a count"))))
         .collect::<Result<_>>()?;
-    let count = shape.iter().try_fold(1usize, |a, &d| a.checked_mul(d)).ok_or_else(|| err(hstart as u64, "shape overflows".into()))?;
+    let count = shape
+        .iter()
+        .try_fold(1usize, |a, &d| a.checked_mul(d))
+        .ok_or_else(|| err(hstart as u64, "shape overflows".into()))?;
     let data = &bytes[hstart + hlen..];
     if data.len() as u128 != count as u128 * T::SIZE as u128 {
         return Err(err(
             (hstart + hlen) as u64,
-            format!("shape {shape:?} needs {} data bytes, the file has {}", count as u128 * T::SIZE as u128, data.len()),
+            format!(
+                "shape {shape:?} needs {} data bytes, the file has {}",
+                count as u128 * T::SIZE as u128,
+                data.len()
+            ),
         ));
     }
     Ok((shape, data.chunks_exact(T::SIZE).map(T::read_le).collect()))
@@ -134,7 +141,9 @@ mod tests {
         let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
         assert_eq!((10 + hlen) % 64, 0);
         assert_eq!(bytes[10 + hlen - 1], b'\n');
-        assert!(std::str::from_utf8(&bytes[10..10 + hlen]).unwrap().starts_with("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }"));
+        assert!(std::str::from_utf8(&bytes[10..10 + hlen])
+            .unwrap()
+            .starts_with("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }"));
         let (shape, back) = decode::<f32>(&bytes, Path::new("a.npy")).unwrap();
         assert_eq!(shape, [2, 3]);
         assert_eq!(back, data);

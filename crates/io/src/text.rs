@@ -36,12 +36,7 @@ impl Row<'_> {
             return Err(Error::line(
                 path,
                 self.line,
-                format!(
-                    "expected {} fields ({}), found {}",
-                    names.len(),
-                    names.join(" "),
-                    self.fields.len()
-                ),
+                format!("expected {} fields ({}), found {}", names.len(), names.join(" "), self.fields.len()),
             ));
         }
         Ok(())

@@ -113,12 +113,22 @@ pub fn write_track(dir: &Path, track: &Track) -> Result<()> {
             return Err(Error::file(&toml_path, format!("scan {i} differs from scan 0 in beams, angles, range limits, mounting or time offsets: a track has one geometry")));
         }
         if i > 0 && s.stamp_s <= track.scans[i - 1].stamp_s {
-            return Err(Error::file(&toml_path, format!("scan {i} stamp {} does not follow {}: stamps must strictly increase", s.stamp_s, track.scans[i - 1].stamp_s)));
+            return Err(Error::file(
+                &toml_path,
+                format!(
+                    "scan {i} stamp {} does not follow {}: stamps must strictly increase",
+                    s.stamp_s,
+                    track.scans[i - 1].stamp_s
+                ),
+            ));
         }
         ranges.extend_from_slice(&s.ranges_m);
         if let Some(t) = &s.time_offsets_s {
             if t.len() != beams {
-                return Err(Error::file(&toml_path, format!("scan {i} has {} time offsets for {beams} beams", t.len())));
+                return Err(Error::file(
+                    &toml_path,
+                    format!("scan {i} has {} time offsets for {beams} beams", t.len()),
+                ));
             }
             offsets.extend_from_slice(t);
         }
@@ -134,7 +144,9 @@ pub fn write_track(dir: &Path, track: &Track) -> Result<()> {
         match traj {
             Some(t) => write_trajectory(&path, TrajectoryFormat::Tum, t)?,
             // A stale file from an earlier write must not be read as this track's poses.
-            None if path.exists() => std::fs::remove_file(&path).map_err(|source| Error::Write { path, cause: source })?,
+            None if path.exists() => {
+                std::fs::remove_file(&path).map_err(|source| Error::Write { path, cause: source })?
+            }
             None => {}
         }
     }
@@ -172,7 +184,10 @@ pub fn read_track(dir: &Path) -> Result<Track> {
     })?;
     let t = &doc.track;
     if t.format_version != FORMAT_VERSION {
-        return Err(Error::file(&toml_path, format!("track format_version {}, this slamcorr reads {FORMAT_VERSION}", t.format_version)));
+        return Err(Error::file(
+            &toml_path,
+            format!("track format_version {}, this slamcorr reads {FORMAT_VERSION}", t.format_version),
+        ));
     }
     let (frames, beams) = (t.frames, t.beams);
     let load = |name: &str| -> Result<Vec<f32>> {
@@ -254,9 +269,14 @@ pub fn track_from_log(log: crate::LogData, mut meta: TrackMeta) -> (Track, FromL
         *dropped = before - v.len();
         (!v.is_empty()).then(|| Trajectory::new(v.iter().map(|p| p.0).collect(), v.iter().map(|p| p.1).collect()))
     };
-    let odometry = trajectory(log.odometry.iter().map(|o| (o.stamp_s, o.odom_from_robot)).collect(), &mut stats.odometry_duplicate);
-    let ground_truth =
-        trajectory(log.ground_truth.iter().map(|g| (g.stamp_s, g.world_from_robot)).collect(), &mut stats.ground_truth_duplicate);
+    let odometry = trajectory(
+        log.odometry.iter().map(|o| (o.stamp_s, o.odom_from_robot)).collect(),
+        &mut stats.odometry_duplicate,
+    );
+    let ground_truth = trajectory(
+        log.ground_truth.iter().map(|g| (g.stamp_s, g.world_from_robot)).collect(),
+        &mut stats.ground_truth_duplicate,
+    );
     if meta.rate_hz == 0.0 && scans.len() > 1 {
         let span = scans[scans.len() - 1].stamp_s - scans[0].stamp_s;
         meta.rate_hz = if span > 0.0 { (scans.len() - 1) as f64 / span } else { 0.0 };

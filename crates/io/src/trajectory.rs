@@ -32,8 +32,7 @@ pub enum TrajectoryFormat {
 }
 
 impl TrajectoryFormat {
-    pub const ALL: [TrajectoryFormat; 3] =
-        [TrajectoryFormat::Tum, TrajectoryFormat::Kitti, TrajectoryFormat::Csv];
+    pub const ALL: [TrajectoryFormat; 3] = [TrajectoryFormat::Tum, TrajectoryFormat::Kitti, TrajectoryFormat::Csv];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -78,8 +77,7 @@ impl FromStr for TrajectoryFormat {
 }
 
 const TUM_FIELDS: [&str; 8] = ["t", "x", "y", "z", "qx", "qy", "qz", "qw"];
-const KITTI_FIELDS: [&str; 12] =
-    ["r00", "r01", "r02", "tx", "r10", "r11", "r12", "ty", "r20", "r21", "r22", "tz"];
+const KITTI_FIELDS: [&str; 12] = ["r00", "r01", "r02", "tx", "r10", "r11", "r12", "ty", "r20", "r21", "r22", "tz"];
 const CSV_FIELDS: [&str; 4] = ["t", "x", "y", "theta"];
 
 /// Reads a trajectory file. `times` (KITTI only) gives one timestamp per pose.
@@ -97,12 +95,7 @@ pub fn read_trajectory(path: &Path, format: TrajectoryFormat, times: Option<&Pat
         if stamps.len() != traj.len() {
             return Err(Error::file(
                 times_path,
-                format!(
-                    "{} timestamps for the {} poses of {}",
-                    stamps.len(),
-                    traj.len(),
-                    path.display()
-                ),
+                format!("{} timestamps for the {} poses of {}", stamps.len(), traj.len(), path.display()),
             ));
         }
         traj.set_stamps(stamps);

@@ -58,7 +58,8 @@ fn hand_built_points_land_in_their_bins() {
         at(3998, 20.0, 0.0),
     ];
     let scan = cutter.cut(&points, 5.0);
-    let hits: Vec<(usize, f32)> = (0..4000).filter(|&i| scan.ranges_m[i].is_finite()).map(|i| (i, scan.ranges_m[i])).collect();
+    let hits: Vec<(usize, f32)> =
+        (0..4000).filter(|&i| scan.ranges_m[i].is_finite()).map(|i| (i, scan.ranges_m[i])).collect();
     let expected = [(0, 10.0f32), (1000, 7.5), (2000, 9.0), (3998, 20.0), (3999, 50.0)];
     assert_eq!(hits.len(), expected.len(), "{hits:?}");
     for ((i, r), (ei, er)) in hits.iter().zip(expected) {
@@ -96,7 +97,8 @@ fn oxts_frame_0_heading_is_its_yaw() {
 #[test]
 fn oxts_hand_built_motion_east_while_facing_north() {
     let base = read_oxts(&kitti().join("raw_2011_09_26_drive_0001/oxts/data/0000000000.txt")).unwrap();
-    let level = |lon_deg: f64| OxtsPacket { lon_deg, roll_rad: 0.0, pitch_rad: 0.0, yaw_rad: PI / 2.0, alt_m: 100.0, ..base };
+    let level =
+        |lon_deg: f64| OxtsPacket { lon_deg, roll_rad: 0.0, pitch_rad: 0.0, yaw_rad: PI / 2.0, alt_m: 100.0, ..base };
     let packets = [level(8.0), level(8.001)];
     // Mercator at the first latitude: x = cos(lat0) · 6378137 · Δlon · π/180.
     let dx = (base.lat_deg * PI / 180.0).cos() * 6378137.0 * 0.001 * PI / 180.0;
@@ -112,7 +114,12 @@ fn truncated_velodyne_file_names_the_byte() {
     let path = std::env::temp_dir().join(format!("slamcorr-velo-{}.bin", std::process::id()));
     std::fs::write(&path, [0u8; 40]).unwrap();
     let e = read_velodyne(&path).unwrap_err().to_string();
-    assert!(e.ends_with(": byte 32: 40 bytes is not a whole number of 16-byte points (x y z reflectance as f32): truncated"), "{e}");
+    assert!(
+        e.ends_with(
+            ": byte 32: 40 bytes is not a whole number of 16-byte points (x y z reflectance as f32): truncated"
+        ),
+        "{e}"
+    );
     std::fs::remove_file(&path).unwrap();
 }
 
@@ -126,16 +133,33 @@ fn a_kitti_drive_directory_streams_scans_and_oxts_in_time_order() {
     for d in ["oxts/data", "velodyne_points/data"] {
         std::fs::create_dir_all(drive.join(d)).unwrap();
     }
-    for f in ["oxts/timestamps.txt", "oxts/data/0000000000.txt", "velodyne_points/timestamps_start.txt", "velodyne_points/timestamps.txt"] {
+    for f in [
+        "oxts/timestamps.txt",
+        "oxts/data/0000000000.txt",
+        "velodyne_points/timestamps_start.txt",
+        "velodyne_points/timestamps.txt",
+    ] {
         std::fs::copy(src.join(f), drive.join(f)).unwrap();
     }
     for i in 0..2 {
-        std::fs::copy(kitti().join(format!("velodyne/00000{i}.bin")), drive.join(format!("velodyne_points/data/000000000{i}.bin"))).unwrap();
+        std::fs::copy(
+            kitti().join(format!("velodyne/00000{i}.bin")),
+            drive.join(format!("velodyne_points/data/000000000{i}.bin")),
+        )
+        .unwrap();
     }
     assert_eq!(LogFormat::detect(&drive).unwrap(), LogFormat::KittiRaw);
-    let records: Vec<LogRecord> = slamcorr_io::LaserLog::open(&drive, &LogOptions::default()).unwrap().map(Result::unwrap).collect();
+    let records: Vec<LogRecord> =
+        slamcorr_io::LaserLog::open(&drive, &LogOptions::default()).unwrap().map(Result::unwrap).collect();
     // Sweep 0 starts 13:02:25.899635528, OXTS 0 at 25.964389445, sweep 1 at 26.002763147.
-    let kinds: Vec<&str> = records.iter().map(|r| match r { LogRecord::Scan(_) => "scan", LogRecord::GroundTruth(_) => "gt", LogRecord::Odometry(_) => "odom" }).collect();
+    let kinds: Vec<&str> = records
+        .iter()
+        .map(|r| match r {
+            LogRecord::Scan(_) => "scan",
+            LogRecord::GroundTruth(_) => "gt",
+            LogRecord::Odometry(_) => "odom",
+        })
+        .collect();
     assert_eq!(kinds, ["scan", "gt", "scan"]);
     let t0 = 1_317_042_145.0 + 0.899_635_528; // 13:02:25.899635528
     assert!((records[0].stamp_s() - t0).abs() < 1e-6, "{}", records[0].stamp_s());

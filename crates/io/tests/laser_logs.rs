@@ -168,7 +168,14 @@ fn carmen_writer_round_trips_flaser_robotlaser_odom_and_truepos() {
         }
         other => panic!("{other:?}"),
     }
-    assert_eq!(msgs[4], CarmenMessage::Odom(slamcorr_geom::Odometry { linear_mps: Some(0.0), angular_radps: Some(0.0), ..log.odometry[2] }));
+    assert_eq!(
+        msgs[4],
+        CarmenMessage::Odom(slamcorr_geom::Odometry {
+            linear_mps: Some(0.0),
+            angular_radps: Some(0.0),
+            ..log.odometry[2]
+        })
+    );
     assert_eq!(msgs[5], CarmenMessage::TruePos(gt));
 }
 

@@ -80,7 +80,10 @@ fn mutated_carmen_lines_never_panic() {
     let clf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/freiburg/carmen/mit-csail.clf");
     let text = std::fs::read_to_string(&clf).unwrap_or_else(|e| panic!("shared data missing: {}: {e}", clf.display()));
     let line = text.lines().find(|l| l.starts_with("FLASER")).unwrap().as_bytes().to_vec();
-    let extra = [b"ODOM 1 2 3 0.1 0.2 0 5.5 h 5.5".to_vec(), b"ROBOTLASER1 0 -1.57 3.14 0.0174 80 0.01 0 3 1 2 3 0 0 0 0 0 0 0 0 0 0 0 0 9.5 h 9.5".to_vec()];
+    let extra = [
+        b"ODOM 1 2 3 0.1 0.2 0 5.5 h 5.5".to_vec(),
+        b"ROBOTLASER1 0 -1.57 3.14 0.0174 80 0.01 0 3 1 2 3 0 0 0 0 0 0 0 0 0 0 0 0 9.5 h 9.5".to_vec(),
+    ];
     let mut rng = SplitMix(7);
     let opts = CarmenOptions::default();
     let mut parsed = 0;

@@ -25,7 +25,10 @@ fn track(frames: usize, beams: usize, offsets: bool) -> Track {
         })
         .collect::<Vec<_>>();
     let stamps: Vec<f64> = scans.iter().map(|s| s.stamp_s).collect();
-    let gt = Trajectory::new(stamps.clone(), (0..frames).map(|f| Pose2::new(f as f64, 0.5 * f as f64, 0.01 * f as f64)).collect());
+    let gt = Trajectory::new(
+        stamps.clone(),
+        (0..frames).map(|f| Pose2::new(f as f64, 0.5 * f as f64, 0.01 * f as f64)).collect(),
+    );
     Track {
         meta: TrackMeta {
             sensor: "hdl64-cut".into(),
@@ -96,9 +99,10 @@ fn write_refuses_mixed_geometry() {
 /// A python3 with numpy: `SLAMCORR_PYTHON`, else `python3`.
 fn python_with_numpy() -> Option<PathBuf> {
     let candidates = [std::env::var_os("SLAMCORR_PYTHON").map(PathBuf::from), Some("python3".into())];
-    candidates.into_iter().flatten().find(|p| {
-        Command::new(p).args(["-c", "import numpy"]).output().is_ok_and(|o| o.status.success())
-    })
+    candidates
+        .into_iter()
+        .flatten()
+        .find(|p| Command::new(p).args(["-c", "import numpy"]).output().is_ok_and(|o| o.status.success()))
 }
 
 #[test]
@@ -109,7 +113,9 @@ fn numpy_loads_the_scans_and_time_offsets() {
             std::env::var_os("CI").is_none(),
             "CI must check that numpy reads the track directory: no python3 with numpy (set SLAMCORR_PYTHON)"
         );
-        eprintln!("numpy_loads_the_scans_and_time_offsets: no python3 with numpy found (set SLAMCORR_PYTHON); not checked");
+        eprintln!(
+            "numpy_loads_the_scans_and_time_offsets: no python3 with numpy found (set SLAMCORR_PYTHON); not checked"
+        );
         return;
     };
     let dir = tmp("numpy");

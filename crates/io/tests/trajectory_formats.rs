@@ -9,11 +9,7 @@ use std::path::{Path, PathBuf};
 
 fn shared_data(rel: &str) -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    assert!(
-        root.is_dir(),
-        "real data missing: {} must exist (the repo's ../shared/data)",
-        root.display()
-    );
+    assert!(root.is_dir(), "real data missing: {} must exist (the repo's ../shared/data)", root.display());
     root.join(rel)
 }
 

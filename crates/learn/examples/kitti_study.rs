@@ -14,7 +14,8 @@ use std::path::Path;
 fn load(seq: &str) -> (Vec<Pose2>, Vec<Pose2>) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/kitti");
     let gt = read_trajectory(&root.join(format!("poses/{seq}.txt")), TrajectoryFormat::Kitti, None).expect("gt");
-    let est = read_trajectory(&root.join(format!("simple_online/{seq}.txt")), TrajectoryFormat::Kitti, None).expect("est");
+    let est =
+        read_trajectory(&root.join(format!("simple_online/{seq}.txt")), TrajectoryFormat::Kitti, None).expect("est");
     (gt.poses().to_vec(), est.poses().to_vec())
 }
 
@@ -71,17 +72,42 @@ fn main() {
     let get = |k: &str| args.iter().position(|a| a == k).map(|i| args[i + 1].clone());
     let mut cfg = TrainConfig::paper(Features::DS);
     cfg.mirror = args.iter().any(|a| a == "--mirror");
-    cfg.guard = DriftGuard { lin: filter(&get("--lin").unwrap_or("off".into())), rot: filter(&get("--rot").unwrap_or("off".into())) };
-    if let Some(v) = get("--hidden") { cfg.ensemble.hidden = v.parse().unwrap(); }
-    if let Some(v) = get("--members") { cfg.ensemble.members = v.parse().unwrap(); }
-    if let Some(v) = get("--n") { cfg.spec.n = v.parse().unwrap(); }
-    if let Some(v) = get("--seed") { cfg.seed = v.parse().unwrap(); }
-    if let Some(v) = get("--l2") { cfg.ensemble.optim.l2 = v.parse().unwrap(); }
-    if let Some(v) = get("--epochs") { cfg.ensemble.optim.max_epochs = v.parse().unwrap(); }
-    if let Some(v) = get("--patience") { cfg.ensemble.optim.patience = v.parse().unwrap(); }
-    if get("--outputs").as_deref() == Some("3") { cfg.outputs = Outputs::Three; }
-    if get("--opt").as_deref() == Some("lbfgs") { cfg.ensemble.optim.optimizer = Optimizer::Lbfgs; }
-    cfg.kind = match get("--kind").as_deref() { Some("bias") => ModelKind::Bias, Some("ridge") => ModelKind::Ridge, _ => ModelKind::Ensemble };
+    cfg.guard = DriftGuard {
+        lin: filter(&get("--lin").unwrap_or("off".into())),
+        rot: filter(&get("--rot").unwrap_or("off".into())),
+    };
+    if let Some(v) = get("--hidden") {
+        cfg.ensemble.hidden = v.parse().unwrap();
+    }
+    if let Some(v) = get("--members") {
+        cfg.ensemble.members = v.parse().unwrap();
+    }
+    if let Some(v) = get("--n") {
+        cfg.spec.n = v.parse().unwrap();
+    }
+    if let Some(v) = get("--seed") {
+        cfg.seed = v.parse().unwrap();
+    }
+    if let Some(v) = get("--l2") {
+        cfg.ensemble.optim.l2 = v.parse().unwrap();
+    }
+    if let Some(v) = get("--epochs") {
+        cfg.ensemble.optim.max_epochs = v.parse().unwrap();
+    }
+    if let Some(v) = get("--patience") {
+        cfg.ensemble.optim.patience = v.parse().unwrap();
+    }
+    if get("--outputs").as_deref() == Some("3") {
+        cfg.outputs = Outputs::Three;
+    }
+    if get("--opt").as_deref() == Some("lbfgs") {
+        cfg.ensemble.optim.optimizer = Optimizer::Lbfgs;
+    }
+    cfg.kind = match get("--kind").as_deref() {
+        Some("bias") => ModelKind::Bias,
+        Some("ridge") => ModelKind::Ridge,
+        _ => ModelKind::Ensemble,
+    };
     let full = args.iter().any(|a| a == "--full");
     if args.iter().any(|a| a == "--cv") {
         return cv(&cfg);
@@ -152,7 +178,12 @@ fn cv(cfg: &TrainConfig) {
     for (i, seq) in seqs.iter().enumerate() {
         let tracks: Vec<TrainTrack> = (0..seqs.len())
             .filter(|&j| j != i)
-            .map(|j| TrainTrack { name: seqs[j].into(), reference: data[j].0.clone(), estimate: data[j].1.clone(), likelihoods: None })
+            .map(|j| TrainTrack {
+                name: seqs[j].into(),
+                reference: data[j].0.clone(),
+                estimate: data[j].1.clone(),
+                likelihoods: None,
+            })
             .collect();
         let mut model = Trainer::new(cfg.clone()).unwrap().fit(&tracks).unwrap();
         let (gt, est) = &data[i];

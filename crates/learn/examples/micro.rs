@@ -41,7 +41,8 @@ fn main() {
     let peaked: Vec<Vec<f32>> = (0..2000)
         .map(|i| {
             let centre = (i * 37) % dim;
-            let v: Vec<f32> = (0..dim).map(|d| (-0.5 * ((d as f64 - centre as f64) / 12.0).powi(2)).exp() as f32).collect();
+            let v: Vec<f32> =
+                (0..dim).map(|d| (-0.5 * ((d as f64 - centre as f64) / 12.0).powi(2)).exp() as f32).collect();
             let s: f32 = v.iter().sum();
             v.iter().map(|x| x / s).collect()
         })
@@ -68,7 +69,8 @@ fn main() {
         floored.project(&one_hit, &mut z);
         z[0]
     });
-    let zeroed: Vec<Vec<f32>> = peaked.iter().map(|r| r.iter().map(|&v| if v < 1e-6 { 0.0 } else { v }).collect()).collect();
+    let zeroed: Vec<Vec<f32>> =
+        peaked.iter().map(|r| r.iter().map(|&v| if v < 1e-6 { 0.0 } else { v }).collect()).collect();
     time("pca project, SLAM-like rows cut at 1e-6 (no subnormals), floor 1e-6", |i| {
         floored.project(&zeroed[i], &mut z);
         z[0]

@@ -50,7 +50,9 @@ fn solve_spd(a: &mut [f64], b: &mut [f64], d: usize, m: usize) -> Result<Vec<f64
             s -= a[j * d + k] * a[j * d + k];
         }
         if !(s > 1e-12) {
-            return Err(Error::Numeric("ridge normal equations are singular (constant inputs?); raise the ridge penalty".into()));
+            return Err(Error::Numeric(
+                "ridge normal equations are singular (constant inputs?); raise the ridge penalty".into(),
+            ));
         }
         let l = s.sqrt();
         a[j * d + j] = l;

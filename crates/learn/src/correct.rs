@@ -47,7 +47,12 @@ struct Step {
 impl Step {
     fn new(model: &Model) -> Step {
         let no = model.outputs.count();
-        Step { ws: model.workspace(), guard: GuardState::new(&model.train_mean_prediction), mean: vec![0.0; no], spread: vec![0.0; no] }
+        Step {
+            ws: model.workspace(),
+            guard: GuardState::new(&model.train_mean_prediction),
+            mean: vec![0.0; no],
+            spread: vec![0.0; no],
+        }
     }
 
     fn corrected(&mut self, model: &Model, previous: Pose2, delta_hat: Pose2) -> CorrectedPose {
@@ -68,7 +73,12 @@ fn uncorrected(pose: Pose2) -> CorrectedPose {
 }
 
 /// Corrects a whole raw trajectory (one output per input pose). `name` labels errors.
-pub fn correct(model: &Model, name: &str, estimate: &[Pose2], likelihoods: Option<&Likelihoods>) -> Result<Vec<CorrectedPose>> {
+pub fn correct(
+    model: &Model,
+    name: &str,
+    estimate: &[Pose2],
+    likelihoods: Option<&Likelihoods>,
+) -> Result<Vec<CorrectedPose>> {
     check_frames(name, estimate.len(), &model.spec)?;
     check_likelihoods(name, estimate.len(), likelihoods, &model.spec, Some(model.candidates()))?;
     if let Some(i) = estimate.iter().position(|p| !p.is_finite()) {
@@ -87,7 +97,11 @@ pub fn correct(model: &Model, name: &str, estimate: &[Pose2], likelihoods: Optio
     let mut out = Vec::with_capacity(estimate.len());
     for t in 0..estimate.len() {
         if t < first {
-            let pose = if t == 0 { estimate[0] } else { out_pose(&out, t - 1).compose(&estimate[t].relative_to(&estimate[t - 1])) };
+            let pose = if t == 0 {
+                estimate[0]
+            } else {
+                out_pose(&out, t - 1).compose(&estimate[t].relative_to(&estimate[t - 1]))
+            };
             out.push(uncorrected(pose));
             continue;
         }
@@ -119,7 +133,14 @@ impl Corrector {
     pub fn new(model: Model) -> Corrector {
         let step = Step::new(&model);
         let n = if model.spec.features.uses_displacements() { model.spec.n } else { 0 };
-        Corrector { model, step, last_raw: Pose2::identity(), ds: vec![0.0; 2 * n], frames: 0, last_corrected: Pose2::identity() }
+        Corrector {
+            model,
+            step,
+            last_raw: Pose2::identity(),
+            ds: vec![0.0; 2 * n],
+            frames: 0,
+            last_corrected: Pose2::identity(),
+        }
     }
 
     pub fn model(&self) -> &Model {
@@ -143,8 +164,20 @@ impl Corrector {
         if self.model.spec.features.uses_likelihoods() && self.frames >= needs_from {
             match frame.likelihoods {
                 Some(l) if l.len() == self.model.candidates() => {}
-                Some(l) => return Err(Error::Shape(format!("frame {}: {} likelihoods, the model expects {}", self.frames, l.len(), self.model.candidates()))),
-                None => return Err(Error::Shape(format!("frame {}: {} model needs the likelihoods", self.frames, self.model.spec.features))),
+                Some(l) => {
+                    return Err(Error::Shape(format!(
+                        "frame {}: {} likelihoods, the model expects {}",
+                        self.frames,
+                        l.len(),
+                        self.model.candidates()
+                    )))
+                }
+                None => {
+                    return Err(Error::Shape(format!(
+                        "frame {}: {} model needs the likelihoods",
+                        self.frames, self.model.spec.features
+                    )))
+                }
             }
         }
         let t = self.frames;

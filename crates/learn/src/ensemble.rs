@@ -74,7 +74,15 @@ pub fn split_by_group(groups: &[u32], fraction: f64, rng: &mut SplitMix64) -> (V
 impl Ensemble {
     /// Trains on standardised inputs `x` (N × I) and targets `y` (N × O); `groups` gives each
     /// row's track (or block) for the validation split.
-    pub fn fit(cfg: &EnsembleConfig, inputs: usize, outputs: usize, x: &[f32], y: &[f32], groups: &[u32], seed: u64) -> Ensemble {
+    pub fn fit(
+        cfg: &EnsembleConfig,
+        inputs: usize,
+        outputs: usize,
+        x: &[f32],
+        y: &[f32],
+        groups: &[u32],
+        seed: u64,
+    ) -> Ensemble {
         let shape = MlpShape { inputs, hidden: cfg.hidden, outputs };
         assert_eq!(x.len(), groups.len() * inputs);
         assert_eq!(y.len(), groups.len() * outputs);
@@ -142,7 +150,12 @@ mod tests {
         let x: Vec<f32> = (0..n * 2).map(|_| (r.next_f64() * 2.0 - 1.0) as f32).collect();
         let y: Vec<f32> = x.chunks(2).flat_map(|v| [v[0] * v[1], v[0] - v[1]]).collect();
         let groups: Vec<u32> = (0..n as u32).map(|i| i / 50).collect();
-        let cfg = EnsembleConfig { hidden: 5, members: 3, optim: OptimConfig { max_epochs: 30, ..Default::default() }, ..Default::default() };
+        let cfg = EnsembleConfig {
+            hidden: 5,
+            members: 3,
+            optim: OptimConfig { max_epochs: 30, ..Default::default() },
+            ..Default::default()
+        };
         let a = Ensemble::fit(&cfg, 2, 2, &x, &y, &groups, 42);
         let b = Ensemble::fit(&cfg, 2, 2, &x, &y, &groups, 42);
         assert_eq!(a, b);

@@ -270,7 +270,12 @@ mod tests {
 
     #[test]
     fn ds_inputs_are_current_first() {
-        let est = [Pose2::new(0.0, 0.0, 0.0), Pose2::new(1.0, 0.0, 0.1), Pose2::new(1.0, 0.0, 0.3), Pose2::new(1.0, -2.0, 0.3)];
+        let est = [
+            Pose2::new(0.0, 0.0, 0.0),
+            Pose2::new(1.0, 0.0, 0.1),
+            Pose2::new(1.0, 0.0, 0.3),
+            Pose2::new(1.0, -2.0, 0.3),
+        ];
         let mut out = [0f64; 4];
         ds_inputs(&est, 3, 2, &mut out);
         // δ̂_3: from (1,0,0.3) to (1,-2,0.3): in the frame of pose 2 it is (-2 sin 0.3, -2 cos 0.3).
@@ -309,9 +314,18 @@ mod tests {
         let s = FeatureSpec { features: Features::DSML, n: 3, k: 24, ml_frames: 1, ml_axes: MlAxes::Vehicle };
         assert_eq!(s.inputs(), 30);
         assert_eq!(FeatureSpec { ml_frames: 2, ..s }.inputs(), 54);
-        assert_eq!(FeatureSpec { features: Features::ML, n: 3, k: 24, ml_frames: 1, ml_axes: MlAxes::Map }.first_frame(), 1);
-        assert_eq!(FeatureSpec { features: Features::ML, n: 3, k: 24, ml_frames: 2, ml_axes: MlAxes::Map }.first_frame(), 2);
-        assert_eq!(FeatureSpec { features: Features::DS, n: 3, k: 24, ml_frames: 2, ml_axes: MlAxes::Map }.first_frame(), 3);
+        assert_eq!(
+            FeatureSpec { features: Features::ML, n: 3, k: 24, ml_frames: 1, ml_axes: MlAxes::Map }.first_frame(),
+            1
+        );
+        assert_eq!(
+            FeatureSpec { features: Features::ML, n: 3, k: 24, ml_frames: 2, ml_axes: MlAxes::Map }.first_frame(),
+            2
+        );
+        assert_eq!(
+            FeatureSpec { features: Features::DS, n: 3, k: 24, ml_frames: 2, ml_axes: MlAxes::Map }.first_frame(),
+            3
+        );
         assert_eq!(FeatureSpec { features: Features::DS, n: 3, k: 24, ml_frames: 2, ml_axes: MlAxes::Map }.inputs(), 6);
         assert_eq!("DSml".parse::<Features>(), Ok(Features::DSML));
     }

@@ -112,19 +112,37 @@ impl Model {
             Predictor::Ensemble(e) => {
                 for (m, mlp) in e.members().iter().enumerate() {
                     let s = mlp.shape;
-                    let (a, b, c) = (s.hidden * s.inputs, s.hidden * s.inputs + s.hidden, s.hidden * s.inputs + s.hidden + s.outputs * s.hidden);
-                    owned.push((format!("member{m}_w1"), Dtype::F32, vec![s.inputs, s.hidden], f32_bytes(&mlp.params()[..a])));
+                    let (a, b, c) = (
+                        s.hidden * s.inputs,
+                        s.hidden * s.inputs + s.hidden,
+                        s.hidden * s.inputs + s.hidden + s.outputs * s.hidden,
+                    );
+                    owned.push((
+                        format!("member{m}_w1"),
+                        Dtype::F32,
+                        vec![s.inputs, s.hidden],
+                        f32_bytes(&mlp.params()[..a]),
+                    ));
                     owned.push((format!("member{m}_b1"), Dtype::F32, vec![s.hidden], f32_bytes(&mlp.params()[a..b])));
-                    owned.push((format!("member{m}_w2"), Dtype::F32, vec![s.hidden, s.outputs], f32_bytes(&mlp.params()[b..c])));
+                    owned.push((
+                        format!("member{m}_w2"),
+                        Dtype::F32,
+                        vec![s.hidden, s.outputs],
+                        f32_bytes(&mlp.params()[b..c]),
+                    ));
                     owned.push((format!("member{m}_b2"), Dtype::F32, vec![s.outputs], f32_bytes(&mlp.params()[c..])));
                 }
             }
-            Predictor::Ridge { weights } => owned.push(("ridge_weights".into(), Dtype::F64, vec![no, ni + 1], f64_bytes(weights))),
+            Predictor::Ridge { weights } => {
+                owned.push(("ridge_weights".into(), Dtype::F64, vec![no, ni + 1], f64_bytes(weights)))
+            }
             Predictor::Bias => {}
         }
         let views: Vec<(String, TensorView<'_>)> = owned
             .iter()
-            .map(|(n, d, s, b)| Ok((n.clone(), TensorView::new(*d, s.clone(), b).map_err(|e| Error::Model(format!("{n}: {e}")))?)))
+            .map(|(n, d, s, b)| {
+                Ok((n.clone(), TensorView::new(*d, s.clone(), b).map_err(|e| Error::Model(format!("{n}: {e}")))?))
+            })
             .collect::<Result<_>>()?;
         let json = serde_json::to_string(&header).map_err(|e| Error::Model(e.to_string()))?;
         let meta = HashMap::from([("slamcorr".to_string(), json)]); // one key: deterministic order
@@ -133,19 +151,21 @@ impl Model {
 
     /// Parses the bytes of a model file, checking the format, the version and every shape.
     pub fn from_bytes(bytes: &[u8]) -> Result<Model> {
-        let st = SafeTensors::deserialize(bytes).map_err(|e| Error::Model(format!("not a readable safetensors file ({e}); truncated or not a model?")))?;
+        let st = SafeTensors::deserialize(bytes)
+            .map_err(|e| Error::Model(format!("not a readable safetensors file ({e}); truncated or not a model?")))?;
         let (_, meta) = SafeTensors::read_metadata(bytes).map_err(|e| Error::Model(e.to_string()))?;
-        let json = meta
-            .metadata()
-            .as_ref()
-            .and_then(|m| m.get("slamcorr"))
-            .ok_or_else(|| Error::Model("no \"slamcorr\" metadata: a safetensors file, but not a slamcorr model".into()))?;
+        let json = meta.metadata().as_ref().and_then(|m| m.get("slamcorr")).ok_or_else(|| {
+            Error::Model("no \"slamcorr\" metadata: a safetensors file, but not a slamcorr model".into())
+        })?;
         let h: Header = serde_json::from_str(json).map_err(|e| Error::Model(format!("metadata: {e}")))?;
         if h.format != FORMAT {
             return Err(Error::Model(format!("format {:?}, expected {FORMAT:?}", h.format)));
         }
         if !(OLDEST_READ..=VERSION).contains(&h.version) {
-            return Err(Error::Model(format!("format version {} (this slamcorr reads versions {OLDEST_READ} to {VERSION})", h.version)));
+            return Err(Error::Model(format!(
+                "format version {} (this slamcorr reads versions {OLDEST_READ} to {VERSION})",
+                h.version
+            )));
         }
         if h.spec.features.uses_likelihoods() && !(1..=8).contains(&h.spec.ml_frames) {
             return Err(Error::Model(format!("spec.ml_frames = {} (expected 1 to 8)", h.spec.ml_frames)));
@@ -157,15 +177,25 @@ impl Model {
         let get = |name: &str, dtype: Dtype, shape: &[usize]| -> Result<Vec<u8>> {
             let t = st.tensor(name).map_err(|_| Error::Model(format!("tensor {name} is missing")))?;
             if t.dtype() != dtype || t.shape() != shape {
-                return Err(Error::Model(format!("tensor {name}: {:?} {:?}, expected {dtype:?} {shape:?}", t.dtype(), t.shape())));
+                return Err(Error::Model(format!(
+                    "tensor {name}: {:?} {:?}, expected {dtype:?} {shape:?}",
+                    t.dtype(),
+                    t.shape()
+                )));
             }
             Ok(t.data().to_vec())
         };
         let f64s = |name: &str, shape: &[usize]| -> Result<Vec<f64>> {
-            Ok(get(name, Dtype::F64, shape)?.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect())
+            Ok(get(name, Dtype::F64, shape)?
+                .chunks_exact(8)
+                .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+                .collect())
         };
         let f32s = |name: &str, shape: &[usize]| -> Result<Vec<f32>> {
-            Ok(get(name, Dtype::F32, shape)?.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes"))).collect())
+            Ok(get(name, Dtype::F32, shape)?
+                .chunks_exact(4)
+                .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))
+                .collect())
         };
         let x_scaler = Scaler { mean: f64s("x_mean", &[ni])?, std: f64s("x_std", &[ni])? };
         let y_scaler = Scaler { mean: f64s("y_mean", &[no])?, std: f64s("y_std", &[no])? };
@@ -178,9 +208,19 @@ impl Model {
             return Err(Error::Model(format!("gain {gain:?} outside [0, 1]")));
         }
         let pca = if h.spec.features.uses_likelihoods() {
-            let layout = h.layout.as_ref().ok_or_else(|| Error::Model("ML features without a candidate layout".into()))?;
-            if layout.len() != h.candidates || h.spec.k == 0 || h.spec.k > h.candidates || h.pca_variances.len() != h.spec.k {
-                return Err(Error::Model(format!("PCA of {} components over {} candidates (layout has {})", h.spec.k, h.candidates, layout.len())));
+            let layout =
+                h.layout.as_ref().ok_or_else(|| Error::Model("ML features without a candidate layout".into()))?;
+            if layout.len() != h.candidates
+                || h.spec.k == 0
+                || h.spec.k > h.candidates
+                || h.pca_variances.len() != h.spec.k
+            {
+                return Err(Error::Model(format!(
+                    "PCA of {} components over {} candidates (layout has {})",
+                    h.spec.k,
+                    h.candidates,
+                    layout.len()
+                )));
             }
             if !(h.pca_floor.is_finite() && h.pca_floor >= 0.0) {
                 return Err(Error::Model(format!("pca_floor {} (expected a finite value ≥ 0)", h.pca_floor)));
@@ -189,7 +229,15 @@ impl Model {
                 crate::QuarterTurns::new(layout).map_err(|e| Error::Model(e.to_string()))?;
             }
             let d = h.candidates;
-            Some(Pca::from_parts(d, h.spec.k, f32s("pca_mean", &[d])?, f32s("pca_basis", &[h.spec.k, d])?, h.pca_variances.clone(), h.pca_explained, h.pca_floor))
+            Some(Pca::from_parts(
+                d,
+                h.spec.k,
+                f32s("pca_mean", &[d])?,
+                f32s("pca_basis", &[h.spec.k, d])?,
+                h.pca_variances.clone(),
+                h.pca_explained,
+                h.pca_floor,
+            ))
         } else {
             None
         };

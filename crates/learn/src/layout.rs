@@ -71,17 +71,13 @@ impl CandidateLayout {
     pub fn mirror_permutation(&self) -> Result<Vec<usize>> {
         let mut perm = vec![0usize; self.len()];
         for (p, pos) in self.positions.iter().enumerate() {
-            let mp = self
-                .positions
-                .iter()
-                .position(|q| *q == [pos[0], -pos[1]])
-                .ok_or_else(|| Error::Config(format!("candidate layout is not mirror-symmetric: no position {:?}", [pos[0], -pos[1]])))?;
+            let mp = self.positions.iter().position(|q| *q == [pos[0], -pos[1]]).ok_or_else(|| {
+                Error::Config(format!("candidate layout is not mirror-symmetric: no position {:?}", [pos[0], -pos[1]]))
+            })?;
             for (h, head) in self.headings.iter().enumerate() {
-                let mh = self
-                    .headings
-                    .iter()
-                    .position(|g| *g == -head)
-                    .ok_or_else(|| Error::Config(format!("candidate layout is not mirror-symmetric: no heading {}", -head)))?;
+                let mh = self.headings.iter().position(|g| *g == -head).ok_or_else(|| {
+                    Error::Config(format!("candidate layout is not mirror-symmetric: no heading {}", -head))
+                })?;
                 perm[self.index(p, h)] = self.index(mp, mh);
             }
         }
@@ -189,7 +185,15 @@ mod tests {
         let mut src = vec![0f32; l.len()];
         src[at([0, 2], 40)] = 1.0;
         let mut dst = vec![0f32; l.len()];
-        for (deg, expect) in [(90.0, [2, 0]), (-90.0, [-2, 0]), (10.0, [0, 2]), (181.0, [0, -2]), (-170.0, [0, -2]), (44.0, [0, 2]), (46.0, [2, 0])] {
+        for (deg, expect) in [
+            (90.0, [2, 0]),
+            (-90.0, [-2, 0]),
+            (10.0, [0, 2]),
+            (181.0, [0, -2]),
+            (-170.0, [0, -2]),
+            (44.0, [0, 2]),
+            (46.0, [2, 0]),
+        ] {
             turns.apply(f64::to_radians(deg), &src, &mut dst);
             assert_eq!(dst[at(expect, 40)], 1.0, "heading {deg}°");
             assert_eq!(dst.iter().sum::<f32>(), 1.0);

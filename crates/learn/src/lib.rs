@@ -73,8 +73,8 @@ mod pca512;
 pub mod rng;
 pub mod select;
 pub mod shrink;
-pub mod varpro;
 mod trainer;
+pub mod varpro;
 
 pub use correct::{correct, CorrectedPose, Corrector, Frame};
 pub use ensemble::{Ensemble, EnsembleConfig};
@@ -84,6 +84,8 @@ pub use guard::{DriftGuard, Filter};
 pub use layout::{CandidateLayout, CandidateOrder, QuarterTurns};
 pub use model::{Model, ModelKind, Predictor, TrainInfo, Workspace};
 pub use optim::{LrSchedule, OptimConfig, Optimizer};
-pub use select::{guard_ladder, select, SelectConfig, Scored};
+pub use select::{guard_ladder, select, Scored, SelectConfig};
 pub use shrink::Shrink;
-pub use trainer::{Design, check_frames, check_likelihoods, check_track, Likelihoods, TrainConfig, TrainTrack, Trainer};
+pub use trainer::{
+    check_frames, check_likelihoods, check_track, Design, Likelihoods, TrainConfig, TrainTrack, Trainer,
+};

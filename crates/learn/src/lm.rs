@@ -114,7 +114,9 @@ impl Curvature {
             diag: vec![0f64; n],
             a: Mat::zeros(n, n),
             rhs: Mat::zeros(n, 1),
-            buf: MemBuffer::new(factor::cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default()).or(StackReq::EMPTY)),
+            buf: MemBuffer::new(
+                factor::cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default()).or(StackReq::EMPTY),
+            ),
         }
     }
 
@@ -132,7 +134,17 @@ impl Curvature {
         let n = self.shape.n_params();
         jacobian(self.shape, w, x, &self.rows, &mut self.jt);
         let jtr = MatRef::from_column_major_slice(&self.jt, n, sub * self.shape.outputs);
-        matmul(self.h32.as_mut(), BlockStructure::TriangularLower, Accum::Replace, jtr, BlockStructure::Rectangular, jtr.transpose(), BlockStructure::Rectangular, 1.0 / sub as f32, Par::Seq);
+        matmul(
+            self.h32.as_mut(),
+            BlockStructure::TriangularLower,
+            Accum::Replace,
+            jtr,
+            BlockStructure::Rectangular,
+            jtr.transpose(),
+            BlockStructure::Rectangular,
+            1.0 / sub as f32,
+            Par::Seq,
+        );
         for i in 0..n {
             self.diag[i] = self.h32[(i, i)] as f64 + if self.is_weight[i] { self.penalty } else { 0.0 };
         }
@@ -148,7 +160,14 @@ impl Curvature {
             }
             self.a[(j, j)] = self.diag[j] + mu * self.diag[j].max(floor);
         }
-        factor::cholesky_in_place(self.a.as_mut(), Default::default(), Par::Seq, MemStack::new(&mut self.buf), Default::default()).is_ok()
+        factor::cholesky_in_place(
+            self.a.as_mut(),
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut self.buf),
+            Default::default(),
+        )
+        .is_ok()
     }
 
     /// `v ← (H + μ diag H)⁻¹ v` with the last factorisation; `v` in numpy layout, or in the
@@ -180,13 +199,29 @@ impl Curvature {
 
 /// Trains one perceptron from `init` on `fit_rows` (see the module doc), keeping the parameters
 /// with the lowest loss on `val_rows` (or the last ones when `val_rows` is empty).
-pub fn levenberg_marquardt(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig, rng: &mut SplitMix64) -> (Mlp, MemberReport) {
+pub fn levenberg_marquardt(
+    init: Mlp,
+    x: &[f32],
+    y: &[f32],
+    fit_rows: &[u32],
+    val_rows: &[u32],
+    cfg: &OptimConfig,
+    rng: &mut SplitMix64,
+) -> (Mlp, MemberReport) {
     let (mlp, report, _) = lm_phase(init, x, y, fit_rows, val_rows, cfg, rng);
     (mlp, report)
 }
 
 /// [`levenberg_marquardt`], also returning the last damping `μ`.
-pub(crate) fn lm_phase(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig, rng: &mut SplitMix64) -> (Mlp, MemberReport, f64) {
+pub(crate) fn lm_phase(
+    init: Mlp,
+    x: &[f32],
+    y: &[f32],
+    fit_rows: &[u32],
+    val_rows: &[u32],
+    cfg: &OptimConfig,
+    rng: &mut SplitMix64,
+) -> (Mlp, MemberReport, f64) {
     let pk = init.packing();
     let n = init.shape.n_params();
     let mut curv = Curvature::new(&init, fit_rows.len(), cfg.lm_rows, cfg.l2);

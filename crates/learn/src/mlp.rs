@@ -125,7 +125,8 @@ pub fn tanh_fast(x: f32) -> f32 {
 /// polynomial in `x²`) and denominator coefficients, highest degree first (Horner). Shared with
 /// the AVX-512 copy (`packed512.rs`).
 pub(crate) const TANH_CLAMP: f32 = 7.905_311;
-pub(crate) const TANH_P: [f32; 7] = [-2.760_768_5e-16, 2.000_188e-13, -8.604_672e-11, 5.122_297e-8, 1.485_722_4e-5, 6.372_619_3e-4, 4.893_524_6e-3];
+pub(crate) const TANH_P: [f32; 7] =
+    [-2.760_768_5e-16, 2.000_188e-13, -8.604_672e-11, 5.122_297e-8, 1.485_722_4e-5, 6.372_619_3e-4, 4.893_524_6e-3];
 pub(crate) const TANH_Q: [f32; 4] = [1.198_258_4e-6, 1.185_347_1e-4, 2.268_434_7e-3, 4.893_525e-3];
 
 /// Loss `L` (module doc) and its gradient (overwritten into `grad`), both in the packed layout of

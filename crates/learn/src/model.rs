@@ -100,7 +100,8 @@ impl Model {
         // Checked where models are made (`Trainer::new`) and loaded (`Model::from_bytes`).
         let turned_rows = match (&self.pca, vehicle) {
             (Some(pca), true) => {
-                let turns = QuarterTurns::new(self.layout.as_ref().expect("an ML model has a layout")).expect("a vehicle-axes model's layout is closed under quarter turns");
+                let turns = QuarterTurns::new(self.layout.as_ref().expect("an ML model has a layout"))
+                    .expect("a vehicle-axes model's layout is closed under quarter turns");
                 Some(Box::new(std::array::from_fn(|q| pca.permuted_rows(&turns.perms()[q]))))
             }
             _ => None,

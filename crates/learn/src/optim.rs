@@ -67,7 +67,8 @@ impl LrSchedule {
             LrSchedule::Constant => lr,
             LrSchedule::Cosine => {
                 let floor = lr as f64 / 100.0;
-                (floor + 0.5 * (lr as f64 - floor) * (1.0 + (std::f64::consts::PI * progress.clamp(0.0, 1.0)).cos())) as f32
+                (floor + 0.5 * (lr as f64 - floor) * (1.0 + (std::f64::consts::PI * progress.clamp(0.0, 1.0)).cos()))
+                    as f32
             }
         }
     }
@@ -153,7 +154,15 @@ pub struct MemberReport {
 
 /// Trains one perceptron from `init` on `fit_rows`, keeping the parameters with the lowest loss
 /// on `val_rows` (or the last ones when `val_rows` is empty).
-pub fn train(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig, rng: &mut SplitMix64) -> (Mlp, MemberReport) {
+pub fn train(
+    init: Mlp,
+    x: &[f32],
+    y: &[f32],
+    fit_rows: &[u32],
+    val_rows: &[u32],
+    cfg: &OptimConfig,
+    rng: &mut SplitMix64,
+) -> (Mlp, MemberReport) {
     match cfg.optimizer {
         Optimizer::Adam => adam(init, x, y, fit_rows, val_rows, cfg, rng),
         Optimizer::Lbfgs => lbfgs(init, x, y, fit_rows, val_rows, cfg, None, None),
@@ -203,7 +212,16 @@ impl Stopper {
         Stopper { best: params.to_vec(), best_loss: f64::INFINITY, best_epoch: 0, since: 0 }
     }
     /// Returns true when training should stop.
-    pub(crate) fn check(&mut self, shape: &Packing, params: &[f32], x: &[f32], y: &[f32], val: &[u32], epoch: usize, cfg: &OptimConfig) -> bool {
+    pub(crate) fn check(
+        &mut self,
+        shape: &Packing,
+        params: &[f32],
+        x: &[f32],
+        y: &[f32],
+        val: &[u32],
+        epoch: usize,
+        cfg: &OptimConfig,
+    ) -> bool {
         let patience = cfg.patience;
         if val.is_empty() {
             // No validation rows: a fixed budget, the last parameters are the result.
@@ -234,7 +252,15 @@ impl Stopper {
     }
 }
 
-fn adam(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig, rng: &mut SplitMix64) -> (Mlp, MemberReport) {
+fn adam(
+    init: Mlp,
+    x: &[f32],
+    y: &[f32],
+    fit_rows: &[u32],
+    val_rows: &[u32],
+    cfg: &OptimConfig,
+    rng: &mut SplitMix64,
+) -> (Mlp, MemberReport) {
     let shape = init.packing();
     let mut p = init.packed().to_vec();
     let np = p.len();
@@ -298,7 +324,16 @@ impl CountedRows {
 
     /// [`loss_grad`] on the rows with their repetitions; `scratch` is a gradient-sized buffer.
     #[allow(clippy::too_many_arguments)]
-    fn loss_grad(&self, pk: &Packing, p: &[f32], x: &[f32], y: &[f32], l2: f32, grad: &mut [f32], scratch: &mut [f32]) -> f64 {
+    fn loss_grad(
+        &self,
+        pk: &Packing,
+        p: &[f32],
+        x: &[f32],
+        y: &[f32],
+        l2: f32,
+        grad: &mut [f32],
+        scratch: &mut [f32],
+    ) -> f64 {
         grad.fill(0.0);
         let mut sq = 0f64;
         for (count, rows) in &self.groups {
@@ -341,7 +376,16 @@ fn dot64_with(new: &[f32], old: &[f32], g_new: &[f32], g: &[f32], fixed: usize) 
 /// `varpro`: the output layer is solved at every evaluation and L-BFGS moves the hidden layer
 /// only (its gradient and steps are zero on the output layer).
 #[allow(clippy::too_many_arguments)]
-fn lbfgs(init: Mlp, x: &[f32], y: &[f32], fit_rows: &[u32], val_rows: &[u32], cfg: &OptimConfig, mut precond: Option<(&mut crate::lm::Curvature, &mut SplitMix64, f64)>, mut varpro: Option<&mut crate::varpro::OutputSolve>) -> (Mlp, MemberReport) {
+fn lbfgs(
+    init: Mlp,
+    x: &[f32],
+    y: &[f32],
+    fit_rows: &[u32],
+    val_rows: &[u32],
+    cfg: &OptimConfig,
+    mut precond: Option<(&mut crate::lm::Curvature, &mut SplitMix64, f64)>,
+    mut varpro: Option<&mut crate::varpro::OutputSolve>,
+) -> (Mlp, MemberReport) {
     let shape = init.packing();
     let mut p = init.packed().to_vec();
     let np = p.len();
@@ -488,7 +532,8 @@ mod tests {
         let (x, y) = problem(1200);
         let fit_rows: Vec<u32> = (0..1000).collect();
         let val_rows: Vec<u32> = (1000..1200).collect();
-        let cfg = OptimConfig { optimizer: opt, max_epochs: 400, patience: 30, learning_rate: 1e-2, ..Default::default() };
+        let cfg =
+            OptimConfig { optimizer: opt, max_epochs: 400, patience: 30, learning_rate: 1e-2, ..Default::default() };
         let mut rng = SplitMix64::new(1);
         let init = Mlp::init(shape, &mut rng);
         let (mlp, rep) = train(init, &x, &y, &fit_rows, &val_rows, &cfg, &mut rng);
@@ -499,7 +544,14 @@ mod tests {
     #[test]
     fn both_optimisers_fit_a_smooth_function() {
         // The target variance is ~0.15 (half of it 0.075): both must do far better than the mean.
-        for opt in [Optimizer::Adam, Optimizer::Lbfgs, Optimizer::Lm, Optimizer::LbfgsGn, Optimizer::Varpro, Optimizer::AdamLbfgs] {
+        for opt in [
+            Optimizer::Adam,
+            Optimizer::Lbfgs,
+            Optimizer::Lm,
+            Optimizer::LbfgsGn,
+            Optimizer::Varpro,
+            Optimizer::AdamLbfgs,
+        ] {
             let l = fit(opt);
             assert!(l < 0.005, "{opt:?} val loss {l}");
         }
@@ -511,7 +563,8 @@ mod tests {
         let (x, y) = problem(1000);
         let rows: Vec<u32> = (0..1000).collect();
         let run = |optimizer, polish_iterations| {
-            let cfg = OptimConfig { optimizer, max_epochs: 20, learning_rate: 1e-2, polish_iterations, ..Default::default() };
+            let cfg =
+                OptimConfig { optimizer, max_epochs: 20, learning_rate: 1e-2, polish_iterations, ..Default::default() };
             let mut rng = SplitMix64::new(2);
             let init = Mlp::init(shape, &mut rng);
             let (mlp, rep) = train(init, &x, &y, &rows, &[], &cfg, &mut rng);

@@ -68,7 +68,11 @@ pub struct Packing {
 
 impl Packing {
     pub fn new(shape: MlpShape) -> Packing {
-        assert!((1..=MAX_HIDDEN).contains(&shape.hidden), "{} hidden units (kernels support 1..={MAX_HIDDEN})", shape.hidden);
+        assert!(
+            (1..=MAX_HIDDEN).contains(&shape.hidden),
+            "{} hidden units (kernels support 1..={MAX_HIDDEN})",
+            shape.hidden
+        );
         assert!((1..=MAX_OUTPUTS).contains(&shape.outputs), "{} outputs", shape.outputs);
         Packing { shape, lanes: shape.hidden.div_ceil(8) * 8 }
     }
@@ -159,7 +163,9 @@ impl Packing {
         if self.lanes % 16 == 0 && simd_level() == Simd::Avx512 {
             // SAFETY: the CPU has AVX-512F and FMA (`simd_level`); `p` is whole packings of this
             // shape (asserted), `x` has its inputs, `out[..n]` its outputs.
-            return unsafe { by_vectors!(self.lanes / 16, crate::packed512::forward_many, (p, self.len(), x, &mut out[..n])) };
+            return unsafe {
+                by_vectors!(self.lanes / 16, crate::packed512::forward_many, (p, self.len(), x, &mut out[..n]))
+            };
         }
         by_lanes!(self.lanes, forward_many_sel, (p, self.len(), x, &mut out[..n]))
     }
@@ -207,7 +213,9 @@ impl Packing {
             Simd::Avx512 if self.lanes % 16 == 0 => {
                 return unsafe { by_vectors!(self.lanes / 16, crate::packed512::grad, (p, x, y, rows, ni, no, block)) };
             }
-            Simd::Avx512 | Simd::Avx2 => return unsafe { by_lanes!(self.lanes, grad_fma, (p, x, y, rows, ni, no, block)) },
+            Simd::Avx512 | Simd::Avx2 => {
+                return unsafe { by_lanes!(self.lanes, grad_fma, (p, x, y, rows, ni, no, block)) }
+            }
             Simd::Portable => {}
         }
         by_lanes!(self.lanes, grad_impl, (p, x, y, rows, ni, no, block))
@@ -383,7 +391,15 @@ fn loss_impl<const L: usize>(p: &[f32], x: &[f32], y: &[f32], rows: &[u32], ni: 
 /// Forward and backward pass of each row, gradients of `½‖e‖²` summed into `g` (packed):
 /// `∂b2 = e`, `∂W2[o] = e_o a`, `δ = (W2ᵀ e) ⊙ (1 − a²)`, `∂b1 = δ`, `∂W1[i] = x_i δ`.
 #[inline(always)]
-fn grad_impl<const L: usize>(p: &[f32], x: &[f32], y: &[f32], rows: &[u32], ni: usize, no: usize, g: &mut [f32]) -> f64 {
+fn grad_impl<const L: usize>(
+    p: &[f32],
+    x: &[f32],
+    y: &[f32],
+    rows: &[u32],
+    ni: usize,
+    no: usize,
+    g: &mut [f32],
+) -> f64 {
     let (ob1, ow2) = (ni * L, ni * L + L);
     let ob2 = ow2 + no * L;
     let mut out = [0f32; MAX_OUTPUTS];
@@ -451,7 +467,15 @@ selector!(forward_many_sel, forward_many_fma, forward_many_impl, (p: &[f32], str
 selector!(loss_sel, loss_fma, loss_impl, (p: &[f32], x: &[f32], y: &[f32], rows: &[u32], ni: usize, no: usize) -> f64);
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn grad_fma<const L: usize>(p: &[f32], x: &[f32], y: &[f32], rows: &[u32], ni: usize, no: usize, g: &mut [f32]) -> f64 {
+unsafe fn grad_fma<const L: usize>(
+    p: &[f32],
+    x: &[f32],
+    y: &[f32],
+    rows: &[u32],
+    ni: usize,
+    no: usize,
+    g: &mut [f32],
+) -> f64 {
     grad_impl::<L>(p, x, y, rows, ni, no, g)
 }
 

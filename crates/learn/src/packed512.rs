@@ -127,7 +127,15 @@ unsafe fn outputs<const V: usize>(p: *const f32, ni: usize, a: &[__m512; V], out
 /// AVX-512F and FMA; `p` and `g` hold a packing of `ni` inputs, `16V` lanes and `no ≤
 /// MAX_OUTPUTS` outputs; every row of `rows` indexes `x` (`ni` values a row) and `y` (`no`).
 #[target_feature(enable = "avx512f,fma")]
-pub(crate) unsafe fn grad<const V: usize>(p: &[f32], x: &[f32], y: &[f32], rows: &[u32], ni: usize, no: usize, g: &mut [f32]) -> f64 {
+pub(crate) unsafe fn grad<const V: usize>(
+    p: &[f32],
+    x: &[f32],
+    y: &[f32],
+    rows: &[u32],
+    ni: usize,
+    no: usize,
+    g: &mut [f32],
+) -> f64 {
     let mut total = 0f64;
     let blocks = rows.chunks_exact(ROWS);
     let tail = blocks.remainder();
@@ -147,7 +155,16 @@ pub(crate) unsafe fn grad<const V: usize>(p: &[f32], x: &[f32], y: &[f32], rows:
 #[inline]
 #[target_feature(enable = "avx512f,fma")]
 #[allow(clippy::too_many_arguments)]
-unsafe fn grad_block<const V: usize, const R: usize>(p: &[f32], x: &[f32], y: &[f32], rows: [u32; R], ni: usize, no: usize, g: &mut [f32], total: &mut f64) {
+unsafe fn grad_block<const V: usize, const R: usize>(
+    p: &[f32],
+    x: &[f32],
+    y: &[f32],
+    rows: [u32; R],
+    ni: usize,
+    no: usize,
+    g: &mut [f32],
+    total: &mut f64,
+) {
     let l = 16 * V;
     let (ob1, ow2) = (ni * l, ni * l + l);
     let ob2 = ow2 + no * l;

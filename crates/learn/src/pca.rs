@@ -55,7 +55,10 @@ impl Pca {
     /// as 0.
     pub fn fit(data: &[f32], dim: usize, k: usize, floor: f32) -> Result<Pca> {
         if dim == 0 || data.len() % dim != 0 {
-            return Err(Error::Shape(format!("likelihood matrix of {} values is not a multiple of {dim} candidates", data.len())));
+            return Err(Error::Shape(format!(
+                "likelihood matrix of {} values is not a multiple of {dim} candidates",
+                data.len()
+            )));
         }
         if !(floor.is_finite() && floor >= 0.0) {
             return Err(Error::Config(format!("likelihood floor {floor} (expected a finite value ≥ 0)")));
@@ -109,7 +112,15 @@ impl Pca {
 
     /// Rebuilds from stored parts (the model file); shapes and the floor are checked by the
     /// caller.
-    pub fn from_parts(dim: usize, k: usize, mean: Vec<f32>, basis: Vec<f32>, variances: Vec<f64>, explained: f64, floor: f32) -> Pca {
+    pub fn from_parts(
+        dim: usize,
+        k: usize,
+        mean: Vec<f32>,
+        basis: Vec<f32>,
+        variances: Vec<f64>,
+        explained: f64,
+        floor: f32,
+    ) -> Pca {
         assert_eq!(mean.len(), dim);
         assert_eq!(basis.len(), k * dim);
         let lanes = k.div_ceil(8) * 8;
@@ -351,7 +362,11 @@ unsafe fn sparse_fma<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mu
 fn sparse_dispatch<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     {
-        if crate::packed::simd_level() == crate::packed::Simd::Avx512 && l.len() <= SPARSE_MAX && bt.len() >= l.len() * 8 * G && out.len() >= 8 * G {
+        if crate::packed::simd_level() == crate::packed::Simd::Avx512
+            && l.len() <= SPARSE_MAX
+            && bt.len() >= l.len() * 8 * G
+            && out.len() >= 8 * G
+        {
             // SAFETY: the CPU has AVX-512F and FMA (`simd_level`); the sizes are checked above.
             unsafe { crate::pca512::sparse::<G>(bt, l, floor, out) };
             return;
@@ -434,7 +449,11 @@ mod tests {
         }
         let pca = Pca::fit(&data, 3, 2, 0.0).unwrap();
         let s = std::f32::consts::FRAC_1_SQRT_2;
-        assert!((pca.basis[0] - s).abs() < 1e-3 && (pca.basis[1] - s).abs() < 1e-3 && pca.basis[2].abs() < 5e-3, "{:?}", pca.basis);
+        assert!(
+            (pca.basis[0] - s).abs() < 1e-3 && (pca.basis[1] - s).abs() < 1e-3 && pca.basis[2].abs() < 5e-3,
+            "{:?}",
+            pca.basis
+        );
         assert!(pca.basis[5].abs() > 0.999, "{:?}", pca.basis);
         // var of a uniform of width 10 is 100/12 per the 2-D direction: 2 · 100/12 / 2 … along the
         // unit vector (a, a)/√2 the variance is 2 · var(a) = 16.67.
@@ -496,7 +515,17 @@ mod tests {
             let floored = Pca::from_parts(dim, k, mean.clone(), basis.clone(), vec![1.0; k], 1.0, 1e-6);
             let dense = Pca::from_parts(dim, k, mean.clone(), basis.clone(), vec![1.0; k], 1.0, 0.0);
             // a peak of ~90 candidates above the floor, the rest far below it (and some exact 0)
-            let l: Vec<f32> = (0..dim).map(|d| if (300..390).contains(&d) { r.next_f64() as f32 * 0.02 } else if d % 7 == 0 { 0.0 } else { r.next_f64() as f32 * 1e-7 }).collect();
+            let l: Vec<f32> = (0..dim)
+                .map(|d| {
+                    if (300..390).contains(&d) {
+                        r.next_f64() as f32 * 0.02
+                    } else if d % 7 == 0 {
+                        0.0
+                    } else {
+                        r.next_f64() as f32 * 1e-7
+                    }
+                })
+                .collect();
             let cut: Vec<f32> = l.iter().map(|&v| if v >= 1e-6 { v } else { 0.0 }).collect();
             let (mut a, mut b) = (vec![0f32; k], vec![0f32; k]);
             floored.project(&l, &mut a);
@@ -530,7 +559,9 @@ mod tests {
             let pca = Pca::from_parts(dim, k, vec![1e-3; dim], basis, vec![1.0; k], 1.0, floor);
             // a permutation (reversal, then a rotation by 100) and a peaked vector
             let perm: Vec<u32> = (0..dim).map(|d| ((dim - 1 - d + 100) % dim) as u32).collect();
-            let l: Vec<f32> = (0..dim).map(|d| if (200..300).contains(&d) { r.next_f64() as f32 * 0.02 } else { r.next_f64() as f32 * 1e-7 }).collect();
+            let l: Vec<f32> = (0..dim)
+                .map(|d| if (200..300).contains(&d) { r.next_f64() as f32 * 0.02 } else { r.next_f64() as f32 * 1e-7 })
+                .collect();
             let mut turned = vec![0f32; dim];
             for d in 0..dim {
                 turned[perm[d] as usize] = l[d];

@@ -18,10 +18,10 @@
 
 use crate::correct::correct;
 use crate::features::frame_error;
+use crate::guard::{DriftGuard, Filter};
 use crate::trainer::{TrainConfig, TrainTrack, Trainer};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
-use crate::guard::{DriftGuard, Filter};
 use slamcorr_geom::{Pose2, Trajectory};
 
 /// Largest admissible geometric-mean drift ratio (corrected / raw KITTI `t_err` and `r_err`).
@@ -46,7 +46,10 @@ pub struct SelectConfig {
 /// The guards model selection tries by default, strongest first: the KITTI default (τ 5 / 3
 /// frames), τ 10 / 10, τ 30 / 30, off.
 pub fn guard_ladder() -> Vec<DriftGuard> {
-    let hp = |lin: f64, rot: f64| DriftGuard { lin: Filter::HighPass { frames: lin }, rot: Filter::HighPass { frames: rot } };
+    let hp = |lin: f64, rot: f64| DriftGuard {
+        lin: Filter::HighPass { frames: lin },
+        rot: Filter::HighPass { frames: rot },
+    };
     vec![DriftGuard::default(), hp(10.0, 10.0), hp(30.0, 30.0), DriftGuard::OFF]
 }
 
@@ -56,7 +59,15 @@ fn one() -> Vec<usize> {
 
 impl Default for SelectConfig {
     fn default() -> Self {
-        SelectConfig { n: vec![3, 5, 7], k: vec![12, 24], ml_frames: vec![1, 2], hidden: vec![4, 8], members: vec![5], folds: 4, guards: guard_ladder() }
+        SelectConfig {
+            n: vec![3, 5, 7],
+            k: vec![12, 24],
+            ml_frames: vec![1, 2],
+            hidden: vec![4, 8],
+            members: vec![5],
+            folds: 4,
+            guards: guard_ladder(),
+        }
     }
 }
 
@@ -135,7 +146,12 @@ pub fn nrmse(reference: &[Pose2], raw: &[Pose2], corrected: &[Pose2], from: usiz
 
 /// Scores every candidate of the grid; returns the configuration of the best one and all scores.
 /// `progress(done, total)` is called after each trained fold.
-pub fn select(base: &TrainConfig, grid: &SelectConfig, tracks: &[TrainTrack], progress: &mut dyn FnMut(usize, usize)) -> Result<(TrainConfig, Vec<Scored>)> {
+pub fn select(
+    base: &TrainConfig,
+    grid: &SelectConfig,
+    tracks: &[TrainTrack],
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<(TrainConfig, Vec<Scored>)> {
     if tracks.len() < 2 {
         return Err(Error::TooFew(format!("model selection needs at least 2 training tracks (got {})", tracks.len())));
     }
@@ -179,11 +195,13 @@ pub fn select(base: &TrainConfig, grid: &SelectConfig, tracks: &[TrainTrack], pr
         // per guard: Σ NRMSE lin, Σ NRMSE rot, tracks; Σ ln t ratio, Σ ln r ratio, tracks with segments
         let mut sums = vec![[0f64; 6]; guards.len()];
         for f in 0..folds {
-            let fit: Vec<TrainTrack> = tracks.iter().enumerate().filter(|(i, _)| i % folds != f).map(|(_, t)| t.clone()).collect();
+            let fit: Vec<TrainTrack> =
+                tracks.iter().enumerate().filter(|(i, _)| i % folds != f).map(|(_, t)| t.clone()).collect();
             let mut model = trainer.fit(&fit)?;
             for (g, guard) in guards.iter().enumerate() {
                 model.guard = *guard;
-                for (tr, drift) in tracks.iter().zip(&drift).enumerate().filter(|(i, _)| i % folds == f).map(|(_, t)| t) {
+                for (tr, drift) in tracks.iter().zip(&drift).enumerate().filter(|(i, _)| i % folds == f).map(|(_, t)| t)
+                {
                     let out = correct(&model, &tr.name, &tr.estimate, tr.likelihoods.as_ref())?;
                     let cor: Vec<Pose2> = out.iter().map(|c| c.pose).collect();
                     let [a, b] = nrmse(&tr.reference, &tr.estimate, &cor, model.spec.first_frame());
@@ -204,7 +222,19 @@ pub fn select(base: &TrainConfig, grid: &SelectConfig, tracks: &[TrainTrack], pr
         for (guard, s) in guards.iter().zip(&sums) {
             let (nl, nr) = (s[0] / s[2], s[1] / s[2]);
             let (t_ratio, r_ratio) = if s[5] > 0.0 { ((s[3] / s[5]).exp(), (s[4] / s[5]).exp()) } else { (1.0, 1.0) };
-            scored.push(Scored { n, k, ml_frames, hidden, members, guard: *guard, nrmse_lin: nl, nrmse_rot: nr, score: 0.5 * (nl + nr), t_ratio, r_ratio });
+            scored.push(Scored {
+                n,
+                k,
+                ml_frames,
+                hidden,
+                members,
+                guard: *guard,
+                nrmse_lin: nl,
+                nrmse_rot: nr,
+                score: 0.5 * (nl + nr),
+                t_ratio,
+                r_ratio,
+            });
         }
     }
     let worse = |s: &Scored| s.t_ratio.max(s.r_ratio);

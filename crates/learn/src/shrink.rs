@@ -71,7 +71,8 @@ pub fn out_of_fold_gain(cfg: &TrainConfig, tracks: &[TrainTrack], folds: usize) 
     let (mut ec, mut cc) = (vec![0f64; no], vec![0f64; no]);
     let (mut e, mut c) = (vec![0f64; no], vec![0f64; no]);
     for f in 0..folds {
-        let fit: Vec<TrainTrack> = tracks.iter().enumerate().filter(|(i, _)| i % folds != f).map(|(_, t)| t.clone()).collect();
+        let fit: Vec<TrainTrack> =
+            tracks.iter().enumerate().filter(|(i, _)| i % folds != f).map(|(_, t)| t.clone()).collect();
         let model = trainer.fit(&fit)?;
         for tr in tracks.iter().enumerate().filter(|(i, _)| i % folds == f).map(|(_, t)| t) {
             let out = correct(&model, &tr.name, &tr.estimate, tr.likelihoods.as_ref())?;

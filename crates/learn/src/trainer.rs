@@ -137,8 +137,14 @@ impl Trainer {
             }
         }
         let e = &cfg.ensemble;
-        if cfg.kind == ModelKind::Ensemble && (e.hidden == 0 || e.members == 0 || e.hidden > crate::packed::MAX_HIDDEN) {
-            return bad(format!("ensemble of {} × {} hidden units (1 to {} hidden units)", e.members, e.hidden, crate::packed::MAX_HIDDEN));
+        if cfg.kind == ModelKind::Ensemble && (e.hidden == 0 || e.members == 0 || e.hidden > crate::packed::MAX_HIDDEN)
+        {
+            return bad(format!(
+                "ensemble of {} × {} hidden units (1 to {} hidden units)",
+                e.members,
+                e.hidden,
+                crate::packed::MAX_HIDDEN
+            ));
         }
         if !(0.0..0.9).contains(&e.val_fraction) {
             return bad(format!("validation fraction {} (expected 0 ≤ f < 0.9)", e.val_fraction));
@@ -247,7 +253,13 @@ impl Trainer {
             guard: cfg.guard,
             train_mean_prediction: vec![0.0; no],
             gain: vec![1.0; no],
-            info: TrainInfo { seed: cfg.seed, tracks: tracks.iter().map(|t| t.name.clone()).collect(), frames: 0, mirror: cfg.mirror, members: vec![] },
+            info: TrainInfo {
+                seed: cfg.seed,
+                tracks: tracks.iter().map(|t| t.name.clone()).collect(),
+                frames: 0,
+                mirror: cfg.mirror,
+                members: vec![],
+            },
         };
         let ni = spec.inputs();
         let mut ws = model.workspace();
@@ -373,12 +385,21 @@ pub fn check_frames(name: &str, frames: usize, spec: &FeatureSpec) -> Result<()>
 }
 
 /// Likelihoods present, of the right size, one row per frame, finite.
-pub fn check_likelihoods(name: &str, frames: usize, l: Option<&Likelihoods>, spec: &FeatureSpec, candidates: Option<usize>) -> Result<()> {
+pub fn check_likelihoods(
+    name: &str,
+    frames: usize,
+    l: Option<&Likelihoods>,
+    spec: &FeatureSpec,
+    candidates: Option<usize>,
+) -> Result<()> {
     if !spec.features.uses_likelihoods() {
         return Ok(());
     }
     let Some(l) = l else {
-        return Err(Error::Shape(format!("{name}: {} features need the SLAM's likelihoods, and this run has none", spec.features)));
+        return Err(Error::Shape(format!(
+            "{name}: {} features need the SLAM's likelihoods, and this run has none",
+            spec.features
+        )));
     };
     let want = candidates.unwrap_or(l.candidates);
     if l.candidates != want || l.values.len() != frames * want {
@@ -389,7 +410,11 @@ pub fn check_likelihoods(name: &str, frames: usize, l: Option<&Likelihoods>, spe
         )));
     }
     if let Some(i) = l.values.iter().position(|v| !v.is_finite()) {
-        return Err(Error::Numeric(format!("{name}: non-finite likelihood at frame {}, candidate {}", i / want, i % want)));
+        return Err(Error::Numeric(format!(
+            "{name}: non-finite likelihood at frame {}, candidate {}",
+            i / want,
+            i % want
+        )));
     }
     Ok(())
 }

@@ -45,7 +45,8 @@ impl OutputSolve {
         let ys = Mat::from_fn(n, no, |r, o| y[rows[r] as usize * no + o]);
         let mut a = Mat::zeros(n, nh + 1);
         a.col_mut(nh).fill(1.0);
-        let scratch = factor::cholesky_in_place_scratch::<f64>(nh + 1, Par::Seq, Default::default()).or(solve::solve_in_place_scratch::<f64>(nh + 1, no, Par::Seq));
+        let scratch = factor::cholesky_in_place_scratch::<f64>(nh + 1, Par::Seq, Default::default())
+            .or(solve::solve_in_place_scratch::<f64>(nh + 1, no, Par::Seq));
         OutputSolve {
             pk,
             l2: l2 as f64,
@@ -90,7 +91,15 @@ impl OutputSolve {
                 self.rhs[(j, o)] = self.rhs32[(j, o)] as f64;
             }
         }
-        if factor::cholesky_in_place(self.m.as_mut(), Default::default(), Par::Seq, MemStack::new(&mut self.buf), Default::default()).is_err() {
+        if factor::cholesky_in_place(
+            self.m.as_mut(),
+            Default::default(),
+            Par::Seq,
+            MemStack::new(&mut self.buf),
+            Default::default(),
+        )
+        .is_err()
+        {
             return;
         }
         solve::solve_in_place(self.m.as_ref(), self.rhs.as_mut(), Par::Seq, MemStack::new(&mut self.buf));

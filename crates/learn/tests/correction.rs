@@ -26,7 +26,12 @@ fn track(seed: u64, frames: usize) -> TrainTrack {
             values[t * layout.len() + c] = if c == peak { 0.5 } else { 0.5 / 844.0 } + 1e-4 * r.next_f64() as f32;
         }
     }
-    TrainTrack { name: format!("synthetic-{seed}"), reference: gt, estimate: est, likelihoods: Some(Likelihoods { candidates: 845, values }) }
+    TrainTrack {
+        name: format!("synthetic-{seed}"),
+        reference: gt,
+        estimate: est,
+        likelihoods: Some(Likelihoods { candidates: 845, values }),
+    }
 }
 
 fn config(features: Features) -> TrainConfig {
@@ -49,11 +54,16 @@ fn trained_with(cfg: TrainConfig) -> (Model, TrainTrack) {
 
 #[test]
 fn online_corrector_equals_offline_correct_bit_for_bit() {
-    for (features, ml_frames) in [(Features::DS, 1), (Features::ML, 1), (Features::DSML, 1), (Features::ML, 2), (Features::DSML, 2)] {
+    for (features, ml_frames) in
+        [(Features::DS, 1), (Features::ML, 1), (Features::DSML, 1), (Features::ML, 2), (Features::DSML, 2)]
+    {
         let mut cfg = config(features);
         cfg.spec.ml_frames = ml_frames;
         let (model, test) = trained_with(cfg);
-        assert_eq!(model.spec.inputs(), if features == Features::DS { 6 } else { 6 * ml_frames + if features == Features::DSML { 6 } else { 0 } });
+        assert_eq!(
+            model.spec.inputs(),
+            if features == Features::DS { 6 } else { 6 * ml_frames + if features == Features::DSML { 6 } else { 0 } }
+        );
         let l = test.likelihoods.as_ref().filter(|_| features.uses_likelihoods());
         let offline = correct(&model, "test", &test.estimate, l).unwrap();
         let mut online = Corrector::new(model.clone());
@@ -132,7 +142,12 @@ fn track_with_lagged_peaks(seed: u64, frames: usize) -> TrainTrack {
             values[t * layout.len() + c] = if c == peak { 0.5 } else { 0.5 / 844.0 } + 1e-4 * r.next_f64() as f32;
         }
     }
-    TrainTrack { name: format!("lagged-{seed}"), reference: gt, estimate: est, likelihoods: Some(Likelihoods { candidates: 845, values }) }
+    TrainTrack {
+        name: format!("lagged-{seed}"),
+        reference: gt,
+        estimate: est,
+        likelihoods: Some(Likelihoods { candidates: 845, values }),
+    }
 }
 
 #[test]
@@ -146,7 +161,8 @@ fn the_previous_distribution_feeds_the_ml_part_with_two_frames() {
         cfg.shrink = Shrink::Off;
         cfg.ensemble.optim.max_epochs = 100;
         let model = Trainer::new(cfg).unwrap().fit(&tracks).unwrap();
-        let cor: Vec<Pose2> = correct(&model, "t", &test.estimate, test.likelihoods.as_ref()).unwrap().iter().map(|c| c.pose).collect();
+        let cor: Vec<Pose2> =
+            correct(&model, "t", &test.estimate, test.likelihoods.as_ref()).unwrap().iter().map(|c| c.pose).collect();
         select::nrmse(&test.reference, &test.estimate, &cor, 2)[1]
     };
     let (one, two) = (rot(1), rot(2));
@@ -229,7 +245,15 @@ fn selection_scores_every_candidate_on_held_out_tracks_only() {
     let mut base = config(Features::DS);
     base.guard = DriftGuard::OFF;
     base.ensemble.optim.max_epochs = 100;
-    let grid = SelectConfig { n: vec![1, 3], k: vec![24], ml_frames: vec![1], hidden: vec![8], members: vec![2], folds: 3, guards: vec![] };
+    let grid = SelectConfig {
+        n: vec![1, 3],
+        k: vec![24],
+        ml_frames: vec![1],
+        hidden: vec![8],
+        members: vec![2],
+        folds: 3,
+        guards: vec![],
+    };
     let mut calls = Vec::new();
     let (best, scores) = select(&base, &grid, &tracks, &mut |d, t| calls.push((d, t))).unwrap();
     assert_eq!(scores.len(), 2);
@@ -275,6 +299,10 @@ fn a_version_3_file_reads_as_map_axes_and_a_vehicle_model_round_trips() {
     let offline = correct(&vehicle, "turning", &test.estimate, l).unwrap();
     let mut online = Corrector::new(vehicle);
     for (t, pose) in test.estimate.iter().enumerate() {
-        assert_eq!(online.push(Frame { pose: *pose, likelihoods: l.map(|l| l.row(t)) }).unwrap(), offline[t], "frame {t}");
+        assert_eq!(
+            online.push(Frame { pose: *pose, likelihoods: l.map(|l| l.row(t)) }).unwrap(),
+            offline[t],
+            "frame {t}"
+        );
     }
 }

@@ -47,7 +47,10 @@ fn kitti_ds_lowers_frame_errors_without_adding_drift() {
         let k_cor = metrics::kitti_segments(&gt, &cor).unwrap().expect("segments");
         let t_ratio = k_cor.t_err_pct / k_raw.t_err_pct;
         let r_ratio = k_cor.r_err_deg_per_100m / k_raw.r_err_deg_per_100m;
-        eprintln!("{seq}: NRMSE lin {lin:.1} % rot {rot:.1} %, t_err {:.3} -> {:.3} %, r_err {:.4} -> {:.4}", k_raw.t_err_pct, k_cor.t_err_pct, k_raw.r_err_deg_per_100m, k_cor.r_err_deg_per_100m);
+        eprintln!(
+            "{seq}: NRMSE lin {lin:.1} % rot {rot:.1} %, t_err {:.3} -> {:.3} %, r_err {:.4} -> {:.4}",
+            k_raw.t_err_pct, k_cor.t_err_pct, k_raw.r_err_deg_per_100m, k_cor.r_err_deg_per_100m
+        );
         assert!(lin <= 60.0, "{seq}: NRMSE lin {lin:.1} %");
         assert!(rot <= 82.0, "{seq}: NRMSE rot {rot:.1} %");
         assert!(t_ratio <= 1.02, "{seq}: t_err ratio {t_ratio:.4}");

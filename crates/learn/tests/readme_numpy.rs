@@ -10,12 +10,16 @@ use std::process::Command;
 /// A python3 with numpy: `SLAMCORR_PYTHON`, else `python3`.
 fn python_with_numpy() -> Option<PathBuf> {
     let candidates = [std::env::var_os("SLAMCORR_PYTHON").map(PathBuf::from), Some("python3".into())];
-    candidates.into_iter().flatten().find(|p| Command::new(p).args(["-c", "import numpy"]).output().is_ok_and(|o| o.status.success()))
+    candidates
+        .into_iter()
+        .flatten()
+        .find(|p| Command::new(p).args(["-c", "import numpy"]).output().is_ok_and(|o| o.status.success()))
 }
 
 /// The ```python block of the README's model-file section.
 fn readme_snippet() -> String {
-    let readme = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md")).expect("README.md");
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md")).expect("README.md");
     let at = readme.find("numpy alone reads it").expect("the README's model-file paragraph");
     let rest = &readme[at..];
     let start = rest.find("```python\n").expect("a python block") + "```python\n".len();
@@ -40,13 +44,21 @@ fn track(seed: u64, frames: usize) -> TrainTrack {
             values[t * layout.len() + c] = if c == peak { 0.5 } else { 2e-3 * r.next_f64() as f32 };
         }
     }
-    TrainTrack { name: format!("s{seed}"), reference: gt, estimate: est, likelihoods: Some(Likelihoods { candidates: 845, values }) }
+    TrainTrack {
+        name: format!("s{seed}"),
+        reference: gt,
+        estimate: est,
+        likelihoods: Some(Likelihoods { candidates: 845, values }),
+    }
 }
 
 #[test]
 fn the_readme_numpy_snippet_reproduces_the_prediction() {
     let Some(python) = python_with_numpy() else {
-        assert!(std::env::var_os("CI").is_none(), "CI must run the README's numpy snippet: no python3 with numpy (set SLAMCORR_PYTHON)");
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must run the README's numpy snippet: no python3 with numpy (set SLAMCORR_PYTHON)"
+        );
         eprintln!("the_readme_numpy_snippet_reproduces_the_prediction: no python3 with numpy; not checked");
         return;
     };
@@ -84,7 +96,8 @@ fn the_readme_numpy_snippet_reproduces_the_prediction() {
         let liks: Vec<String> = (0..model.spec.ml_frames)
             .map(|i| format!("[{}]", l.row(t - i).iter().map(|v| format!("{v:e}")).collect::<Vec<_>>().join(",")))
             .collect();
-        let thetas: Vec<String> = (0..model.spec.ml_frames).map(|i| format!("{:e}", test.estimate[t - i].theta)).collect();
+        let thetas: Vec<String> =
+            (0..model.spec.ml_frames).map(|i| format!("{:e}", test.estimate[t - i].theta)).collect();
         cases.push_str(&format!("cases.append(([{}], [{}], [{}]))\n", ds.join(","), liks.join(","), thetas.join(",")));
     }
     let script = format!(
@@ -101,7 +114,10 @@ fn the_readme_numpy_snippet_reproduces_the_prediction() {
         let got: Vec<f64> = line.split_whitespace().map(|v| v.parse().unwrap()).collect();
         for (g, e) in got.iter().zip(m.iter().chain(s)) {
             // f32 network, numpy's tanh vs slamcorr's rational tanh: agreement to float rounding.
-            assert!((g - e).abs() <= 1e-4 * m.iter().map(|v| v.abs()).fold(0.0, f64::max) + 1e-9, "numpy {got:?} vs slamcorr {m:?} {s:?}");
+            assert!(
+                (g - e).abs() <= 1e-4 * m.iter().map(|v| v.abs()).fold(0.0, f64::max) + 1e-9,
+                "numpy {got:?} vs slamcorr {m:?} {s:?}"
+            );
         }
     }
     assert!(expected.iter().any(|(m, _)| m[0] != 0.0), "non-trivial predictions");

@@ -48,5 +48,9 @@ fn shrink_off_keeps_gain_one_and_one_track_cannot_be_held_out() {
     cfg.shrink = Shrink::Off;
     assert_eq!(Trainer::new(cfg.clone()).unwrap().fit(&tracks).unwrap().gain, vec![1.0, 1.0]);
     cfg.shrink = Shrink::default();
-    assert_eq!(Trainer::new(cfg).unwrap().fit(&tracks[..1]).unwrap().gain, vec![1.0, 1.0], "one track: nothing to hold out");
+    assert_eq!(
+        Trainer::new(cfg).unwrap().fit(&tracks[..1]).unwrap().gain,
+        vec![1.0, 1.0],
+        "one track: nothing to hold out"
+    );
 }

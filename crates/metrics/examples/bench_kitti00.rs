@@ -7,7 +7,9 @@
 //! ```
 
 use slamcorr_io::{read_trajectory, TrajectoryFormat};
-use slamcorr_metrics::{ape, associate, error_table, frame_errors, kitti_segments, rpe, Alignment, DeltaUnit, RpeParams};
+use slamcorr_metrics::{
+    ape, associate, error_table, frame_errors, kitti_segments, rpe, Alignment, DeltaUnit, RpeParams,
+};
 use std::hint::black_box;
 use std::path::Path;
 use std::process::ExitCode;

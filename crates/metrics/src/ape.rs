@@ -27,7 +27,11 @@ pub enum Alignment {
 /// (`p_ref ≈ reference_from_estimate · p_est`), poses paired by index.
 pub fn umeyama_se2(reference: &Trajectory, estimate: &Trajectory) -> Result<Pose2> {
     if reference.len() != estimate.len() {
-        return Err(Error::LengthMismatch { what: "Umeyama alignment", reference: reference.len(), estimate: estimate.len() });
+        return Err(Error::LengthMismatch {
+            what: "Umeyama alignment",
+            reference: reference.len(),
+            estimate: estimate.len(),
+        });
     }
     let n = reference.len();
     if n < 2 {
@@ -40,7 +44,7 @@ pub fn umeyama_se2(reference: &Trajectory, estimate: &Trajectory) -> Result<Pose
     };
     let (mx, my) = mean(estimate); // eq. 34
     let (rx, ry) = mean(reference); // eq. 35
-    // Cross-covariance Σ_xy = 1/n Σ (y − μ_y)(x − μ_x)ᵀ, eq. 38 (the 1/n does not move the optimum).
+                                    // Cross-covariance Σ_xy = 1/n Σ (y − μ_y)(x − μ_x)ᵀ, eq. 38 (the 1/n does not move the optimum).
     let (mut c00, mut c01, mut c10, mut c11) = (0.0, 0.0, 0.0, 0.0);
     let mut spread = 0.0;
     for (p, q) in estimate.poses().iter().zip(reference.poses()) {

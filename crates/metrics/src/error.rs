@@ -19,7 +19,9 @@ pub enum Error {
     #[error("SE(2) Umeyama alignment: degenerate point sets (the positions of one trajectory all coincide)")]
     DegenerateAlignment,
     /// No relation had both endpoints matched to a trajectory pose.
-    #[error("relations: none of the {total} relations has both endpoints within {max_diff_s} s of a trajectory timestamp")]
+    #[error(
+        "relations: none of the {total} relations has both endpoints within {max_diff_s} s of a trajectory timestamp"
+    )]
     NoMatchedRelations { total: usize, max_diff_s: f64 },
 }
 

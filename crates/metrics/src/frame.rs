@@ -45,7 +45,11 @@ impl FrameErrors {
 /// other (associate timestamped trajectories first, see [`crate::associate`]).
 pub fn frame_errors(reference: &Trajectory, estimate: &Trajectory) -> Result<FrameErrors> {
     if reference.len() != estimate.len() {
-        return Err(Error::LengthMismatch { what: "frame errors", reference: reference.len(), estimate: estimate.len() });
+        return Err(Error::LengthMismatch {
+            what: "frame errors",
+            reference: reference.len(),
+            estimate: estimate.len(),
+        });
     }
     if reference.len() < 2 {
         return Err(Error::TooFewPoses { what: "frame errors", needed: 2, got: reference.len() });

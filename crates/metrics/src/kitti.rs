@@ -49,14 +49,18 @@ pub struct KittiResult {
 /// ground-truth path is too short for any segment (shorter than 100 m).
 pub fn kitti_segments(reference: &Trajectory, estimate: &Trajectory) -> Result<Option<KittiResult>> {
     if reference.len() != estimate.len() {
-        return Err(Error::LengthMismatch { what: "KITTI segments", reference: reference.len(), estimate: estimate.len() });
+        return Err(Error::LengthMismatch {
+            what: "KITTI segments",
+            reference: reference.len(),
+            estimate: estimate.len(),
+        });
     }
     if reference.len() < 2 {
         return Err(Error::TooFewPoses { what: "KITTI segments", needed: 2, got: reference.len() });
     }
     let (gt, est) = (reference.poses(), estimate.poses());
     let dist = reference.path_lengths_m(); // trajectoryDistances
-    // Per length: (segments, Σ t_err [1/1], Σ r_err [rad/m]).
+                                           // Per length: (segments, Σ t_err [1/1], Σ r_err [rad/m]).
     let mut sums = [(0usize, 0.0f64, 0.0f64); KITTI_LENGTHS_M.len()];
     for first in (0..gt.len()).step_by(KITTI_STEP_FRAMES) {
         for (k, &len_m) in KITTI_LENGTHS_M.iter().enumerate() {
@@ -85,10 +89,20 @@ pub fn kitti_segments(reference: &Trajectory, estimate: &Trajectory) -> Result<O
         .iter()
         .zip(&sums)
         .filter(|(_, s)| s.0 > 0)
-        .map(|(&length_m, s)| KittiLength { length_m, segments: s.0, t_err_pct: pct(s.1, s.0), r_err_deg_per_100m: deg100(s.2, s.0) })
+        .map(|(&length_m, s)| KittiLength {
+            length_m,
+            segments: s.0,
+            t_err_pct: pct(s.1, s.0),
+            r_err_deg_per_100m: deg100(s.2, s.0),
+        })
         .collect();
     let (t_sum, r_sum) = sums.iter().fold((0.0, 0.0), |(t, r), s| (t + s.1, r + s.2));
-    Ok(Some(KittiResult { segments, t_err_pct: pct(t_sum, segments), r_err_deg_per_100m: deg100(r_sum, segments), per_length }))
+    Ok(Some(KittiResult {
+        segments,
+        t_err_pct: pct(t_sum, segments),
+        r_err_deg_per_100m: deg100(r_sum, segments),
+        per_length,
+    }))
 }
 
 #[cfg(test)]

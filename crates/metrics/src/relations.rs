@@ -94,7 +94,12 @@ mod tests {
     fn square_walk() -> Trajectory {
         Trajectory::new(
             vec![0.0, 1.0, 2.0, 3.0],
-            vec![Pose2::new(0.0, 0.0, 0.0), Pose2::new(1.0, 0.0, 0.0), Pose2::new(1.0, 1.0, FRAC_PI_2), Pose2::new(0.0, 1.0, std::f64::consts::PI)],
+            vec![
+                Pose2::new(0.0, 0.0, 0.0),
+                Pose2::new(1.0, 0.0, 0.0),
+                Pose2::new(1.0, 1.0, FRAC_PI_2),
+                Pose2::new(0.0, 1.0, std::f64::consts::PI),
+            ],
         )
     }
 
@@ -136,7 +141,10 @@ mod tests {
     #[test]
     fn no_match_is_an_error_and_one_match_has_zero_std() {
         let rel = |t1_s, t2_s| Relation { t1_s, t2_s, delta: Pose2::new(1.0, 0.0, 0.0) };
-        assert!(matches!(relations_error(&square_walk(), &[rel(5.0, 6.0)], 0.01), Err(Error::NoMatchedRelations { total: 1, .. })));
+        assert!(matches!(
+            relations_error(&square_walk(), &[rel(5.0, 6.0)], 0.01),
+            Err(Error::NoMatchedRelations { total: 1, .. })
+        ));
         let r = relations_error(&square_walk(), &[rel(0.0, 1.0)], 0.01).unwrap();
         assert_eq!(r.count, 1);
         assert_eq!(r.trans_abs_m, MeanStd { mean: 0.0, std: 0.0 });

@@ -53,7 +53,13 @@ pub struct RpeParams {
 
 impl Default for RpeParams {
     fn default() -> Self {
-        RpeParams { delta: 1.0, unit: DeltaUnit::Frames, all_pairs: false, rel_delta_tol: 0.1, pairs_from_reference: false }
+        RpeParams {
+            delta: 1.0,
+            unit: DeltaUnit::Frames,
+            all_pairs: false,
+            rel_delta_tol: 0.1,
+            pairs_from_reference: false,
+        }
     }
 }
 
@@ -64,10 +70,18 @@ impl RpeParams {
             return Err(Error::InvalidParameter { name: "delta", value: self.delta, why: "must be a positive number" });
         }
         if self.unit == DeltaUnit::Frames && (self.delta.fract() != 0.0 || self.delta > u32::MAX as f64) {
-            return Err(Error::InvalidParameter { name: "delta", value: self.delta, why: "must be a whole number of frames" });
+            return Err(Error::InvalidParameter {
+                name: "delta",
+                value: self.delta,
+                why: "must be a whole number of frames",
+            });
         }
         if !(self.rel_delta_tol.is_finite() && self.rel_delta_tol >= 0.0) {
-            return Err(Error::InvalidParameter { name: "rel_delta_tol", value: self.rel_delta_tol, why: "must be ≥ 0" });
+            return Err(Error::InvalidParameter {
+                name: "rel_delta_tol",
+                value: self.rel_delta_tol,
+                why: "must be ≥ 0",
+            });
         }
         Ok(())
     }
@@ -240,7 +254,10 @@ mod tests {
     fn bad_parameters_and_inputs_are_errors() {
         let t = line(&[0.0, 1.0]);
         for delta in [0.0, -1.0, 1.5, f64::NAN] {
-            assert!(matches!(rpe(&t, &t, &RpeParams { delta, ..Default::default() }), Err(Error::InvalidParameter { .. })));
+            assert!(matches!(
+                rpe(&t, &t, &RpeParams { delta, ..Default::default() }),
+                Err(Error::InvalidParameter { .. })
+            ));
         }
         let metres = RpeParams { delta: 10.0, unit: DeltaUnit::Meters, ..Default::default() };
         assert!(matches!(rpe(&t, &t, &metres), Err(Error::NoPairs { .. })));

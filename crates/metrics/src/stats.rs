@@ -24,7 +24,16 @@ pub struct Stats {
 pub fn stats(values: &[f64]) -> Stats {
     let n = values.len();
     if n == 0 {
-        return Stats { n, rmse: f64::NAN, mean: f64::NAN, median: f64::NAN, std: f64::NAN, min: f64::NAN, max: f64::NAN, sse: f64::NAN };
+        return Stats {
+            n,
+            rmse: f64::NAN,
+            mean: f64::NAN,
+            median: f64::NAN,
+            std: f64::NAN,
+            min: f64::NAN,
+            max: f64::NAN,
+            sse: f64::NAN,
+        };
     }
     let nf = n as f64;
     let sse: f64 = values.iter().map(|v| v * v).sum();

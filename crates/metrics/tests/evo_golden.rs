@@ -91,7 +91,8 @@ fn check_rpe(trans: &str, rot: &str, params: RpeParams) {
     let r: RpeResult = rpe(gt, est, &params).unwrap_or_else(|e| panic!("{e}"));
     for (name, errors, stats) in [(trans, &r.trans_m, &r.trans), (rot, &r.rot_rad, &r.rot)] {
         let g = golden(name);
-        let ids: Vec<usize> = g["delta_ids"].as_array().expect("delta_ids").iter().map(|v| v.as_u64().expect("id") as usize).collect();
+        let ids: Vec<usize> =
+            g["delta_ids"].as_array().expect("delta_ids").iter().map(|v| v.as_u64().expect("id") as usize).collect();
         let ends: Vec<usize> = r.pairs.iter().map(|p| p.1).collect();
         assert_eq!(ends, ids, "{name}: evo picked other pairs");
         check_errors(name, errors, stats, &g);

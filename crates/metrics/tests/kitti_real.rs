@@ -62,7 +62,8 @@ fn all_sequences_match_the_numpy_implementation() {
     let d = data();
     for (seq, want) in seqs {
         let read = |dir: &str| {
-            read_trajectory(&d.join(format!("kitti/{dir}/{seq}.txt")), TrajectoryFormat::Kitti, None).unwrap_or_else(|e| panic!("{e}"))
+            read_trajectory(&d.join(format!("kitti/{dir}/{seq}.txt")), TrajectoryFormat::Kitti, None)
+                .unwrap_or_else(|e| panic!("{e}"))
         };
         let (gt, est) = (read("poses"), read("simple_online"));
         let table = error_table(&frame_errors(&gt, &est).expect("frame errors"));
@@ -80,14 +81,28 @@ fn all_sequences_match_the_numpy_implementation() {
         for variant in ["kitti_acos_angle", "kitti_float32_distances"] {
             let tol = if variant == "kitti_acos_angle" { 1e-8 } else { 1e-4 };
             rel_close(&format!("{seq} t_err vs {variant}"), k.t_err_pct, num(&want[variant]["t_err_pct"]), tol);
-            rel_close(&format!("{seq} r_err vs {variant}"), k.r_err_deg_per_100m, num(&want[variant]["r_err_deg_per_100m"]), tol);
+            rel_close(
+                &format!("{seq} r_err vs {variant}"),
+                k.r_err_deg_per_100m,
+                num(&want[variant]["r_err_deg_per_100m"]),
+                tol,
+            );
         }
         let wl = wk["per_length"].as_array().expect("per_length");
         assert_eq!(k.per_length.len(), wl.len(), "{seq}");
         for (l, w) in k.per_length.iter().zip(wl) {
-            assert_eq!((l.length_m, l.segments as u64), (num(&w["length_m"]), w["segments"].as_u64().expect("n")), "{seq}");
+            assert_eq!(
+                (l.length_m, l.segments as u64),
+                (num(&w["length_m"]), w["segments"].as_u64().expect("n")),
+                "{seq}"
+            );
             rel_close(&format!("{seq} {} m t_err", l.length_m), l.t_err_pct, num(&w["t_err_pct"]), 1e-9);
-            rel_close(&format!("{seq} {} m r_err", l.length_m), l.r_err_deg_per_100m, num(&w["r_err_deg_per_100m"]), 1e-9);
+            rel_close(
+                &format!("{seq} {} m r_err", l.length_m),
+                l.r_err_deg_per_100m,
+                num(&w["r_err_deg_per_100m"]),
+                1e-9,
+            );
         }
     }
 }

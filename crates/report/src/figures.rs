@@ -154,11 +154,16 @@ pub fn histogram_figure(title: &str, panels: &[HistogramPanel]) -> Result<Vec<u8
     encode_png(title, &rgb, width, height)
 }
 
-fn draw_histogram_panel(title: &str, panel: &HistogramPanel, area: &DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<()> {
+fn draw_histogram_panel(
+    title: &str,
+    panel: &HistogramPanel,
+    area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
+) -> Result<()> {
     const BINS: usize = 60;
     // Robust range: the 0.5 … 99.5 % quantiles over all series, so one outlier does not squash
     // the bulk of the distribution into a single bin.
-    let mut all: Vec<f64> = panel.series.iter().flat_map(|s| s.values.iter().copied()).filter(|v| v.is_finite()).collect();
+    let mut all: Vec<f64> =
+        panel.series.iter().flat_map(|s| s.values.iter().copied()).filter(|v| v.is_finite()).collect();
     if all.is_empty() {
         return Err(Error::Empty { title: format!("{title}: {}", panel.title) });
     }
@@ -244,9 +249,16 @@ mod tests {
 
     #[test]
     fn histogram_figure_has_one_panel_per_quantity() {
-        let s = |name: &str, k: f64| HistogramSeries { name: name.into(), values: (0..500).map(|i| k * ((i as f64) * 0.37).sin()).collect() };
+        let s = |name: &str, k: f64| HistogramSeries {
+            name: name.into(),
+            values: (0..500).map(|i| k * ((i as f64) * 0.37).sin()).collect(),
+        };
         let panels = vec![
-            HistogramPanel { title: "lin".into(), x_label: "ε_d (cm)".into(), series: vec![s("SLAM", 2.0), s("corrected", 1.0)] },
+            HistogramPanel {
+                title: "lin".into(),
+                x_label: "ε_d (cm)".into(),
+                series: vec![s("SLAM", 2.0), s("corrected", 1.0)],
+            },
             HistogramPanel { title: "rot".into(), x_label: "ε_θ (deg)".into(), series: vec![s("SLAM", 0.05)] },
         ];
         let (w, h, _) = decode(&histogram_figure("errors", &panels).unwrap());

@@ -26,7 +26,10 @@ mod results;
 pub use figures::{histogram_figure, path_figure, HistogramPanel, HistogramSeries, PathSeries};
 pub use likelihood::{likelihood_figure, LikelihoodPanel};
 pub use markdown::{block_cells, cell, render_report};
-pub use results::{LinScores, Module, ModuleScores, Parameters, RelationScores, Results, RotScores, Section, TrackInfo, TrajectoryScores};
+pub use results::{
+    LinScores, Module, ModuleScores, Parameters, RelationScores, Results, RotScores, Section, TrackInfo,
+    TrajectoryScores,
+};
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {

@@ -53,10 +53,20 @@ pub fn likelihood_figure(title: &str, panels: &[LikelihoodPanel]) -> Result<Vec<
                 RGBColor((255.0 - 224.0 * f) as u8, (255.0 - 136.0 * f) as u8, (255.0 - 75.0 * f) as u8)
             };
             chart
-                .draw_series(panel.cells.iter().map(|&(x, y, p)| Rectangle::new([(x - h, y - h), (x + h, y + h)], shade(p).filled())))
+                .draw_series(
+                    panel
+                        .cells
+                        .iter()
+                        .map(|&(x, y, p)| Rectangle::new([(x - h, y - h), (x + h, y + h)], shade(p).filled())),
+                )
                 .map_err(draw_err(title))?;
             chart
-                .draw_series(panel.cells.iter().map(|&(x, y, _)| Rectangle::new([(x - h, y - h), (x + h, y + h)], BLACK.stroke_width(1))))
+                .draw_series(
+                    panel
+                        .cells
+                        .iter()
+                        .map(|&(x, y, _)| Rectangle::new([(x - h, y - h), (x + h, y + h)], BLACK.stroke_width(1))),
+                )
                 .map_err(draw_err(title))?;
             chart
                 .draw_series(panel.cells.iter().map(|&(x, y, p)| {
@@ -76,9 +86,15 @@ mod tests {
 
     #[test]
     fn draws_one_panel_per_frame_and_rejects_empty_ones() {
-        let cells = |peak: f64| (-2..=2).flat_map(|i| (-2..=2).map(move |j| (i, j))).filter(|(i, j): &(i32, i32)| i.abs() + j.abs() <= 2)
-            .map(|(i, j)| (0.05 * i as f64, 0.05 * j as f64, if i == 0 && j == 0 { peak } else { (1.0 - peak) / 12.0 }))
-            .collect::<Vec<_>>();
+        let cells = |peak: f64| {
+            (-2..=2)
+                .flat_map(|i| (-2..=2).map(move |j| (i, j)))
+                .filter(|(i, j): &(i32, i32)| i.abs() + j.abs() <= 2)
+                .map(|(i, j)| {
+                    (0.05 * i as f64, 0.05 * j as f64, if i == 0 && j == 0 { peak } else { (1.0 - peak) / 12.0 })
+                })
+                .collect::<Vec<_>>()
+        };
         let panels = [
             LikelihoodPanel { title: "distinctive".into(), cells: cells(0.9), step_m: 0.05 },
             LikelihoodPanel { title: "ambiguous".into(), cells: cells(0.1), step_m: 0.05 },

@@ -26,7 +26,14 @@ pub fn block_cells(s: &ModuleScores, lin: bool) -> [String; 6] {
     } else {
         ([s.rot.mae_deg, s.rot.rmse_deg, s.rot.msd_deg], [s.rot.nmae_pct, s.rot.nrmse_pct, s.rot.dmsd_deg])
     };
-    [cell(Some(abs[0]), d), cell(Some(abs[1]), d), cell(Some(abs[2]), d), cell(rel[0], 1), cell(rel[1], 1), cell(rel[2], d)]
+    [
+        cell(Some(abs[0]), d),
+        cell(Some(abs[1]), d),
+        cell(Some(abs[2]), d),
+        cell(rel[0], 1),
+        cell(rel[1], 1),
+        cell(rel[2], d),
+    ]
 }
 
 fn error_table(out: &mut String, modules: &BTreeMap<Module, ModuleScores>, paper: Option<&PaperTable>) {
@@ -46,7 +53,9 @@ fn error_table(out: &mut String, modules: &BTreeMap<Module, ModuleScores>, paper
                     let (abs, rel) = if lin { (r.lin, r.lin_rel) } else { (r.rot, r.rot_rel) };
                     let mut v: Vec<String> = abs.iter().map(|x| format!("{x}")).collect();
                     match rel {
-                        Some(rel) => v.extend([format!("{}%", rel[0]), format!("{}%", rel[1]), format!("{:+}", rel[2])]),
+                        Some(rel) => {
+                            v.extend([format!("{}%", rel[0]), format!("{}%", rel[1]), format!("{:+}", rel[2])])
+                        }
                         None => v.extend(["".to_string(), String::new(), String::new()]),
                     }
                     v
@@ -92,10 +101,17 @@ fn track_heading(name: &str, info: Option<&TrackInfo>) -> String {
 }
 
 fn paper_table(name: &str) -> Option<&'static PaperTable> {
-    [&paper::TABLE_II, &paper::TABLE_III, &paper::TABLE_IV, &paper::TABLE_V, &paper::TABLE_VII].into_iter().find(|t| t.table == name)
+    [&paper::TABLE_II, &paper::TABLE_III, &paper::TABLE_IV, &paper::TABLE_V, &paper::TABLE_VII]
+        .into_iter()
+        .find(|t| t.table == name)
 }
 
-fn tracks_block(out: &mut String, tracks: &BTreeMap<String, BTreeMap<Module, ModuleScores>>, info: &BTreeMap<String, TrackInfo>, figures: &[String]) {
+fn tracks_block(
+    out: &mut String,
+    tracks: &BTreeMap<String, BTreeMap<Module, ModuleScores>>,
+    info: &BTreeMap<String, TrackInfo>,
+    figures: &[String],
+) {
     for (name, modules) in tracks {
         let i = info.get(name);
         let _ = writeln!(out, "{}\n", track_heading(name, i));
@@ -125,7 +141,15 @@ fn section(out: &mut String, s: &Section, figures: &[String]) {
             let _ = writeln!(
                 out,
                 "| {name} | {} ({}) | {:.3} ± {:.3} | {:.3} ± {:.3} | {} | {} | {} |",
-                r.relations, r.unmatched, r.trans_abs_mean_m, r.trans_abs_std_m, r.rot_abs_mean_deg, r.rot_abs_std_deg, r.published[0], r.published[1], r.published[2]
+                r.relations,
+                r.unmatched,
+                r.trans_abs_mean_m,
+                r.trans_abs_std_m,
+                r.rot_abs_mean_deg,
+                r.rot_abs_std_deg,
+                r.published[0],
+                r.published[1],
+                r.published[2]
             );
         }
         out.push('\n');
@@ -149,7 +173,14 @@ The paper's columns are its KITTI / Bordeaux numbers, for scale only: the tracks
     let _ = writeln!(out, "|---|---:|---:|---:|---:|");
     for (name, modules) in &r.tracks {
         if let Some(s) = modules.get(&Module::Dsml) {
-            let _ = writeln!(out, "| {name} | {} | {} | {} | {} |", cell(s.lin.nrmse_pct, 1), cell(s.rot.nrmse_pct, 1), cell(s.lin.dmsd_cm, 3), cell(s.rot.dmsd_deg, 4));
+            let _ = writeln!(
+                out,
+                "| {name} | {} | {} | {} | {} |",
+                cell(s.lin.nrmse_pct, 1),
+                cell(s.rot.nrmse_pct, 1),
+                cell(s.lin.dmsd_cm, 3),
+                cell(s.rot.dmsd_deg, 4)
+            );
         }
     }
     out.push('\n');
@@ -157,9 +188,25 @@ The paper's columns are its KITTI / Bordeaux numbers, for scale only: the tracks
     let _ = writeln!(out, "| module | kind | inputs | n | k | m | hidden units (λ) | ensemble size (ξ) | out-of-fold gain (lin, rot) | paper (inputs, λ, ξ) | selection |");
     let _ = writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|---|---|---|");
     for p in &r.parameters {
-        let theirs = paper::TABLE_VI.iter().find(|t| t.0 == p.module).map(|t| format!("{}, {}, {}", t.1, t.2, t.3)).unwrap_or_default();
+        let theirs = paper::TABLE_VI
+            .iter()
+            .find(|t| t.0 == p.module)
+            .map(|t| format!("{}, {}, {}", t.1, t.2, t.3))
+            .unwrap_or_default();
         let gain = p.gain.iter().map(|g| format!("{g:.3}")).collect::<Vec<_>>().join(", ");
-        let _ = writeln!(out, "| {} | {} | {} | {} | {} | {} | {} | {} | {gain} | {theirs} | {} |", p.module.label(), p.kind, p.inputs, p.n, p.k, p.ml_frames, p.hidden, p.members, p.selection);
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {gain} | {theirs} | {} |",
+            p.module.label(),
+            p.kind,
+            p.inputs,
+            p.n,
+            p.k,
+            p.ml_frames,
+            p.hidden,
+            p.members,
+            p.selection
+        );
     }
     out.push('\n');
     let _ = writeln!(out, "## Simulated test tracks and validation circuit\n");
@@ -192,8 +239,22 @@ mod tests {
     fn scores(rmse_cm: f64, rel: bool) -> ModuleScores {
         ModuleScores {
             frames: 10,
-            lin: LinScores { mae_cm: 1.0, rmse_cm, msd_cm: -0.5, nmae_pct: rel.then_some(90.0), nrmse_pct: rel.then_some(80.25), dmsd_cm: rel.then_some(-0.1) },
-            rot: RotScores { mae_deg: 0.01, rmse_deg: 0.02, msd_deg: 0.0, nmae_pct: None, nrmse_pct: None, dmsd_deg: None },
+            lin: LinScores {
+                mae_cm: 1.0,
+                rmse_cm,
+                msd_cm: -0.5,
+                nmae_pct: rel.then_some(90.0),
+                nrmse_pct: rel.then_some(80.25),
+                dmsd_cm: rel.then_some(-0.1),
+            },
+            rot: RotScores {
+                mae_deg: 0.01,
+                rmse_deg: 0.02,
+                msd_deg: 0.0,
+                nmae_pct: None,
+                nrmse_pct: None,
+                dmsd_deg: None,
+            },
             ..ModuleScores::default()
         }
     }
@@ -203,15 +264,26 @@ mod tests {
         let mut r = Results { scale: "quick".into(), ..Results::default() };
         let rows = BTreeMap::from([(Module::Slam, scores(2.0, false)), (Module::Dsml, scores(1.6, true))]);
         r.tracks.insert("test-01-city".into(), rows.clone());
-        r.track_info.insert("test-01-city".into(), TrackInfo { split: "test".into(), frames: 11, length_m: 9.0, paper_table: Some("II".into()) });
+        r.track_info.insert(
+            "test-01-city".into(),
+            TrackInfo { split: "test".into(), frames: 11, length_m: 9.0, paper_table: Some("II".into()) },
+        );
         let md = render_report(&r);
         assert!(md.contains("### Table II analogue: test-01-city"), "{md}");
         assert!(md.contains("| SLAM | 1.000 | 2.000 | -0.500 | - | - | - | 1.78 | 2.38 | -0.13 |  |  |  |"), "{md}");
         assert!(md.contains("| +dSML | 1.000 | 1.600 | -0.500 | 90.0 | 80.2 | -0.100 | 1.39 | 1.94 | -0.085 | 77.84% | 81.8% | -0.045 |"), "{md}");
         assert!(md.contains("| test-01-city | 80.2 |"), "summary row: {md}");
         // A section track without a paper table has no paper columns; a skipped section says why.
-        r.sections.push(Section { title: "KITTI".into(), tracks: BTreeMap::from([("kitti-08".into(), rows)]), ..Section::default() });
-        r.sections.push(Section { title: "Freiburg".into(), skipped: Some("data missing: X".into()), ..Section::default() });
+        r.sections.push(Section {
+            title: "KITTI".into(),
+            tracks: BTreeMap::from([("kitti-08".into(), rows)]),
+            ..Section::default()
+        });
+        r.sections.push(Section {
+            title: "Freiburg".into(),
+            skipped: Some("data missing: X".into()),
+            ..Section::default()
+        });
         let md = render_report(&r);
         assert!(md.contains("### kitti-08\n"), "{md}");
         assert!(md.contains("| SLAM | 1.000 | 2.000 | -0.500 | - | - | - |\n"), "{md}");

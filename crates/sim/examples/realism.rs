@@ -58,8 +58,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let name = std::path::Path::new(dir).file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
         println!(
             "| {name}{} | {} | {} | {km:.2} | {:.2} | {:+.2} | {:.3} | {:+.4} | {:+.2} | {:+.2} | {secs:.0} |",
-            if cv { " (CV)" } else { "" }, track.meta.sensor, track.scans.len(), ls.mae * 100.0, ls.msd * 100.0, rs.mae.to_degrees(), rs.msd.to_degrees(),
-            pearson(&abs_lin, &speed), pearson(&abs_rot, &yaw)
+            if cv { " (CV)" } else { "" },
+            track.meta.sensor,
+            track.scans.len(),
+            ls.mae * 100.0,
+            ls.msd * 100.0,
+            rs.mae.to_degrees(),
+            rs.msd.to_degrees(),
+            pearson(&abs_lin, &speed),
+            pearson(&abs_rot, &yaw)
         );
     }
     Ok(())

@@ -70,14 +70,7 @@ pub struct ActiveMover {
 
 /// The movers that can be seen from `sensor_xy` during `[t0_s, t1_s]` within `range_m`.
 /// Movers that overlap the ego vehicle (it would have hit them) are left out.
-pub fn activate(
-    movers: &[Mover],
-    sensor_xy: [f64; 2],
-    t0_s: f64,
-    t1_s: f64,
-    range_m: f64,
-    out: &mut Vec<ActiveMover>,
-) {
+pub fn activate(movers: &[Mover], sensor_xy: [f64; 2], t0_s: f64, t1_s: f64, range_m: f64, out: &mut Vec<ActiveMover>) {
     out.clear();
     for m in movers {
         let (c0, yaw0) = m.pose_at(t0_s);
@@ -117,14 +110,10 @@ pub fn cast(active: &[ActiveMover], beam: &Beam, t_s: f64, limit_m: f64) -> Opti
         // The ray in the mover's frame.
         let o = [-rel[0], -rel[1]];
         let lo = [a.cos_yaw * o[0] + a.sin_yaw * o[1], -a.sin_yaw * o[0] + a.cos_yaw * o[1]];
-        let ld = [
-            a.cos_yaw * beam.dir[0] + a.sin_yaw * beam.dir[1],
-            -a.sin_yaw * beam.dir[0] + a.cos_yaw * beam.dir[1],
-        ];
+        let ld =
+            [a.cos_yaw * beam.dir[0] + a.sin_yaw * beam.dir[1], -a.sin_yaw * beam.dir[0] + a.cos_yaw * beam.dir[1]];
         let hit = match a.shape {
-            MoverShape::Car { half_length_m, half_width_m, .. } => {
-                ray_box(lo, ld, half_length_m, half_width_m)
-            }
+            MoverShape::Car { half_length_m, half_width_m, .. } => ray_box(lo, ld, half_length_m, half_width_m),
             MoverShape::Pedestrian { radius_m } => ray_circle(lo, ld, radius_m),
         };
         if let Some((d, cos_inc)) = hit {
@@ -199,7 +188,8 @@ mod tests {
         let mut active = Vec::new();
         activate(&[m], [3.0, 0.0], 0.0, 0.1, 80.0, &mut active);
         assert_eq!(active.len(), 1);
-        let beam = Beam { origin: [3.0, 0.0], dir: [0.0, 1.0], height_m: 1.73, tan_elevation: 0.0, max_distance_m: 80.0 };
+        let beam =
+            Beam { origin: [3.0, 0.0], dir: [0.0, 1.0], height_m: 1.73, tan_elevation: 0.0, max_distance_m: 80.0 };
         // At t = 0 the pedestrian is at x = 0: a beam along x = 3 misses; at t = 2 s it is at 3.
         assert!(cast(&active, &beam, 0.0, 80.0).is_none());
         let h = cast(&active, &beam, 2.0, 80.0).expect("pedestrian");

@@ -50,7 +50,12 @@ pub fn odometry(drive: &Drive, stamps_s: &[f64], cfg: &OdometryConfig, rng: &mut
     let (mut last_v, mut last_w) = (0.0, 0.0);
     for (i, st) in drive.states.iter().enumerate() {
         while next < stamps_s.len() && stamps_s[next] <= st.t_s + 0.5 * dt {
-            out.push(Odometry { stamp_s: stamps_s[next], odom_from_robot: pose, linear_mps: Some(last_v), angular_radps: Some(last_w) });
+            out.push(Odometry {
+                stamp_s: stamps_s[next],
+                odom_from_robot: pose,
+                linear_mps: Some(last_v),
+                angular_radps: Some(last_w),
+            });
             next += 1;
         }
         if i + 1 == drive.states.len() {
@@ -71,7 +76,12 @@ pub fn odometry(drive: &Drive, stamps_s: &[f64], cfg: &OdometryConfig, rng: &mut
         last_w = w;
     }
     while next < stamps_s.len() {
-        out.push(Odometry { stamp_s: stamps_s[next], odom_from_robot: pose, linear_mps: Some(last_v), angular_radps: Some(last_w) });
+        out.push(Odometry {
+            stamp_s: stamps_s[next],
+            odom_from_robot: pose,
+            linear_mps: Some(last_v),
+            angular_radps: Some(last_w),
+        });
         next += 1;
     }
     out

@@ -101,19 +101,46 @@ pub fn paper_protocol(scale: Scale, seed: u64) -> Result<Vec<ProtocolTrack>> {
     let time_total: f64 = times.iter().sum();
     for i in 0..TRAIN_TRACKS {
         let frames = ((times[i] / time_total * TRAIN_FRAMES as f64) * f).round().max(20.0) as usize;
-        out.push(track(Split::Train, i, kinds[i], SensorPreset::Hdl64Cut, (lengths[i] * f).max(15.0), frames, 10.0, seed)?);
+        out.push(track(
+            Split::Train,
+            i,
+            kinds[i],
+            SensorPreset::Hdl64Cut,
+            (lengths[i] * f).max(15.0),
+            frames,
+            10.0,
+            seed,
+        )?);
     }
     for (i, &(kind, len, frames)) in TEST_TRACKS.iter().enumerate() {
         let frames = (frames as f64 * f).round() as usize;
         out.push(track(Split::Test, i, kind, SensorPreset::Hdl64Cut, len * f, frames, 10.0, seed)?);
     }
     let frames = (VALIDATION_FRAMES as f64 * f).round() as usize;
-    out.push(track(Split::Validation, 0, WorldKind::Circuit, SensorPreset::IbeoLuxX5, VALIDATION_LENGTH_M * f, frames, 12.5, seed)?);
+    out.push(track(
+        Split::Validation,
+        0,
+        WorldKind::Circuit,
+        SensorPreset::IbeoLuxX5,
+        VALIDATION_LENGTH_M * f,
+        frames,
+        12.5,
+        seed,
+    )?);
     Ok(out)
 }
 
 #[allow(clippy::too_many_arguments)]
-fn track(split: Split, i: usize, kind: WorldKind, sensor: SensorPreset, length_m: f64, frames: usize, rate_hz: f64, seed: u64) -> Result<ProtocolTrack> {
+fn track(
+    split: Split,
+    i: usize,
+    kind: WorldKind,
+    sensor: SensorPreset,
+    length_m: f64,
+    frames: usize,
+    rate_hz: f64,
+    seed: u64,
+) -> Result<ProtocolTrack> {
     let name = format!("{}-{:02}-{}", split.name(), i + 1, kind.name());
     // 52 bits: exact in TOML (signed 64-bit), JSON and f64.
     let track_seed = Rng::new(seed).fork(&name).next_u64() >> 12;
@@ -138,6 +165,9 @@ mod tests {
         assert_eq!(sum(Split::Validation), (9000.0, 23_677));
         let kinds: Vec<_> = p.iter().filter(|t| t.split == Split::Test).map(|t| t.spec.world).collect();
         assert_eq!(kinds, [WorldKind::City, WorldKind::Residential, WorldKind::Residential, WorldKind::Road]);
-        assert_eq!("huge".parse::<Scale>().unwrap_err().to_string(), "unknown scale `huge` (expected one of: quick, paper)");
+        assert_eq!(
+            "huge".parse::<Scale>().unwrap_err().to_string(),
+            "unknown scale `huge` (expected one of: quick, paper)"
+        );
     }
 }

@@ -62,9 +62,7 @@ impl Beam {
     /// Where the beam meets the ground, if within `limit_m`.
     #[inline]
     pub fn ground_distance(&self, limit_m: f64) -> Option<f64> {
-        (self.tan_elevation < 0.0)
-            .then(|| self.height_m / -self.tan_elevation)
-            .filter(|&d| d < limit_m)
+        (self.tan_elevation < 0.0).then(|| self.height_m / -self.tan_elevation).filter(|&d| d < limit_m)
     }
 }
 
@@ -129,10 +127,8 @@ impl Geometry {
             let Some(shape) = &bi.shape else { continue };
             let limit = best.map_or(beam.max_distance_m, |h| h.distance_m);
             let Some((lo, hi)) = beam.interval_below(bi.band.top_m(), limit) else { continue };
-            let origin = Vector::new(
-                (beam.origin[0] + lo * beam.dir[0]) as f32,
-                (beam.origin[1] + lo * beam.dir[1]) as f32,
-            );
+            let origin =
+                Vector::new((beam.origin[0] + lo * beam.dir[0]) as f32, (beam.origin[1] + lo * beam.dir[1]) as f32);
             let ray = Ray::new(origin, dir);
             let slot = &mut cache.last[bi.band as usize];
             let mut bound = (hi - lo) as f32;
@@ -177,13 +173,7 @@ mod tests {
     use crate::world::WorldBuilder;
 
     fn flat(origin: [f64; 2], bearing: f64) -> Beam {
-        Beam {
-            origin,
-            dir: [bearing.cos(), bearing.sin()],
-            height_m: 1.73,
-            tan_elevation: 0.0,
-            max_distance_m: 80.0,
-        }
+        Beam { origin, dir: [bearing.cos(), bearing.sin()], height_m: 1.73, tan_elevation: 0.0, max_distance_m: 80.0 }
     }
 
     /// A 20 m × 10 m room of facades around the origin, a parked car and a tree.

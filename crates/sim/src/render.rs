@@ -47,16 +47,20 @@ pub fn render_png(world: &World, path: &Trajectory, max_px: u32) -> Result<Vec<u
         }
         for m in &world.movers {
             let (c, _) = m.pose_at(0.0);
-            root.draw(&Circle::new(px(c[0], c[1]), 3, RGBColor(255, 140, 0).filled())).map_err(|e| draw_err(e.to_string()))?;
+            root.draw(&Circle::new(px(c[0], c[1]), 3, RGBColor(255, 140, 0).filled()))
+                .map_err(|e| draw_err(e.to_string()))?;
         }
         let line: Vec<(i32, i32)> = poses.iter().step_by(10).map(|p| px(p.x, p.y)).collect();
-        root.draw(&PathElement::new(line, RGBColor(220, 20, 20).stroke_width(2))).map_err(|e| draw_err(e.to_string()))?;
+        root.draw(&PathElement::new(line, RGBColor(220, 20, 20).stroke_width(2)))
+            .map_err(|e| draw_err(e.to_string()))?;
         if let Some(p) = poses.first() {
-            root.draw(&Circle::new(px(p.x, p.y), 6, RGBColor(0, 200, 0).filled())).map_err(|e| draw_err(e.to_string()))?;
+            root.draw(&Circle::new(px(p.x, p.y), 6, RGBColor(0, 200, 0).filled()))
+                .map_err(|e| draw_err(e.to_string()))?;
         }
         let bar = (100.0 / m_per_px) as i32;
         let (bx, by) = (20, h as i32 - 20);
-        root.draw(&PathElement::new(vec![(bx, by), (bx + bar, by)], BLACK.stroke_width(3))).map_err(|e| draw_err(e.to_string()))?;
+        root.draw(&PathElement::new(vec![(bx, by), (bx + bar, by)], BLACK.stroke_width(3)))
+            .map_err(|e| draw_err(e.to_string()))?;
         root.present().map_err(|e| draw_err(e.to_string()))?;
     }
     encode(&buf, w, h)
@@ -83,7 +87,8 @@ pub fn render_scan_png(scan: &slamcorr_geom::Scan, half_width_m: f64, px: u32) -
             root.draw_pixel(to_px(p), &color).map_err(|e| Error::Render(e.to_string()))?;
         }
         let o = scan.robot_from_sensor;
-        root.draw(&Circle::new(to_px([o.x, o.y]), 3, RGBColor(220, 20, 20).filled())).map_err(|e| Error::Render(e.to_string()))?;
+        root.draw(&Circle::new(to_px([o.x, o.y]), 3, RGBColor(220, 20, 20).filled()))
+            .map_err(|e| Error::Render(e.to_string()))?;
         root.present().map_err(|e| Error::Render(e.to_string()))?;
     }
     encode(&buf, px, px)

@@ -62,7 +62,11 @@ impl Route {
         let raw_k: Vec<f64> = (0..n)
             .map(|i| {
                 let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
-                if b > a { wrap_angle(heading_rad[b] - heading_rad[a]) / ((b - a) as f64 * DS_M) } else { 0.0 }
+                if b > a {
+                    wrap_angle(heading_rad[b] - heading_rad[a]) / ((b - a) as f64 * DS_M)
+                } else {
+                    0.0
+                }
             })
             .collect();
         let w = 4;
@@ -112,14 +116,22 @@ impl Default for DriverLimits {
 }
 
 /// Target speed at each route sample; zero at the sample indices in `stops`.
-pub fn speed_profile(route: &Route, cruise_mps: f64, stops: &[usize], limits: &DriverLimits, rng: &mut Rng) -> Vec<f64> {
+pub fn speed_profile(
+    route: &Route,
+    cruise_mps: f64,
+    stops: &[usize],
+    limits: &DriverLimits,
+    rng: &mut Rng,
+) -> Vec<f64> {
     let n = route.len();
     let (p1, p2) = (rng.range(0.0, 6.3), rng.range(0.0, 6.3));
     let (l1, l2) = (rng.range(250.0, 400.0), rng.range(100.0, 160.0));
     let mut v: Vec<f64> = (0..n)
         .map(|i| {
             let s = i as f64 * DS_M;
-            let traffic = 1.0 + 0.12 * (std::f64::consts::TAU * s / l1 + p1).sin() + 0.08 * (std::f64::consts::TAU * s / l2 + p2).sin();
+            let traffic = 1.0
+                + 0.12 * (std::f64::consts::TAU * s / l1 + p1).sin()
+                + 0.08 * (std::f64::consts::TAU * s / l2 + p2).sin();
             let curve = (limits.lateral_mps2 / route.curvature[i].abs().max(1e-6)).sqrt();
             (cruise_mps * traffic).min(curve)
         })

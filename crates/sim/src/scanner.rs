@@ -48,7 +48,14 @@ impl Scanner {
     pub fn scan(&mut self, world: &World, drive: &Drive, t0_s: f64) -> Scan {
         let period = 1.0 / self.cfg.rate_hz;
         let st0 = drive.at(t0_s);
-        movers::activate(&world.movers, [st0.pose.x, st0.pose.y], t0_s, t0_s + period, self.cfg.range_max_m + 5.0, &mut self.active);
+        movers::activate(
+            &world.movers,
+            [st0.pose.x, st0.pose.y],
+            t0_s,
+            t0_s + period,
+            self.cfg.range_max_m + 5.0,
+            &mut self.active,
+        );
         let n_out = self.cfg.output_beams();
         let mut ranges = vec![f32::NAN; n_out];
         let mut offsets = vec![0f32; n_out];
@@ -81,7 +88,8 @@ impl Scanner {
                         let p_robot = head.robot_from_head.transform_point(p_head);
                         let p = Pose2::new(p_robot[0], p_robot[1], 0.0).relative_to(robot_from_sensor);
                         let (rr, bearing) = (p.x.hypot(p.y), p.y.atan2(p.x));
-                        let k = (((bearing - angle_min_rad) / increment_rad).round() as i64).rem_euclid(*count as i64) as usize;
+                        let k = (((bearing - angle_min_rad) / increment_rad).round() as i64).rem_euclid(*count as i64)
+                            as usize;
                         let value = if echo { rr as f32 } else { self.cfg.range_max_m as f32 };
                         let old = ranges[k];
                         let old_is_echo = old.is_finite() && old < self.cfg.range_max_m as f32;
@@ -94,8 +102,12 @@ impl Scanner {
             }
         }
         let (angle_min_rad, angle_increment_rad, robot_from_sensor) = match &layout {
-            Layout::Native { angle_min_rad, increment_rad } => (*angle_min_rad, *increment_rad, heads[0].robot_from_head),
-            Layout::Merged { robot_from_sensor, angle_min_rad, increment_rad, .. } => (*angle_min_rad, *increment_rad, *robot_from_sensor),
+            Layout::Native { angle_min_rad, increment_rad } => {
+                (*angle_min_rad, *increment_rad, heads[0].robot_from_head)
+            }
+            Layout::Merged { robot_from_sensor, angle_min_rad, increment_rad, .. } => {
+                (*angle_min_rad, *increment_rad, *robot_from_sensor)
+            }
         };
         self.cfg.heads = heads;
         self.cfg.layout = layout;

@@ -65,7 +65,15 @@ pub struct Head {
 impl Head {
     /// A head with evenly spaced beams: `beams` bearings from `first_bearing_rad` in steps of
     /// `step_rad` (negative: clockwise), `beam_dt_s` apart in time.
-    pub fn uniform(robot_from_head: Pose2, height_m: f64, elevation_rad: f64, first_bearing_rad: f64, step_rad: f64, beams: usize, beam_dt_s: f64) -> Head {
+    pub fn uniform(
+        robot_from_head: Pose2,
+        height_m: f64,
+        elevation_rad: f64,
+        first_bearing_rad: f64,
+        step_rad: f64,
+        beams: usize,
+        beam_dt_s: f64,
+    ) -> Head {
         Head {
             robot_from_head,
             calibration_error: Pose2::identity(),
@@ -80,7 +88,14 @@ impl Head {
     /// the angular step of each sector: `sectors` are `(from_deg, step_deg)` in sweep order
     /// (decreasing bearing), the last one ending at `end_deg`. A beam at bearing β fires when
     /// the mirror gets there, `(β₀ − β) / (360° · rate)` after the first.
-    pub fn sectors(robot_from_head: Pose2, height_m: f64, elevation_rad: f64, rate_hz: f64, sectors: &[(f64, f64)], end_deg: f64) -> Head {
+    pub fn sectors(
+        robot_from_head: Pose2,
+        height_m: f64,
+        elevation_rad: f64,
+        rate_hz: f64,
+        sectors: &[(f64, f64)],
+        end_deg: f64,
+    ) -> Head {
         let mut bearings_deg = Vec::new();
         for (i, &(from, step)) in sectors.iter().enumerate() {
             let to = sectors.get(i + 1).map_or(end_deg, |s| s.0);
@@ -185,7 +200,16 @@ impl SensorConfig {
                 // resolution, data type 0x2205, e.g. AutonomouStuff's `ibeo_core` driver).
                 // Its mirror turns once per 80 ms, clockwise from +55° to −55°.
                 let sectors = [(55.0, 0.5), (30.0, 0.25), (10.0, 0.125), (-10.0, 0.25), (-30.0, 0.5)];
-                let mount = |x: f64, y: f64, yaw_deg: f64| Head::sectors(Pose2::new(x, y, yaw_deg.to_radians()), 0.5, 0.4f64.to_radians(), 12.5, &sectors, -55.0);
+                let mount = |x: f64, y: f64, yaw_deg: f64| {
+                    Head::sectors(
+                        Pose2::new(x, y, yaw_deg.to_radians()),
+                        0.5,
+                        0.4f64.to_radians(),
+                        12.5,
+                        &sectors,
+                        -55.0,
+                    )
+                };
                 SensorConfig {
                     preset,
                     rate_hz: 12.5,
@@ -232,7 +256,8 @@ impl SensorConfig {
     /// per-unit fact of one car, so one draw per track).
     pub fn with_calibration_errors(mut self, rng: &mut Rng) -> SensorConfig {
         for h in &mut self.heads {
-            let (dx, dy) = (self.calibration_offset_sigma_m * rng.normal(), self.calibration_offset_sigma_m * rng.normal());
+            let (dx, dy) =
+                (self.calibration_offset_sigma_m * rng.normal(), self.calibration_offset_sigma_m * rng.normal());
             h.calibration_error = Pose2::new(dx, dy, self.calibration_yaw_sigma_rad * rng.normal());
         }
         self
@@ -258,13 +283,21 @@ impl SensorConfig {
             check_range("beams", h.beams() as f64, 1.0, 100_000.0)?;
             check_range("height_m", h.height_m, 0.05, 10.0)?;
             if h.offsets_s.len() != h.beams() || h.bearings_rad.iter().chain(&h.offsets_s).any(|v| !v.is_finite()) {
-                return Err(Error::Invalid { field: "heads", value: h.beams() as f64, why: "every beam needs a finite bearing and time".into() });
+                return Err(Error::Invalid {
+                    field: "heads",
+                    value: h.beams() as f64,
+                    why: "every beam needs a finite bearing and time".into(),
+                });
             }
             let sweep = h.offsets_s.iter().fold(0.0f64, |a, &b| a.max(b));
             check_range("beam time offset", sweep, 0.0, 1.0 / cfg.rate_hz + 1e-9)?;
         }
         if matches!(cfg.layout, Layout::Native { .. }) && cfg.heads.len() != 1 {
-            return Err(Error::Invalid { field: "layout", value: cfg.heads.len() as f64, why: "a native layout has one head".into() });
+            return Err(Error::Invalid {
+                field: "layout",
+                value: cfg.heads.len() as f64,
+                why: "a native layout has one head".into(),
+            });
         }
         Ok(cfg)
     }
@@ -297,7 +330,11 @@ mod tests {
         let lux = &i.heads[0];
         assert_eq!(lux.beams(), 50 + 80 + 160 + 80 + 50 + 1);
         let step_deg = |j: usize| (lux.bearings_rad[j] - lux.bearings_rad[j + 1]).to_degrees();
-        assert!((step_deg(0) - 0.5).abs() < 1e-9 && (step_deg(200) - 0.125).abs() < 1e-9 && (step_deg(400) - 0.5).abs() < 1e-9);
+        assert!(
+            (step_deg(0) - 0.5).abs() < 1e-9
+                && (step_deg(200) - 0.125).abs() < 1e-9
+                && (step_deg(400) - 0.5).abs() < 1e-9
+        );
         assert!((lux.offsets_s[lux.beams() - 1] - 0.08 * 110.0 / 360.0).abs() < 1e-12);
         assert!(i.heads.iter().all(|h| h.calibration_error == Pose2::identity()));
         let drawn = i.clone().with_calibration_errors(&mut Rng::new(3));

@@ -33,11 +33,22 @@ pub struct TrackSpec {
 impl TrackSpec {
     /// A validated spec: `length_m` in [10 m, 100 km], `seed` at most `i64::MAX`, `duration_s`
     /// in [1 s, 10⁶ s].
-    pub fn new(name: &str, world: WorldKind, sensor: SensorPreset, length_m: f64, seed: u64, duration_s: Option<f64>) -> Result<TrackSpec> {
+    pub fn new(
+        name: &str,
+        world: WorldKind,
+        sensor: SensorPreset,
+        length_m: f64,
+        seed: u64,
+        duration_s: Option<f64>,
+    ) -> Result<TrackSpec> {
         check_range("length_m", length_m, 10.0, 100_000.0)?;
         if seed > i64::MAX as u64 {
             // track.toml stores the seed, and TOML integers are signed 64-bit.
-            return Err(crate::Error::Invalid { field: "seed", value: seed as f64, why: format!("must be at most {}", i64::MAX) });
+            return Err(crate::Error::Invalid {
+                field: "seed",
+                value: seed as f64,
+                why: format!("must be at most {}", i64::MAX),
+            });
         }
         if let Some(d) = duration_s {
             check_range("duration_s", d, 1.0, 1.0e6)?;
@@ -90,7 +101,8 @@ impl Simulation {
     pub fn new(spec: &TrackSpec) -> Result<Simulation> {
         let spec = TrackSpec::new(&spec.name, spec.world, spec.sensor, spec.length_m, spec.seed, spec.duration_s)?;
         let rng = Rng::new(spec.seed);
-        let sensor = SensorConfig::new(SensorConfig::preset(spec.sensor))?.with_calibration_errors(&mut rng.fork("calibration"));
+        let sensor =
+            SensorConfig::new(SensorConfig::preset(spec.sensor))?.with_calibration_errors(&mut rng.fork("calibration"));
         let world = World::generate(spec.world, spec.seed, spec.length_m)?;
         let route = Route::new(&world.route_m, world.corner_radius_m).with_wander(0.2, &mut rng.fork("wander"));
         let limits = DriverLimits::default();
@@ -104,9 +116,14 @@ impl Simulation {
                 stops.push(Stop { s_m: s, dwell_s });
             }
         }
-        let stop_index = |stops: &[Stop]| -> Vec<usize> { stops.iter().map(|s| (s.s_m / DS_M).round() as usize).collect() };
-        let profile_for = |cruise: f64, stops: &[Stop]| speed_profile(&route, cruise, &stop_index(stops), &limits, &mut rng.fork("profile"));
-        let duration_at = |cruise: f64, stops: &[Stop]| estimated_duration_s(&profile_for(cruise, stops), stops, spec.length_m, vcfg.creep_mps);
+        let stop_index =
+            |stops: &[Stop]| -> Vec<usize> { stops.iter().map(|s| (s.s_m / DS_M).round() as usize).collect() };
+        let profile_for = |cruise: f64, stops: &[Stop]| {
+            speed_profile(&route, cruise, &stop_index(stops), &limits, &mut rng.fork("profile"))
+        };
+        let duration_at = |cruise: f64, stops: &[Stop]| {
+            estimated_duration_s(&profile_for(cruise, stops), stops, spec.length_m, vcfg.creep_mps)
+        };
         let mut cruise = world.cruise_mps;
         if let Some(target) = spec.duration_s {
             // The fastest a driver would go here is twice the usual cruise speed; if even that
@@ -118,7 +135,11 @@ impl Simulation {
             let (mut lo, mut hi) = (1.5f64, cap);
             for _ in 0..40 {
                 let mid = 0.5 * (lo + hi);
-                if duration_at(mid, &stops) > target { lo = mid } else { hi = mid }
+                if duration_at(mid, &stops) > target {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
             }
             cruise = 0.5 * (lo + hi);
         }

@@ -9,8 +9,8 @@
 
 use slamcorr_geom::Pose2;
 
-use crate::route::{Route, DS_M};
 use crate::rng::Rng;
+use crate::route::{Route, DS_M};
 
 #[derive(Clone, Debug)]
 pub struct VehicleConfig {
@@ -121,7 +121,14 @@ pub struct Stop {
 
 /// Drives `route` following `profile` (target speed per route sample) until `length_m` has
 /// been travelled, stopping at `stops` (sorted by arc length).
-pub fn drive(route: &Route, profile: &[f64], stops: &[Stop], length_m: f64, cfg: &VehicleConfig, rng: &mut Rng) -> Drive {
+pub fn drive(
+    route: &Route,
+    profile: &[f64],
+    stops: &[Stop],
+    length_m: f64,
+    cfg: &VehicleConfig,
+    rng: &mut Rng,
+) -> Drive {
     assert_eq!(profile.len(), route.len(), "one target speed per route sample");
     let dt = cfg.dt_s;
     let l = cfg.wheelbase_m;

@@ -22,7 +22,15 @@ fn straight_drive(v_mps: f64) -> Drive {
 
 /// A noiseless preset: the geometry alone shows in the ranges.
 fn ideal(preset: SensorPreset) -> SensorConfig {
-    let cfg = SensorConfig { range_sigma_m: 0.0, range_resolution_m: 0.0, dropout: 0.0, far_dropout: 0.0, mixed_pixel: 0.0, angle_tick_rad: 0.0, ..SensorConfig::preset(preset) };
+    let cfg = SensorConfig {
+        range_sigma_m: 0.0,
+        range_resolution_m: 0.0,
+        dropout: 0.0,
+        far_dropout: 0.0,
+        mixed_pixel: 0.0,
+        angle_tick_rad: 0.0,
+        ..SensorConfig::preset(preset)
+    };
     SensorConfig::new(cfg).unwrap()
 }
 

@@ -22,10 +22,22 @@ pub struct CandidateSet {
 impl CandidateSet {
     /// The fine set of a (validated) config.
     pub fn new(cfg: &CandidateConfig) -> CandidateSet {
-        CandidateSet::from_layout(cfg.layout, cfg.radius as i32, cfg.position_step_m, cfg.heading_count as usize, cfg.heading_step_deg.to_radians())
+        CandidateSet::from_layout(
+            cfg.layout,
+            cfg.radius as i32,
+            cfg.position_step_m,
+            cfg.heading_count as usize,
+            cfg.heading_step_deg.to_radians(),
+        )
     }
 
-    pub fn from_layout(layout: PositionLayout, radius: i32, position_step_m: f64, heading_count: usize, heading_step_rad: f64) -> CandidateSet {
+    pub fn from_layout(
+        layout: PositionLayout,
+        radius: i32,
+        position_step_m: f64,
+        heading_count: usize,
+        heading_step_rad: f64,
+    ) -> CandidateSet {
         let mut offsets = Vec::new();
         for j in -radius..=radius {
             for i in -radius..=radius {

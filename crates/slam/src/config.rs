@@ -209,10 +209,7 @@ fn odd_count(field: &'static str, value: u32) -> Result<(), ConfigError> {
     if value % 2 == 1 {
         Ok(())
     } else {
-        Err(ConfigError::new(
-            field,
-            format!("must be odd (headings are symmetric around the prediction), got {value}"),
-        ))
+        Err(ConfigError::new(field, format!("must be odd (headings are symmetric around the prediction), got {value}")))
     }
 }
 
@@ -226,16 +223,28 @@ impl SlamConfig {
         }
         positive("grid.max_range_m", g.max_range_m)?;
         if !(g.no_return_clear_m.is_finite() && g.no_return_clear_m >= 0.0 && g.no_return_clear_m <= g.max_range_m) {
-            return Err(ConfigError::new("grid.no_return_clear_m", format!("must be in [0, grid.max_range_m], got {}", g.no_return_clear_m)));
+            return Err(ConfigError::new(
+                "grid.no_return_clear_m",
+                format!("must be in [0, grid.max_range_m], got {}", g.no_return_clear_m),
+            ));
         }
         if !(g.free_space_gap_cells.is_finite() && g.free_space_gap_cells >= 0.0) {
-            return Err(ConfigError::new("grid.free_space_gap_cells", format!("must be ≥ 0, got {}", g.free_space_gap_cells)));
+            return Err(ConfigError::new(
+                "grid.free_space_gap_cells",
+                format!("must be ≥ 0, got {}", g.free_space_gap_cells),
+            ));
         }
         if !(g.update_min_travel_m.is_finite() && g.update_min_travel_m >= 0.0) {
-            return Err(ConfigError::new("grid.update_min_travel_m", format!("must be ≥ 0, got {}", g.update_min_travel_m)));
+            return Err(ConfigError::new(
+                "grid.update_min_travel_m",
+                format!("must be ≥ 0, got {}", g.update_min_travel_m),
+            ));
         }
         if !(g.update_min_turn_deg.is_finite() && g.update_min_turn_deg >= 0.0) {
-            return Err(ConfigError::new("grid.update_min_turn_deg", format!("must be ≥ 0, got {}", g.update_min_turn_deg)));
+            return Err(ConfigError::new(
+                "grid.update_min_turn_deg",
+                format!("must be ≥ 0, got {}", g.update_min_turn_deg),
+            ));
         }
         if !(g.window_margin_m.is_finite() && g.window_margin_m >= 0.0) {
             return Err(ConfigError::new("grid.window_margin_m", format!("must be ≥ 0, got {}", g.window_margin_m)));

@@ -66,7 +66,8 @@ impl FieldKernel {
                 }
             }
         }
-        let weights: Vec<f32> = d2s.iter().map(|&d2| (-f64::from(d2) / (2.0 * sigma_cells * sigma_cells)).exp() as f32).collect();
+        let weights: Vec<f32> =
+            d2s.iter().map(|&d2| (-f64::from(d2) / (2.0 * sigma_cells * sigma_cells)).exp() as f32).collect();
         let max_l = (log_odds_max * LOG_ODDS_SCALE).round().max(0.0) as usize;
         let mut k = FieldKernel {
             radius_cells: radius as usize,
@@ -137,7 +138,9 @@ impl FieldKernel {
     /// reference for [`FieldKernel::quantized_at`]); cells outside count as unknown.
     pub fn value_at(&self, log_odds: &[i16], w: usize, cx: usize, cy: usize) -> f32 {
         let mut g = 0.0f32;
-        self.for_each_neighbour(w, cx, cy, |c, class| g = g.max(self.occupancy(log_odds[c]) * self.weights[usize::from(class)]));
+        self.for_each_neighbour(w, cx, cy, |c, class| {
+            g = g.max(self.occupancy(log_odds[c]) * self.weights[usize::from(class)])
+        });
         self.value_of(g)
     }
 
@@ -218,7 +221,11 @@ mod tests {
                 state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
                 let z = (state ^ (state >> 31)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
                 let r = (z >> 40) % 100;
-                if r < 90 { -(r as i16) * 20 } else { ((z >> 20) % 3501) as i16 }
+                if r < 90 {
+                    -(r as i16) * 20
+                } else {
+                    ((z >> 20) % 3501) as i16
+                }
             })
             .collect();
         for cy in 0..w {

@@ -123,7 +123,11 @@ impl Grid {
             generation: 0,
             dirty: Vec::new(),
             recompute: Vec::new(),
-            kernel_steps: kernel.offsets.iter().map(|&(dx, dy, class)| (dy as isize * width as isize + dx as isize, kernel.row(class))).collect(),
+            kernel_steps: kernel
+                .offsets
+                .iter()
+                .map(|&(dx, dy, class)| (dy as isize * width as isize + dx as isize, kernel.row(class)))
+                .collect(),
             hit: q(grid.log_odds_hit),
             miss: q(grid.log_odds_miss),
             min: q(grid.log_odds_min),
@@ -181,7 +185,10 @@ impl Grid {
         for j in 0..n {
             for i in 0..n {
                 let key = (old.0 + i, old.1 + j);
-                if !inside(want, key) && self.touched.meets(&tile_rect(i as usize, j as usize)) && self.copy_tile_out(i as usize, j as usize) {
+                if !inside(want, key)
+                    && self.touched.meets(&tile_rect(i as usize, j as usize))
+                    && self.copy_tile_out(i as usize, j as usize)
+                {
                     let bytes = encode_tile(&self.scratch_tile);
                     self.store.put(key, bytes).map_err(|msg| Error::BadTile { tx: key.0, ty: key.1, msg })?;
                     self.evictions += 1;
@@ -211,13 +218,18 @@ impl Grid {
                     touched = touched.union(&tile_rect(i as usize, j as usize));
                     let src0 = (oj * t) * w + oi * t;
                     for r in 0..t {
-                        log_odds[dst0 + r * w..dst0 + r * w + t].copy_from_slice(&self.log_odds[src0 + r * w..src0 + r * w + t]);
-                        field[dst0 + r * w..dst0 + r * w + t].copy_from_slice(&self.field[src0 + r * w..src0 + r * w + t]);
+                        log_odds[dst0 + r * w..dst0 + r * w + t]
+                            .copy_from_slice(&self.log_odds[src0 + r * w..src0 + r * w + t]);
+                        field[dst0 + r * w..dst0 + r * w + t]
+                            .copy_from_slice(&self.field[src0 + r * w..src0 + r * w + t]);
                     }
-                } else if let Some(bytes) = self.store.take(key).map_err(|msg| Error::BadTile { tx: key.0, ty: key.1, msg })? {
+                } else if let Some(bytes) =
+                    self.store.take(key).map_err(|msg| Error::BadTile { tx: key.0, ty: key.1, msg })?
+                {
                     decode_tile(key, &bytes, &mut self.scratch_tile)?;
                     for r in 0..t {
-                        log_odds[dst0 + r * w..dst0 + r * w + t].copy_from_slice(&self.scratch_tile[r * t..(r + 1) * t]);
+                        log_odds[dst0 + r * w..dst0 + r * w + t]
+                            .copy_from_slice(&self.scratch_tile[r * t..(r + 1) * t]);
                     }
                     loaded.push((i as usize, j as usize));
                     touched = touched.union(&tile_rect(i as usize, j as usize).grown(k, w));
@@ -306,12 +318,23 @@ impl Grid {
                 continue;
             } else {
                 let f = ray.free_from;
-                let (x, y) = (world_from_sensor.x + f * (ray.end_x_m - world_from_sensor.x), world_from_sensor.y + f * (ray.end_y_m - world_from_sensor.y));
+                let (x, y) = (
+                    world_from_sensor.x + f * (ray.end_x_m - world_from_sensor.x),
+                    world_from_sensor.y + f * (ray.end_y_m - world_from_sensor.y),
+                );
                 let Some(start) = self.local_cell(x, y) else { continue };
                 start
             };
             // The path stays in the box of its two ends, hence in the window (`line.rs`).
-            clear_line(&mut self.log_odds, &mut self.mark, &mut self.dirty, w, ((sx, sy), (ex, ey)), g, (self.min, self.max, self.miss));
+            clear_line(
+                &mut self.log_odds,
+                &mut self.mark,
+                &mut self.dirty,
+                w,
+                ((sx, sy), (ex, ey)),
+                g,
+                (self.min, self.max, self.miss),
+            );
         }
         self.touched = self.touched.union(&reach.grown(self.kernel.radius_cells, w));
         self.refresh_field();
@@ -371,7 +394,11 @@ impl Grid {
         }
         for i in 0..self.recompute.len() {
             let c = self.recompute[i] as usize;
-            let q = if interior(c) { self.quantized_interior(c) } else { self.kernel.quantized_at(&self.log_odds, w, c % w, c / w) };
+            let q = if interior(c) {
+                self.quantized_interior(c)
+            } else {
+                self.kernel.quantized_at(&self.log_odds, w, c % w, c / w)
+            };
             self.set_field(c, q);
         }
     }
@@ -434,7 +461,9 @@ impl Grid {
     pub fn extent_cells(&self) -> (usize, usize) {
         let keys = self.observed_tiles();
         match tile_bounds(&keys) {
-            Some(((tx0, ty0), (tx1, ty1))) => ((tx1 - tx0 + 1) as usize * self.tile as usize, (ty1 - ty0 + 1) as usize * self.tile as usize),
+            Some(((tx0, ty0), (tx1, ty1))) => {
+                ((tx1 - tx0 + 1) as usize * self.tile as usize, (ty1 - ty0 + 1) as usize * self.tile as usize)
+            }
             None => (0, 0),
         }
     }
@@ -452,7 +481,14 @@ impl Grid {
         let t = self.tile as usize;
         let keys = self.observed_tiles();
         let Some(((tx0, ty0), (tx1, ty1))) = tile_bounds(&keys) else {
-            return Ok(MapExport { origin_x_m: 0.0, origin_y_m: 0.0, cell_m: self.cell_m * every as f64, width: 0, height: 0, occupancy: Vec::new() });
+            return Ok(MapExport {
+                origin_x_m: 0.0,
+                origin_y_m: 0.0,
+                cell_m: self.cell_m * every as f64,
+                width: 0,
+                height: 0,
+                occupancy: Vec::new(),
+            });
         };
         let full_w = (tx1 - tx0 + 1) as usize * t;
         let full_h = (ty1 - ty0 + 1) as usize * t;
@@ -499,8 +535,19 @@ impl Grid {
 
 /// Adds `miss` to the cells of the line from `s` to `e` (end excluded, `line.rs`) not yet
 /// changed in generation `g`, and marks them.
-fn clear_line(log_odds: &mut [i16], mark: &mut [u32], dirty: &mut Vec<(u32, i16)>, w: usize, (s, e): ((usize, usize), (usize, usize)), g: u32, (min, max, miss): (i16, i16, i16)) {
-    assert!(s.0 < w && s.1 < w && e.0 < w && e.1 < w && log_odds.len() == w * w && mark.len() == w * w, "line inside the window");
+fn clear_line(
+    log_odds: &mut [i16],
+    mark: &mut [u32],
+    dirty: &mut Vec<(u32, i16)>,
+    w: usize,
+    (s, e): ((usize, usize), (usize, usize)),
+    g: u32,
+    (min, max, miss): (i16, i16, i16),
+) {
+    assert!(
+        s.0 < w && s.1 < w && e.0 < w && e.1 < w && log_odds.len() == w * w && mark.len() == w * w,
+        "line inside the window"
+    );
     for_each_cell(w, s, e, |c| {
         // A cell at the lower bound cannot change (and was not hit by this scan: a hit lifts it
         // off the bound), so its mark is not even read.
@@ -572,7 +619,12 @@ impl Rect {
         if self.is_empty() {
             return *self;
         }
-        Rect { x0: self.x0.saturating_sub(k), y0: self.y0.saturating_sub(k), x1: (self.x1 + k).min(w), y1: (self.y1 + k).min(w) }
+        Rect {
+            x0: self.x0.saturating_sub(k),
+            y0: self.y0.saturating_sub(k),
+            x1: (self.x1 + k).min(w),
+            y1: (self.y1 + k).min(w),
+        }
     }
 }
 
@@ -593,7 +645,14 @@ impl Grid {
     /// cells a row), lower-left at `window_origin_m()`.
     pub fn field_view(&self) -> crate::matcher::FieldView<'_> {
         let (ox, oy) = self.window_origin_m();
-        crate::matcher::FieldView { pairs: &self.field, width: self.width, origin_x_m: ox, origin_y_m: oy, cell_m: self.cell_m, floor: self.kernel.floor }
+        crate::matcher::FieldView {
+            pairs: &self.field,
+            width: self.width,
+            origin_x_m: ox,
+            origin_y_m: oy,
+            cell_m: self.cell_m,
+            floor: self.kernel.floor,
+        }
     }
 
     pub fn width(&self) -> usize {
@@ -607,7 +666,9 @@ impl Grid {
         let c = cy * self.width + cx;
         let v = (log_odds * LOG_ODDS_SCALE).round().clamp(f64::from(self.min), f64::from(self.max)) as i16;
         self.dirty.clear();
-        self.touched = self.touched.union(&Rect { x0: cx, y0: cy, x1: cx + 1, y1: cy + 1 }.grown(self.kernel.radius_cells, self.width));
+        self.touched = self
+            .touched
+            .union(&Rect { x0: cx, y0: cy, x1: cx + 1, y1: cy + 1 }.grown(self.kernel.radius_cells, self.width));
         let delta = v.saturating_sub(self.log_odds[c]);
         self.add(c, delta);
         self.refresh_field();

@@ -46,7 +46,9 @@ mod slam;
 pub mod tiles;
 
 pub use candidates::CandidateSet;
-pub use config::{CandidateConfig, CoarseConfig, FieldConfig, GridConfig, MotionConfig, MotionModel, PositionLayout, SlamConfig};
+pub use config::{
+    CandidateConfig, CoarseConfig, FieldConfig, GridConfig, MotionConfig, MotionModel, PositionLayout, SlamConfig,
+};
 pub use error::{ConfigError, Error, Result};
 pub use grid::MapExport;
 pub use motion::odometry_at;

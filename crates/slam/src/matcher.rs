@@ -137,7 +137,15 @@ fn madd(p: u32, w: u32) -> u32 {
 /// into `out` (candidate order of [`CandidateSet`]): the fast kernel for radii up to 3 steps of
 /// 1–3 cells (the fine set, and the default coarse square of 3 steps of 2 cells), one lookup
 /// per candidate otherwise. `pool` = `None` runs on the calling thread.
-pub fn score_fine(view: &FieldView, set: &CandidateSet, cells_per_step: i32, points: &[[f32; 2]], centre: Centre, out: &mut [f32], pool: Option<&rayon::ThreadPool>) {
+pub fn score_fine(
+    view: &FieldView,
+    set: &CandidateSet,
+    cells_per_step: i32,
+    points: &[[f32; 2]],
+    centre: Centre,
+    out: &mut [f32],
+    pool: Option<&rayon::ThreadPool>,
+) {
     score_fine_with(Backend::best(), view, set, cells_per_step, points, centre, out, pool)
 }
 
@@ -198,13 +206,24 @@ impl Backend {
 /// Whether the CPU runs [`Backend::VnniDiamond`] (AVX2, AVX-512 VL and VNNI).
 #[cfg(target_arch = "x86_64")]
 fn vnni() -> bool {
-    std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("avx512vl") && std::is_x86_feature_detected!("avx512vnni")
+    std::is_x86_feature_detected!("avx2")
+        && std::is_x86_feature_detected!("avx512vl")
+        && std::is_x86_feature_detected!("avx512vnni")
 }
 
 /// [`score_fine`] with a chosen build (test hook; an unavailable build falls back to scalar).
 #[doc(hidden)]
 #[allow(clippy::too_many_arguments)]
-pub fn score_fine_with(backend: Backend, view: &FieldView, set: &CandidateSet, cells_per_step: i32, points: &[[f32; 2]], centre: Centre, out: &mut [f32], pool: Option<&rayon::ThreadPool>) {
+pub fn score_fine_with(
+    backend: Backend,
+    view: &FieldView,
+    set: &CandidateSet,
+    cells_per_step: i32,
+    points: &[[f32; 2]],
+    centre: Centre,
+    out: &mut [f32],
+    pool: Option<&rayon::ThreadPool>,
+) {
     let p = set.position_count();
     assert_eq!(out.len(), set.len());
     assert!(view.pairs.len() == view.width * view.width && view.width >= 16, "field window");
@@ -214,7 +233,9 @@ pub fn score_fine_with(backend: Backend, view: &FieldView, set: &CandidateSet, c
     // row every position is at most one cell right of the centre (≤ 4 lanes).
     #[cfg(target_arch = "x86_64")]
     let backend = match backend {
-        Backend::Avx2 | Backend::Avx2Diamond | Backend::VnniDiamond if rs == 2 && cells_per_step == 1 && set.offsets.iter().all(|&(i, j)| j == 0 || i <= 1) => {
+        Backend::Avx2 | Backend::Avx2Diamond | Backend::VnniDiamond
+            if rs == 2 && cells_per_step == 1 && set.offsets.iter().all(|&(i, j)| j == 0 || i <= 1) =>
+        {
             if backend != Backend::Avx2Diamond && vnni() {
                 Backend::VnniDiamond
             } else {
@@ -255,11 +276,24 @@ pub fn score_fine_with(backend: Backend, view: &FieldView, set: &CandidateSet, c
 }
 
 /// Scores any candidate set with one bilinear lookup per beam and candidate.
-pub fn score_generic(view: &FieldView, set: &CandidateSet, points: &[[f32; 2]], centre: Centre, out: &mut [f32], pool: Option<&rayon::ThreadPool>) {
+pub fn score_generic(
+    view: &FieldView,
+    set: &CandidateSet,
+    points: &[[f32; 2]],
+    centre: Centre,
+    out: &mut [f32],
+    pool: Option<&rayon::ThreadPool>,
+) {
     let p = set.position_count();
     assert_eq!(out.len(), set.len());
     let heading = |(h, row): (usize, &mut [f32])| {
-        generic_heading(view, set, points, Rotation::new(view, centre, centre.theta_rad + set.heading_offset_rad(h)), row)
+        generic_heading(
+            view,
+            set,
+            points,
+            Rotation::new(view, centre, centre.theta_rad + set.heading_offset_rad(h)),
+            row,
+        )
     };
     match pool {
         Some(pool) => pool.install(|| out.par_chunks_mut(p).enumerate().for_each(heading)),
@@ -348,7 +382,14 @@ fn prepare(w: usize, q: usize, v: usize, rot: &Rotation, points: &[[f32; 2]], ch
 /// through `V` vectors of 8 lanes per block row (`2Q + 1 ≤ 8V`); block row `j` is the positions
 /// `j − RS` steps up, lane `l` those `l − Q` cells right. Scores the consecutive headings of
 /// `rots` (at most [`HEADING_BLOCK`]) into `rows`, one row of `position_count` per heading.
-fn fast_dispatch<const RS: usize, const CPS: usize, const V: usize>(backend: Backend, view: &FieldView, set: &CandidateSet, points: &[[f32; 2]], rots: &[Rotation], rows: &mut [f32]) {
+fn fast_dispatch<const RS: usize, const CPS: usize, const V: usize>(
+    backend: Backend,
+    view: &FieldView,
+    set: &CandidateSet,
+    points: &[[f32; 2]],
+    rots: &[Rotation],
+    rows: &mut [f32],
+) {
     const { assert!(2 * RS < MAX_ROWS && 2 * RS * CPS < LANES * V && V * LANES <= MAX_LANES) };
     let mut sums = [[[0u64; MAX_LANES]; MAX_ROWS]; HEADING_BLOCK];
     let sums = &mut sums[..rots.len()];
@@ -359,13 +400,17 @@ fn fast_dispatch<const RS: usize, const CPS: usize, const V: usize>(backend: Bac
         Backend::Avx2 => unsafe { x86::headings_avx2::<RS, CPS, V>(view, rots, points, sums) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as for `Avx2`; `score_fine_with` picks it only for RS = 2, CPS = 1 (V = 1).
-        Backend::Avx2Diamond if RS == 2 && CPS == 1 && V == 1 => unsafe { x86::headings_avx2_diamond(view, rots, points, sums) },
+        Backend::Avx2Diamond if RS == 2 && CPS == 1 && V == 1 => unsafe {
+            x86::headings_avx2_diamond(view, rots, points, sums)
+        },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as for `Avx2`.
         Backend::Avx2Diamond => unsafe { x86::headings_avx2::<RS, CPS, V>(view, rots, points, sums) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `score_fine_with` picks it only when `vnni()` holds and for RS = 2, CPS = 1.
-        Backend::VnniDiamond if RS == 2 && CPS == 1 && V == 1 => unsafe { x86::headings_vnni_diamond(view, rots, points, sums) },
+        Backend::VnniDiamond if RS == 2 && CPS == 1 && V == 1 => unsafe {
+            x86::headings_vnni_diamond(view, rots, points, sums)
+        },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as for `Avx2` (VNNI implies AVX2 here, `vnni`).
         Backend::VnniDiamond => unsafe { x86::headings_avx2::<RS, CPS, V>(view, rots, points, sums) },
@@ -383,7 +428,12 @@ fn fast_dispatch<const RS: usize, const CPS: usize, const V: usize>(backend: Bac
 }
 
 /// The portable build: the same integer arithmetic, lane by lane.
-fn headings_scalar<const RS: usize, const CPS: usize, const V: usize>(view: &FieldView, rots: &[Rotation], points: &[[f32; 2]], sums: &mut [Sums]) {
+fn headings_scalar<const RS: usize, const CPS: usize, const V: usize>(
+    view: &FieldView,
+    rots: &[Rotation],
+    points: &[[f32; 2]],
+    sums: &mut [Sums],
+) {
     let (w, f) = (view.width, view.pairs);
     let lanes = LANES * V;
     let mut chunk = Chunk::new();

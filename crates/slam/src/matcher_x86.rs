@@ -16,7 +16,10 @@ use super::{flush, prepare, Chunk, FieldView, Rotation, Sums, CHUNK, MAX_LANES, 
 #[inline]
 #[target_feature(enable = "avx2")]
 unsafe fn two_rows(f: *const u32, b: usize, w: usize, lo: usize, hi: usize) -> __m256i {
-    _mm256_inserti128_si256::<1>(_mm256_castsi128_si256(_mm_loadu_si128(f.add(b + lo * w) as *const __m128i)), _mm_loadu_si128(f.add(b + hi * w) as *const __m128i))
+    _mm256_inserti128_si256::<1>(
+        _mm256_castsi128_si256(_mm_loadu_si128(f.add(b + lo * w) as *const __m128i)),
+        _mm_loadu_si128(f.add(b + hi * w) as *const __m128i),
+    )
 }
 
 /// Adds the diamond kernels' block sums (rows 0 and 4, 1 and 3 in the halves of `a04`, `a13`;
@@ -28,7 +31,12 @@ unsafe fn two_rows(f: *const u32, b: usize, w: usize, lo: usize, hi: usize) -> _
 #[target_feature(enable = "avx2")]
 unsafe fn flush_diamond(a04: __m256i, a13: __m256i, a2: __m256i, sums: &mut Sums) {
     let mut out = [[0u32; MAX_LANES]; MAX_ROWS];
-    for (row, half) in [(0, _mm256_castsi256_si128(a04)), (4, _mm256_extracti128_si256::<1>(a04)), (1, _mm256_castsi256_si128(a13)), (3, _mm256_extracti128_si256::<1>(a13))] {
+    for (row, half) in [
+        (0, _mm256_castsi256_si128(a04)),
+        (4, _mm256_extracti128_si256::<1>(a04)),
+        (1, _mm256_castsi256_si128(a13)),
+        (3, _mm256_extracti128_si256::<1>(a13)),
+    ] {
         _mm_storeu_si128(out[row].as_mut_ptr() as *mut __m128i, half); // 4 u32
     }
     _mm256_storeu_si256(out[2].as_mut_ptr() as *mut __m256i, a2); // 8 u32
@@ -44,7 +52,12 @@ unsafe fn flush_diamond(a04: __m256i, a13: __m256i, a2: __m256i, sums: &mut Sums
 /// # Safety
 /// The CPU must support AVX2; `view.pairs.len() == view.width²`.
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn headings_avx2_diamond(view: &FieldView, rots: &[Rotation], points: &[[f32; 2]], sums: &mut [Sums]) {
+pub(super) unsafe fn headings_avx2_diamond(
+    view: &FieldView,
+    rots: &[Rotation],
+    points: &[[f32; 2]],
+    sums: &mut [Sums],
+) {
     let (w, f) = (view.width, view.pairs.as_ptr());
     let mut chunk = Chunk::new();
     for pts in points.chunks(CHUNK) {
@@ -56,9 +69,18 @@ pub(super) unsafe fn headings_avx2_diamond(view: &FieldView, rots: &[Rotation], 
                 let w0 = _mm256_set1_epi32(chunk.w0[k] as i32);
                 let w1 = _mm256_set1_epi32(chunk.w1[k] as i32);
                 let two = |lo: usize, hi: usize| two_rows(f, b, w, lo, hi);
-                a04 = _mm256_add_epi32(a04, _mm256_add_epi32(_mm256_madd_epi16(two(0, 4), w0), _mm256_madd_epi16(two(1, 5), w1)));
-                a13 = _mm256_add_epi32(a13, _mm256_add_epi32(_mm256_madd_epi16(two(1, 3), w0), _mm256_madd_epi16(two(2, 4), w1)));
-                let (r2, r3) = (_mm256_loadu_si256(f.add(b + 2 * w) as *const __m256i), _mm256_loadu_si256(f.add(b + 3 * w) as *const __m256i));
+                a04 = _mm256_add_epi32(
+                    a04,
+                    _mm256_add_epi32(_mm256_madd_epi16(two(0, 4), w0), _mm256_madd_epi16(two(1, 5), w1)),
+                );
+                a13 = _mm256_add_epi32(
+                    a13,
+                    _mm256_add_epi32(_mm256_madd_epi16(two(1, 3), w0), _mm256_madd_epi16(two(2, 4), w1)),
+                );
+                let (r2, r3) = (
+                    _mm256_loadu_si256(f.add(b + 2 * w) as *const __m256i),
+                    _mm256_loadu_si256(f.add(b + 3 * w) as *const __m256i),
+                );
                 a2 = _mm256_add_epi32(a2, _mm256_add_epi32(_mm256_madd_epi16(r2, w0), _mm256_madd_epi16(r3, w1)));
             }
             flush_diamond(a04, a13, a2, sums);
@@ -74,7 +96,12 @@ pub(super) unsafe fn headings_avx2_diamond(view: &FieldView, rots: &[Rotation], 
 /// # Safety
 /// The CPU must support AVX2, AVX-512 VL and VNNI; `view.pairs.len() == view.width²`.
 #[target_feature(enable = "avx2,avx512vl,avx512vnni")]
-pub(super) unsafe fn headings_vnni_diamond(view: &FieldView, rots: &[Rotation], points: &[[f32; 2]], sums: &mut [Sums]) {
+pub(super) unsafe fn headings_vnni_diamond(
+    view: &FieldView,
+    rots: &[Rotation],
+    points: &[[f32; 2]],
+    sums: &mut [Sums],
+) {
     let (w, f) = (view.width, view.pairs.as_ptr());
     let mut chunk = Chunk::new();
     for pts in points.chunks(CHUNK) {
@@ -94,12 +121,17 @@ pub(super) unsafe fn headings_vnni_diamond(view: &FieldView, rots: &[Rotation], 
                     a04[e][1] = _mm256_dpwssd_epi32(a04[e][1], two(1, 5), w1);
                     a13[e][0] = _mm256_dpwssd_epi32(a13[e][0], two(1, 3), w0);
                     a13[e][1] = _mm256_dpwssd_epi32(a13[e][1], two(2, 4), w1);
-                    let (r2, r3) = (_mm256_loadu_si256(f.add(b + 2 * w) as *const __m256i), _mm256_loadu_si256(f.add(b + 3 * w) as *const __m256i));
+                    let (r2, r3) = (
+                        _mm256_loadu_si256(f.add(b + 2 * w) as *const __m256i),
+                        _mm256_loadu_si256(f.add(b + 3 * w) as *const __m256i),
+                    );
                     a2[e][0] = _mm256_dpwssd_epi32(a2[e][0], r2, w0);
                     a2[e][1] = _mm256_dpwssd_epi32(a2[e][1], r3, w1);
                 }
             }
-            let total = |a: [[__m256i; 2]; 2]| _mm256_add_epi32(_mm256_add_epi32(a[0][0], a[0][1]), _mm256_add_epi32(a[1][0], a[1][1]));
+            let total = |a: [[__m256i; 2]; 2]| {
+                _mm256_add_epi32(_mm256_add_epi32(a[0][0], a[0][1]), _mm256_add_epi32(a[1][0], a[1][1]))
+            };
             let (a04, a13, a2) = (total(a04), total(a13), total(a2));
             flush_diamond(a04, a13, a2, sums);
         }

@@ -122,7 +122,12 @@ mod tests {
 
     #[test]
     fn odometry_is_interpolated_across_the_angle_wrap() {
-        let o = |t, th| Odometry { stamp_s: t, odom_from_robot: Pose2::new(t, 0.0, th), linear_mps: None, angular_radps: None };
+        let o = |t, th| Odometry {
+            stamp_s: t,
+            odom_from_robot: Pose2::new(t, 0.0, th),
+            linear_mps: None,
+            angular_radps: None,
+        };
         let odom = [o(0.0, 3.1), o(1.0, -3.1)];
         let p = odometry_at(&odom, 0.5).unwrap();
         assert!((p.x - 0.5).abs() < 1e-12 && (p.theta.abs() - std::f64::consts::PI).abs() < 1e-9, "{p:?}");

@@ -39,8 +39,27 @@ impl Scene {
                 s.push([w[0].0, w[0].1, w[1].0, w[1].1]);
             }
         };
-        poly(&[(-12.0, -8.0), (-2.0, -8.0), (-2.0, -9.0), (1.0, -9.0), (1.0, -8.0), (12.0, -8.0), (12.0, 3.0), (13.5, 3.0), (13.5, 5.0), (12.0, 5.0), (12.0, 8.0), (-5.0, 8.0), (-5.0, 9.5), (-8.0, 9.5), (-8.0, 8.0), (-12.0, 8.0), (-12.0, -8.0)]);
-        for &(cx, cy, h) in &[(-6.0, -3.0, 0.3), (5.0, 2.5, 0.25), (7.5, -4.0, 0.6), (-3.0, 4.0, 0.4), (2.0, -5.5, 0.2)] {
+        poly(&[
+            (-12.0, -8.0),
+            (-2.0, -8.0),
+            (-2.0, -9.0),
+            (1.0, -9.0),
+            (1.0, -8.0),
+            (12.0, -8.0),
+            (12.0, 3.0),
+            (13.5, 3.0),
+            (13.5, 5.0),
+            (12.0, 5.0),
+            (12.0, 8.0),
+            (-5.0, 8.0),
+            (-5.0, 9.5),
+            (-8.0, 9.5),
+            (-8.0, 8.0),
+            (-12.0, 8.0),
+            (-12.0, -8.0),
+        ]);
+        for &(cx, cy, h) in &[(-6.0, -3.0, 0.3), (5.0, 2.5, 0.25), (7.5, -4.0, 0.6), (-3.0, 4.0, 0.4), (2.0, -5.5, 0.2)]
+        {
             poly(&[(cx - h, cy - h), (cx + h, cy - h), (cx + h, cy + h), (cx - h, cy + h), (cx - h, cy - h)]);
         }
         poly(&[(-10.0, 1.0), (-7.5, 2.2)]);
@@ -113,7 +132,16 @@ impl Scene {
                 self.cast(world_from_robot.x, world_from_robot.y, a.cos(), a.sin(), f64::from(range_max_m)) as f32
             })
             .collect();
-        Scan { stamp_s, angle_min_rad: angle_min, angle_increment_rad: inc, range_min_m: 0.05, range_max_m, ranges_m, time_offsets_s: None, robot_from_sensor: Pose2::identity() }
+        Scan {
+            stamp_s,
+            angle_min_rad: angle_min,
+            angle_increment_rad: inc,
+            range_min_m: 0.05,
+            range_max_m,
+            ranges_m,
+            time_offsets_s: None,
+            robot_from_sensor: Pose2::identity(),
+        }
     }
 }
 

@@ -77,7 +77,11 @@ impl Slam {
     }
 
     /// Like [`Slam::with_threads`] with the evicted tiles going to `store` (e.g. files).
-    pub fn with_store(cfg: SlamConfig, threads: usize, store: Box<dyn TileStore>) -> std::result::Result<Slam, ConfigError> {
+    pub fn with_store(
+        cfg: SlamConfig,
+        threads: usize,
+        store: Box<dyn TileStore>,
+    ) -> std::result::Result<Slam, ConfigError> {
         cfg.validate()?;
         let grid = Grid::with_store(&cfg.grid, &cfg.field, store);
         Slam::build(cfg, threads, grid)
@@ -97,10 +101,17 @@ impl Slam {
         let cells_per_step = (cfg.candidates.position_step_m / cfg.grid.cell_size_m).round() as i32;
         let k = &cfg.coarse;
         let coarse = k.enabled.then(|| {
-            CandidateSet::from_layout(crate::config::PositionLayout::Square, k.radius as i32, k.position_step_m, k.heading_count as usize, k.heading_step_deg.to_radians())
+            CandidateSet::from_layout(
+                crate::config::PositionLayout::Square,
+                k.radius as i32,
+                k.position_step_m,
+                k.heading_count as usize,
+                k.heading_step_deg.to_radians(),
+            )
         });
         let coarse_cells = k.position_step_m / cfg.grid.cell_size_m;
-        let coarse_cells_per_step = ((coarse_cells - coarse_cells.round()).abs() < 1e-9 && coarse_cells.round() >= 1.0).then_some(coarse_cells.round() as i32);
+        let coarse_cells_per_step = ((coarse_cells - coarse_cells.round()).abs() < 1e-9 && coarse_cells.round() >= 1.0)
+            .then_some(coarse_cells.round() as i32);
         let n = fine.len();
         let nc = coarse.as_ref().map_or(0, |c| c.len());
         Ok(Slam {
@@ -173,8 +184,17 @@ impl Slam {
         }
         self.collect_beams(scan);
 
-        let predicted = self.motion.predict(self.cfg.motion.model, scan.stamp_s, odom_from_robot).unwrap_or_else(Pose2::identity);
-        let (mut centre, mut pose, mut best, mut best_score) = (predicted, predicted, self.fine.index((self.fine.heading_count - 1) / 2, self.fine.offsets.iter().position(|&o| o == (0, 0)).unwrap_or(0)), 0.0);
+        let predicted =
+            self.motion.predict(self.cfg.motion.model, scan.stamp_s, odom_from_robot).unwrap_or_else(Pose2::identity);
+        let (mut centre, mut pose, mut best, mut best_score) = (
+            predicted,
+            predicted,
+            self.fine.index(
+                (self.fine.heading_count - 1) / 2,
+                self.fine.offsets.iter().position(|&o| o == (0, 0)).unwrap_or(0),
+            ),
+            0.0,
+        );
         if self.frames == 0 || self.points.is_empty() {
             self.likelihoods.fill(1.0 / self.fine.len() as f32);
         } else {
@@ -183,17 +203,48 @@ impl Slam {
             if let Some(coarse) = &self.coarse {
                 let c = Centre { x_m: predicted.x, y_m: predicted.y, theta_rad: predicted.theta };
                 match self.coarse_cells_per_step {
-                    Some(cps) => score_fine(&view, coarse, cps, &self.coarse_points, c, &mut self.coarse_scores, self.pool.as_ref()),
-                    None => score_generic(&view, coarse, &self.coarse_points, c, &mut self.coarse_scores, self.pool.as_ref()),
+                    Some(cps) => score_fine(
+                        &view,
+                        coarse,
+                        cps,
+                        &self.coarse_points,
+                        c,
+                        &mut self.coarse_scores,
+                        self.pool.as_ref(),
+                    ),
+                    None => score_generic(
+                        &view,
+                        coarse,
+                        &self.coarse_points,
+                        c,
+                        &mut self.coarse_scores,
+                        self.pool.as_ref(),
+                    ),
                 }
-                let k = argmax_with_prior(&self.coarse_scores, coarse, &predicted, &predicted, self.coarse_points.len(), &self.cfg, &mut self.prior_terms);
+                let k = argmax_with_prior(
+                    &self.coarse_scores,
+                    coarse,
+                    &predicted,
+                    &predicted,
+                    self.coarse_points.len(),
+                    &self.cfg,
+                    &mut self.prior_terms,
+                );
                 let (dx, dy, dth) = coarse.offset(k);
                 centre = Pose2::new(predicted.x + dx, predicted.y + dy, predicted.theta + dth);
             }
             let c = Centre { x_m: centre.x, y_m: centre.y, theta_rad: centre.theta };
             score_fine(&view, &self.fine, self.cells_per_step, &self.points, c, &mut self.scores, self.pool.as_ref());
             distribution(&self.scores, self.cfg.field.temperature, self.points.len(), &mut self.likelihoods);
-            best = argmax_with_prior(&self.scores, &self.fine, &predicted, &centre, self.points.len(), &self.cfg, &mut self.prior_terms);
+            best = argmax_with_prior(
+                &self.scores,
+                &self.fine,
+                &predicted,
+                &centre,
+                self.points.len(),
+                &self.cfg,
+                &mut self.prior_terms,
+            );
             best_score = self.scores[best] / self.points.len() as f32;
             let (dx, dy, dth) = self.fine.offset(best);
             pose = Pose2::new(centre.x + dx, centre.y + dy, slamcorr_geom::wrap_angle(centre.theta + dth));
@@ -213,7 +264,16 @@ impl Slam {
         if !integrate {
             self.motion.update(scan.stamp_s, pose, odom_from_robot);
             self.frames += 1;
-            return Ok(Frame { stamp_s: scan.stamp_s, world_from_robot: pose, predicted, centre, best_index: best, best_score, beams_scored: self.points.len(), likelihoods: &self.likelihoods });
+            return Ok(Frame {
+                stamp_s: scan.stamp_s,
+                world_from_robot: pose,
+                predicted,
+                centre,
+                best_index: best,
+                best_score,
+                beams_scored: self.points.len(),
+                likelihoods: &self.likelihoods,
+            });
         }
         self.last_integrated = Some(pose);
         let world_from_sensor = pose.compose(&scan.robot_from_sensor);
@@ -244,7 +304,8 @@ impl Slam {
         let stride = self.cfg.coarse.beam_stride.max(1) as usize;
         // Free-space subsampling (GridConfig::free_space_gap_cells): beam i clears from
         // gap / 2^(tz(i)+1) beam spacings' worth of range, in metres `reach / 2^(tz+1)`.
-        let reach_m = self.cfg.grid.free_space_gap_cells * self.cfg.grid.cell_size_m / scan.angle_increment_rad.abs().max(1e-12);
+        let reach_m =
+            self.cfg.grid.free_space_gap_cells * self.cfg.grid.cell_size_m / scan.angle_increment_rad.abs().max(1e-12);
         self.points.clear();
         self.coarse_points.clear();
         self.beams.clear();
@@ -273,7 +334,8 @@ impl Slam {
                 }
                 self.points.push([p[0] as f32, p[1] as f32]);
             }
-            let free_from_m = if i == 0 || reach_m == 0.0 { 0.0 } else { reach_m / f64::from(2u32 << i.trailing_zeros().min(30)) };
+            let free_from_m =
+                if i == 0 || reach_m == 0.0 { 0.0 } else { reach_m / f64::from(2u32 << i.trailing_zeros().min(30)) };
             let free_from = if r_use > 0.0 { (free_from_m / r_use).min(1.0) } else { 1.0 };
             self.beams.push((p, hit, free_from));
         }
@@ -284,7 +346,15 @@ impl Slam {
 /// the log of likelihood × motion prior, `Δ` the candidate's offset from the prediction. With
 /// no prior (both σ = 0) the plain arg-max of the scores.
 /// `positions` is scratch space (no allocation per scan once it has grown).
-fn argmax_with_prior(scores: &[f32], set: &CandidateSet, predicted: &Pose2, centre: &Pose2, beams: usize, cfg: &SlamConfig, positions: &mut Vec<f64>) -> usize {
+fn argmax_with_prior(
+    scores: &[f32],
+    set: &CandidateSet,
+    predicted: &Pose2,
+    centre: &Pose2,
+    beams: usize,
+    cfg: &SlamConfig,
+    positions: &mut Vec<f64>,
+) -> usize {
     let m = &cfg.motion;
     let best = argmax(scores);
     if m.prior_sigma_m == 0.0 && m.prior_sigma_deg == 0.0 {
@@ -301,7 +371,12 @@ fn argmax_with_prior(scores: &[f32], set: &CandidateSet, predicted: &Pose2, cent
     // indices), then one pass in candidate order.
     let step = set.position_step_m;
     positions.clear();
-    positions.extend(set.offsets.iter().map(|&(i, j)| (cx + f64::from(i) * step, cy + f64::from(j) * step)).map(|(ex, ey)| wp * (ex * ex + ey * ey)));
+    positions.extend(
+        set.offsets
+            .iter()
+            .map(|&(i, j)| (cx + f64::from(i) * step, cy + f64::from(j) * step))
+            .map(|(ex, ey)| wp * (ex * ex + ey * ey)),
+    );
     let (mut arg, mut top) = (best, f64::NEG_INFINITY);
     for (h, row) in scores.chunks(positions.len()).enumerate() {
         let et = ct + set.heading_offset_rad(h);

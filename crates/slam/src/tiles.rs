@@ -93,7 +93,17 @@ mod tests {
 
     #[test]
     fn tiles_round_trip_and_the_store_counts_bytes() {
-        let tile: Vec<i16> = (0..64 * 64).map(|i| if i % 97 == 0 { 3500 } else if i % 5 == 0 { -400 } else { 0 }).collect();
+        let tile: Vec<i16> = (0..64 * 64)
+            .map(|i| {
+                if i % 97 == 0 {
+                    3500
+                } else if i % 5 == 0 {
+                    -400
+                } else {
+                    0
+                }
+            })
+            .collect();
         let bytes = encode_tile(&tile);
         assert!(bytes.len() < tile.len() * 2 / 3, "compressed {} of {}", bytes.len(), tile.len() * 2);
         let mut store = MemoryStore::default();

@@ -23,7 +23,15 @@ impl Rng {
 /// A loop through the hall: straight legs and turns (some in place), 0.08 m or 4° per frame.
 fn hall_path() -> Vec<Pose2> {
     let mut poses = vec![Pose2::new(-8.013, -5.017, 0.0)];
-    let legs: &[(f64, f64, usize)] = &[(0.08, 0.0, 150), (0.0, 4f64.to_radians(), 22), (0.08, 0.0, 120), (0.05, 3f64.to_radians(), 30), (0.08, 0.0, 100), (0.0, -4f64.to_radians(), 45), (0.08, 0.0, 60)];
+    let legs: &[(f64, f64, usize)] = &[
+        (0.08, 0.0, 150),
+        (0.0, 4f64.to_radians(), 22),
+        (0.08, 0.0, 120),
+        (0.05, 3f64.to_radians(), 30),
+        (0.08, 0.0, 100),
+        (0.0, -4f64.to_radians(), 45),
+        (0.08, 0.0, 60),
+    ];
     for &(v, w, n) in legs {
         for _ in 0..n {
             let last = *poses.last().unwrap();
@@ -41,7 +49,11 @@ fn run(slam: &mut Slam, truth: &[Pose2], odom_noise: f64, beams: usize) -> (Vec<
     for (k, t) in truth.iter().enumerate() {
         if k > 0 {
             let d = t.relative_to(&truth[k - 1]);
-            let noisy = Pose2::new(d.x * (1.0 + odom_noise * 5.0 * rng.normal()), d.y + odom_noise * 0.2 * rng.normal(), d.theta * (1.0 + odom_noise * 5.0 * rng.normal()) + odom_noise * 0.05 * rng.normal());
+            let noisy = Pose2::new(
+                d.x * (1.0 + odom_noise * 5.0 * rng.normal()),
+                d.y + odom_noise * 0.2 * rng.normal(),
+                d.theta * (1.0 + odom_noise * 5.0 * rng.normal()) + odom_noise * 0.05 * rng.normal(),
+            );
             odom = odom.compose(&noisy);
         }
         let scan = hall.scan(t, 0.1 * k as f64, beams, 270f64.to_radians(), 30.0);
@@ -68,7 +80,15 @@ fn tracks_the_truth_with_drifting_odometry_where_odometry_alone_drifts() {
         let (dt, dr) = err(e, t);
         if std::env::var("TRACE").is_ok() {
             let q = t.relative_to(&start);
-            println!("{:.3} {:.3} {:.2} | {:.3} {:.3} {:.2}", q.x, q.y, q.theta.to_degrees(), e.x, e.y, e.theta.to_degrees());
+            println!(
+                "{:.3} {:.3} {:.2} | {:.3} {:.3} {:.2}",
+                q.x,
+                q.y,
+                q.theta.to_degrees(),
+                e.x,
+                e.y,
+                e.theta.to_degrees()
+            );
         }
         max_t = max_t.max(dt);
         max_r = max_r.max(dr);
@@ -88,7 +108,10 @@ fn one_and_two_threads_give_identical_results() {
     let a = run(&mut one, truth, 0.01, 400);
     let b = run(&mut two, truth, 0.01, 400);
     for (p, q) in a.0.iter().zip(&b.0) {
-        assert_eq!((p.x.to_bits(), p.y.to_bits(), p.theta.to_bits()), (q.x.to_bits(), q.y.to_bits(), q.theta.to_bits()));
+        assert_eq!(
+            (p.x.to_bits(), p.y.to_bits(), p.theta.to_bits()),
+            (q.x.to_bits(), q.y.to_bits(), q.theta.to_bits())
+        );
     }
     assert!(a.2.iter().zip(&b.2).all(|(x, y)| x.to_bits() == y.to_bits()), "likelihoods differ");
 }

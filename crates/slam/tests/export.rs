@@ -20,7 +20,11 @@ fn export_keeps_single_cells_and_evicted_tiles() {
     let full = g.export(1).unwrap();
     assert_eq!((full.width, full.height), (w, h), "extent_cells = the full export's size");
     let tile_m = cfg.cell_size_m * f64::from(cfg.tile_cells);
-    assert!(full.width as f64 * cfg.cell_size_m >= 1000.0 && full.width as f64 * cfg.cell_size_m <= 1000.0 + 2.0 * tile_m, "{}", full.width);
+    assert!(
+        full.width as f64 * cfg.cell_size_m >= 1000.0 && full.width as f64 * cfg.cell_size_m <= 1000.0 + 2.0 * tile_m,
+        "{}",
+        full.width
+    );
     let p = 1.0 - 1.0 / (1.0 + 3.0f64.exp());
     let at = |m: &slamcorr_slam::MapExport, x: f64, y: f64| {
         let c = ((x - m.origin_x_m) / m.cell_m).floor() as usize;

@@ -4,7 +4,7 @@
 use slamcorr_geom::Pose2;
 use slamcorr_slam::grid::Grid;
 use slamcorr_slam::matcher::{distribution, score_fine, score_fine_with, score_generic, Backend, Centre, FieldView};
-use slamcorr_slam::{CandidateConfig, CandidateSet, PositionLayout, SlamConfig, Slam};
+use slamcorr_slam::{CandidateConfig, CandidateSet, PositionLayout, Slam, SlamConfig};
 
 /// An L-shaped wall of saturated cells, and the points of its cell centres seen from `truth`.
 fn l_shaped_map(truth: &Pose2) -> (Grid, Vec<[f32; 2]>) {
@@ -58,7 +58,9 @@ fn the_fast_kernel_equals_one_lookup_per_candidate() {
     let truth = Pose2::new(0.41, 0.33, 0.25);
     let (grid, pts) = l_shaped_map(&truth);
     for layout in [PositionLayout::Diamond, PositionLayout::Square] {
-        for (radius, step) in [(0, 0.05), (1, 0.05), (2, 0.05), (3, 0.05), (1, 0.1), (2, 0.1), (3, 0.1), (1, 0.15), (2, 0.15), (4, 0.05)] {
+        for (radius, step) in
+            [(0, 0.05), (1, 0.05), (2, 0.05), (3, 0.05), (1, 0.1), (2, 0.1), (3, 0.1), (1, 0.15), (2, 0.15), (4, 0.05)]
+        {
             let set = CandidateSet::from_layout(layout, radius, step, 9, 0.3f64.to_radians());
             let centre = Centre { x_m: 0.437, y_m: 0.291, theta_rad: 0.23 };
             let (mut fast, mut slow) = (vec![0.0; set.len()], vec![0.0; set.len()]);
@@ -127,7 +129,9 @@ fn every_build_of_the_kernel_gives_the_same_bits() {
     #[cfg(target_arch = "x86_64")]
     assert!(backends.contains(&Backend::Sse2));
     for layout in [PositionLayout::Diamond, PositionLayout::Square] {
-        for (radius, step) in [(0, 0.05), (1, 0.05), (2, 0.05), (3, 0.05), (1, 0.1), (2, 0.1), (3, 0.1), (1, 0.15), (2, 0.15)] {
+        for (radius, step) in
+            [(0, 0.05), (1, 0.05), (2, 0.05), (3, 0.05), (1, 0.1), (2, 0.1), (3, 0.1), (1, 0.15), (2, 0.15)]
+        {
             let set = CandidateSet::from_layout(layout, radius, step, 9, 0.3f64.to_radians());
             let centre = Centre { x_m: 0.437, y_m: 0.291, theta_rad: 0.23 };
             let cps = (step / 0.05f64).round() as i32;
@@ -136,7 +140,10 @@ fn every_build_of_the_kernel_gives_the_same_bits() {
             for &b in &backends {
                 let mut out = vec![0.0f32; set.len()];
                 score_fine_with(b, &view(&grid), &set, cps, &pts, centre, &mut out, None);
-                assert!(out.iter().zip(&reference).all(|(x, y)| x.to_bits() == y.to_bits()), "{b:?} {layout:?} r{radius}");
+                assert!(
+                    out.iter().zip(&reference).all(|(x, y)| x.to_bits() == y.to_bits()),
+                    "{b:?} {layout:?} r{radius}"
+                );
             }
         }
     }

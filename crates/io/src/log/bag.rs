@@ -99,7 +99,8 @@ fn header_fields(header: &[u8]) -> Result<HeaderFields<'_>, String> {
             return Err(format!("header byte {pos}: field of {len} bytes overruns the {}-byte header", header.len()));
         }
         let field = &header[pos..pos + len];
-        let eq = field.iter().position(|&b| b == b'=').ok_or_else(|| format!("header byte {pos}: field without '='"))?;
+        let eq =
+            field.iter().position(|&b| b == b'=').ok_or_else(|| format!("header byte {pos}: field without '='"))?;
         fields.push((&field[..eq], &field[eq + 1..]));
         pos += len;
     }
@@ -182,7 +183,11 @@ pub fn parse_record<'a>(header: &[u8], data: &'a [u8]) -> Result<Record<'a>, Str
             }
             let count = field_u32(&fields, "count")?;
             if data.len() as u64 != count as u64 * 12 {
-                return Err(format!("index data of {count} entries has {} bytes, expected {}", data.len(), count as u64 * 12));
+                return Err(format!(
+                    "index data of {count} entries has {} bytes, expected {}",
+                    data.len(),
+                    count as u64 * 12
+                ));
             }
             Record::IndexData { conn: field_u32(&fields, "conn")?, count }
         }
@@ -264,7 +269,11 @@ impl<R: Read> BagLog<R> {
         let n = super::read_up_to(&mut reader, &mut magic).map_err(|e| super::read_err(path, e))?;
         if magic[..n] != *MAGIC {
             let shown = String::from_utf8_lossy(&magic[..n]).trim_end().to_string();
-            return Err(Error::offset(path, 0, format!("not a ROS1 bag 2.0: starts with {shown:?}, expected \"#ROSBAG V2.0\"")));
+            return Err(Error::offset(
+                path,
+                0,
+                format!("not a ROS1 bag 2.0: starts with {shown:?}, expected \"#ROSBAG V2.0\""),
+            ));
         }
         let mut log = BagLog {
             path: path.to_path_buf(),
@@ -293,7 +302,9 @@ impl<R: Read> BagLog<R> {
         match log.read_record()? {
             Some(Record::BagHeader { index_pos, conn_count, chunk_count }) => {
                 if index_pos == 0 {
-                    return Err(log.err(at, "bag header has index_pos 0: the bag was not closed (run `rosbag reindex`)"));
+                    return Err(
+                        log.err(at, "bag header has index_pos 0: the bag was not closed (run `rosbag reindex`)")
+                    );
                 }
                 if index_pos > len {
                     return Err(log.err(at, format!("bag header puts the index at byte {index_pos}, beyond the end of the file ({len} bytes): the bag is truncated")));
@@ -323,7 +334,13 @@ impl<R: Read> BagLog<R> {
     fn read_exact_at(&mut self, len: u64, what: &str, buf_is_data: bool) -> Result<()> {
         let at = self.offset;
         if self.file_len.saturating_sub(at) < len {
-            return Err(self.err(at, format!("{what} of {len} bytes runs past the end of the file ({} bytes): the bag is truncated", self.file_len)));
+            return Err(self.err(
+                at,
+                format!(
+                    "{what} of {len} bytes runs past the end of the file ({} bytes): the bag is truncated",
+                    self.file_len
+                ),
+            ));
         }
         let buf = if buf_is_data { &mut self.data_buf } else { &mut self.header_buf };
         buf.resize(len as usize, 0);
@@ -345,7 +362,8 @@ impl<R: Read> BagLog<R> {
         }
         let hlen = self.read_len("record header length")?;
         if hlen > MAX_HEADER_LEN {
-            return Err(self.err(at, format!("record header length {hlen} exceeds {MAX_HEADER_LEN}: not a record (corrupt bag)")));
+            return Err(self
+                .err(at, format!("record header length {hlen} exceeds {MAX_HEADER_LEN}: not a record (corrupt bag)")));
         }
         self.read_exact_at(hlen as u64, "record header", false)?;
         let header = std::mem::take(&mut self.header_buf);
@@ -392,7 +410,10 @@ impl<R: Read> BagLog<R> {
                     self.index_connections += 1;
                     match self.connections.get(&c.id) {
                         Some(seen) if *seen != c => {
-                            return Err(self.err(at, format!("connection {} in the index differs from the one in the chunks", c.id)))
+                            return Err(self.err(
+                                at,
+                                format!("connection {} in the index differs from the one in the chunks", c.id),
+                            ))
                         }
                         Some(_) => {}
                         None => self.register(at, c)?,
@@ -406,7 +427,10 @@ impl<R: Read> BagLog<R> {
                 }
             }
             if !in_index && self.offset > self.index_pos {
-                return Err(self.err(at, format!("record runs over the index position {} given by the bag header", self.index_pos)));
+                return Err(self.err(
+                    at,
+                    format!("record runs over the index position {} given by the bag header", self.index_pos),
+                ));
             }
         }
         Ok(())
@@ -414,10 +438,13 @@ impl<R: Read> BagLog<R> {
 
     fn check_last_chunk_index(&self, at: u64) -> Result<()> {
         if let Some((conn, count)) = self.last_chunk_counts.iter().find(|(_, &c)| c > 0) {
-            return Err(self.err(at, format!(
-                "the chunk at byte {} holds {count} messages on connection {conn} that no index data lists",
-                self.last_chunk_offset
-            )));
+            return Err(self.err(
+                at,
+                format!(
+                    "the chunk at byte {} holds {count} messages on connection {conn} that no index data lists",
+                    self.last_chunk_offset
+                ),
+            ));
         }
         Ok(())
     }
@@ -425,25 +452,40 @@ impl<R: Read> BagLog<R> {
     fn finish(&mut self, at: u64) -> Result<()> {
         self.check_last_chunk_index(at)?;
         if at < self.index_pos {
-            return Err(self.err(at, format!("file ends before the index at byte {}: the bag is truncated", self.index_pos)));
+            return Err(
+                self.err(at, format!("file ends before the index at byte {}: the bag is truncated", self.index_pos))
+            );
         }
         if self.chunks != self.chunk_count || self.chunk_infos != self.chunk_count {
-            return Err(self.err(at, format!(
-                "bag header announces {} chunks; found {} chunks and {} chunk infos",
-                self.chunk_count, self.chunks, self.chunk_infos
-            )));
+            return Err(self.err(
+                at,
+                format!(
+                    "bag header announces {} chunks; found {} chunks and {} chunk infos",
+                    self.chunk_count, self.chunks, self.chunk_infos
+                ),
+            ));
         }
         if self.index_connections != self.conn_count {
-            return Err(self.err(at, format!(
-                "bag header announces {} connections; the index lists {}",
-                self.conn_count, self.index_connections
-            )));
+            return Err(self.err(
+                at,
+                format!(
+                    "bag header announces {} connections; the index lists {}",
+                    self.conn_count, self.index_connections
+                ),
+            ));
         }
-        for (what, topic) in [("scan", &self.topics.scan), ("odometry", &self.topics.odometry), ("ground-truth", &self.topics.ground_truth)] {
+        for (what, topic) in [
+            ("scan", &self.topics.scan),
+            ("odometry", &self.topics.odometry),
+            ("ground-truth", &self.topics.ground_truth),
+        ] {
             if let Some(t) = topic {
                 if !self.connections.values().any(|c| &c.topic == t) {
                     let topics: Vec<_> = self.connections.values().map(|c| c.topic.as_str()).collect();
-                    return Err(Error::file(&self.path, format!("{what} topic {t:?} is not in the bag (topics: {})", topics.join(", "))));
+                    return Err(Error::file(
+                        &self.path,
+                        format!("{what} topic {t:?} is not in the bag (topics: {})", topics.join(", ")),
+                    ));
                 }
             }
         }
@@ -471,16 +513,22 @@ impl<R: Read> BagLog<R> {
         };
         if !matches!(use_, Use::Ignored | Use::TfStatic) {
             if !is_type(kind) {
-                return Err(self.err(at, format!(
-                    "wrong message type: topic {:?} is {}, expected {}",
-                    c.topic, c.msg_type, kind.type_name()
-                )));
+                return Err(self.err(
+                    at,
+                    format!("wrong message type: topic {:?} is {}, expected {}", c.topic, c.msg_type, kind.type_name()),
+                ));
             }
             if c.md5sum != kind.md5sum() && c.md5sum != "*" {
-                return Err(self.err(at, format!(
-                    "wrong message type: topic {:?} ({}) has md5sum {}, expected {}",
-                    c.topic, c.msg_type, c.md5sum, kind.md5sum()
-                )));
+                return Err(self.err(
+                    at,
+                    format!(
+                        "wrong message type: topic {:?} ({}) has md5sum {}, expected {}",
+                        c.topic,
+                        c.msg_type,
+                        c.md5sum,
+                        kind.md5sum()
+                    ),
+                ));
             }
         }
         self.uses.insert(c.id, use_);
@@ -505,7 +553,8 @@ impl<R: Read> BagLog<R> {
         let mut pos = 0;
         while pos < chunk.len() {
             let here = pos;
-            let in_chunk = |msg: String| Error::offset(&self.path, at, format!("chunk: uncompressed byte {here}: {msg}"));
+            let in_chunk =
+                |msg: String| Error::offset(&self.path, at, format!("chunk: uncompressed byte {here}: {msg}"));
             let (header, data, next) = split_record(chunk, pos).map_err(in_chunk)?;
             let record = parse_record(header, data).map_err(in_chunk)?;
             match record {
@@ -542,14 +591,20 @@ impl<R: Read> BagLog<R> {
                         },
                         Use::Odometry => Some(ros_msg::decode_odometry(data).map(LogRecord::Odometry)),
                         Use::GroundTruth => Some(ros_msg::decode_odometry(data).map(|o| {
-                            LogRecord::GroundTruth(GroundTruth { stamp_s: o.stamp_s, world_from_robot: o.odom_from_robot })
+                            LogRecord::GroundTruth(GroundTruth {
+                                stamp_s: o.stamp_s,
+                                world_from_robot: o.odom_from_robot,
+                            })
                         })),
                     };
                     match decoded {
                         Some(Ok(r)) => self.pending.push_back(r),
                         Some(Err(e)) => {
                             let topic = self.connections.get(&conn).map(|c| c.topic.clone()).unwrap_or_default();
-                            return Err(in_chunk(format!("message on {topic:?}: byte {} of the message: {}", e.offset, e.msg)));
+                            return Err(in_chunk(format!(
+                                "message on {topic:?}: byte {} of the message: {}",
+                                e.offset, e.msg
+                            )));
                         }
                         None => {}
                     }
@@ -589,7 +644,11 @@ pub fn decompress(compression: Compression, data: &[u8], size: u32, out: &mut Ve
     };
     got.map_err(|e| e.to_string())?;
     if out.len() != size {
-        return Err(format!("decompresses to {}{} bytes, the header says {size}", out.len(), if out.len() > size { "+" } else { "" }));
+        return Err(format!(
+            "decompresses to {}{} bytes, the header says {size}",
+            out.len(),
+            if out.len() > size { "+" } else { "" }
+        ));
     }
     Ok(())
 }

@@ -69,7 +69,11 @@ fn compress(compression: Compression, raw: &[u8]) -> std::io::Result<Vec<u8>> {
 }
 
 /// Encodes records as a bag, `messages_per_chunk` messages a chunk.
-pub fn encode_bag(records: &[LogRecord], compression: Compression, messages_per_chunk: usize) -> std::io::Result<Vec<u8>> {
+pub fn encode_bag(
+    records: &[LogRecord],
+    compression: Compression,
+    messages_per_chunk: usize,
+) -> std::io::Result<Vec<u8>> {
     assert!(messages_per_chunk > 0, "messages_per_chunk must be positive");
     let mut out = MAGIC.to_vec();
     let header_at = out.len();
@@ -85,7 +89,12 @@ pub fn encode_bag(records: &[LogRecord], compression: Compression, messages_per_
                 LogRecord::Scan(s) => (0, ros_msg::encode_laser_scan(s, seq[0], "laser")),
                 LogRecord::Odometry(o) => (1, ros_msg::encode_odometry(o, seq[1], "odom", "base_link")),
                 LogRecord::GroundTruth(g) => {
-                    let o = slamcorr_geom::Odometry { stamp_s: g.stamp_s, odom_from_robot: g.world_from_robot, linear_mps: None, angular_radps: None };
+                    let o = slamcorr_geom::Odometry {
+                        stamp_s: g.stamp_s,
+                        odom_from_robot: g.world_from_robot,
+                        linear_mps: None,
+                        angular_radps: None,
+                    };
                     (2, ros_msg::encode_odometry(&o, seq[2], "world", "base_link"))
                 }
             };
@@ -95,11 +104,23 @@ pub fn encode_bag(records: &[LogRecord], compression: Compression, messages_per_
                 connection(&mut raw, conn as u32);
             }
             index[conn].push((r.stamp_s(), raw.len() as u32));
-            record(&mut raw, &[("op", &[0x02]), ("conn", &(conn as u32).to_le_bytes()), ("time", &time_bytes(r.stamp_s()))], &bytes);
+            record(
+                &mut raw,
+                &[("op", &[0x02]), ("conn", &(conn as u32).to_le_bytes()), ("time", &time_bytes(r.stamp_s()))],
+                &bytes,
+            );
         }
         let chunk_pos = (out.len()) as u64;
         let data = compress(compression, &raw)?;
-        record(&mut out, &[("op", &[0x05]), ("compression", compression.name().as_bytes()), ("size", &(raw.len() as u32).to_le_bytes())], &data);
+        record(
+            &mut out,
+            &[
+                ("op", &[0x05]),
+                ("compression", compression.name().as_bytes()),
+                ("size", &(raw.len() as u32).to_le_bytes()),
+            ],
+            &data,
+        );
         let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
         let mut counts = Vec::new();
         for (conn, entries) in index.iter().enumerate().filter(|(_, e)| !e.is_empty()) {
@@ -110,7 +131,16 @@ pub fn encode_bag(records: &[LogRecord], compression: Compression, messages_per_
                 (t0, t1) = (t0.min(*t), t1.max(*t));
             }
             let c = conn as u32;
-            record(&mut out, &[("op", &[0x04]), ("ver", &1u32.to_le_bytes()), ("conn", &c.to_le_bytes()), ("count", &(entries.len() as u32).to_le_bytes())], &d);
+            record(
+                &mut out,
+                &[
+                    ("op", &[0x04]),
+                    ("ver", &1u32.to_le_bytes()),
+                    ("conn", &c.to_le_bytes()),
+                    ("count", &(entries.len() as u32).to_le_bytes()),
+                ],
+                &d,
+            );
             counts.push((c, entries.len() as u32));
         }
         chunk_infos.push((chunk_pos, t0, t1, counts));
@@ -128,14 +158,26 @@ pub fn encode_bag(records: &[LogRecord], compression: Compression, messages_per_
         }
         record(
             &mut out,
-            &[("op", &[0x06]), ("ver", &1u32.to_le_bytes()), ("chunk_pos", &pos.to_le_bytes()), ("start_time", &time_bytes(*t0)), ("end_time", &time_bytes(*t1)), ("count", &(counts.len() as u32).to_le_bytes())],
+            &[
+                ("op", &[0x06]),
+                ("ver", &1u32.to_le_bytes()),
+                ("chunk_pos", &pos.to_le_bytes()),
+                ("start_time", &time_bytes(*t0)),
+                ("end_time", &time_bytes(*t1)),
+                ("count", &(counts.len() as u32).to_le_bytes()),
+            ],
             &d,
         );
     }
     let mut header = Vec::new();
     record(
         &mut header,
-        &[("op", &[0x03]), ("index_pos", &index_pos.to_le_bytes()), ("conn_count", &(conns.len() as u32).to_le_bytes()), ("chunk_count", &(chunk_infos.len() as u32).to_le_bytes())],
+        &[
+            ("op", &[0x03]),
+            ("index_pos", &index_pos.to_le_bytes()),
+            ("conn_count", &(conns.len() as u32).to_le_bytes()),
+            ("chunk_count", &(chunk_infos.len() as u32).to_le_bytes()),
+        ],
         &[],
     );
     // Pad the bag header record to 4096 bytes with spaces in its data, as rosbag does.
@@ -150,6 +192,7 @@ pub fn encode_bag(records: &[LogRecord], compression: Compression, messages_per_
 
 /// Writes records as a bag file, atomically.
 pub fn write_bag(path: &Path, records: &[LogRecord], compression: Compression) -> Result<()> {
-    let bytes = encode_bag(records, compression, 512).map_err(|source| crate::Error::Write { path: path.to_path_buf(), cause: source })?;
+    let bytes = encode_bag(records, compression, 512)
+        .map_err(|source| crate::Error::Write { path: path.to_path_buf(), cause: source })?;
     crate::write_bytes_atomic(path, &bytes)
 }

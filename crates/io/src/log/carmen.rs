@@ -60,7 +60,10 @@ impl Default for CarmenOptions {
 #[derive(Clone, Debug, PartialEq)]
 pub enum CarmenMessage {
     /// A laser scan and the robot pose the line carries (FLASER odometry, ROBOTLASER1 robot pose).
-    Laser { scan: Scan, odom_from_robot: Option<Pose2> },
+    Laser {
+        scan: Scan,
+        odom_from_robot: Option<Pose2>,
+    },
     Odom(Odometry),
     /// TRUEPOS: the true pose (and the odometry pose, dropped).
     TruePos(GroundTruth),
@@ -102,7 +105,12 @@ impl<'a> Fields<'a> {
                 let r = self.num(start + k, &|| format!("range {}", k + 1))? as f32;
                 // Found by the fuzzer: "1e39" is a finite f64 but an infinite f32.
                 if !r.is_finite() {
-                    return Err(format!("field {} (range {}): {:?} is beyond the f32 range", start + k + 1, k + 1, self.f[start + k]));
+                    return Err(format!(
+                        "field {} (range {}): {:?} is beyond the f32 range",
+                        start + k + 1,
+                        k + 1,
+                        self.f[start + k]
+                    ));
                 }
                 Ok(r)
             })
@@ -166,7 +174,11 @@ pub fn parse_line(line: &str, options: &CarmenOptions) -> Result<CarmenMessage, 
             f.expect_len(after + trailing + TAIL, &|| {
                 format!(
                     "{kind} announces {n} ranges and {m} remissions{}, then timestamp host logger_timestamp",
-                    if robot_laser { ", then laser and robot poses, tv rv forward_safety side_safety turn_axis" } else { "" }
+                    if robot_laser {
+                        ", then laser and robot poses, tv rv forward_safety side_safety turn_axis"
+                    } else {
+                        ""
+                    }
                 )
             })?;
             if res <= 0.0 || max_range <= 0.0 || fov < 0.0 || !(max_range as f32).is_finite() {
@@ -203,7 +215,9 @@ pub fn parse_line(line: &str, options: &CarmenOptions) -> Result<CarmenMessage, 
             }))
         }
         "TRUEPOS" => {
-            f.expect_len(7 + TAIL, &|| "TRUEPOS true_x true_y true_theta odom_x odom_y odom_theta timestamp host logger_timestamp".into())?;
+            f.expect_len(7 + TAIL, &|| {
+                "TRUEPOS true_x true_y true_theta odom_x odom_y odom_theta timestamp host logger_timestamp".into()
+            })?;
             f.pose(4, "odom")?;
             Ok(CarmenMessage::TruePos(GroundTruth {
                 world_from_robot: f.pose(1, "true")?,
@@ -258,14 +272,16 @@ impl CarmenLog {
 
     fn next_line(&mut self) -> Result<bool> {
         self.buf.clear();
-        let n = self.reader.read_until(b'\n', &mut self.buf).map_err(|e| {
-            Error::line(&self.path, self.line_no + 1, format!("cannot read (corrupt gzip?): {e}"))
-        })?;
+        let n = self
+            .reader
+            .read_until(b'\n', &mut self.buf)
+            .map_err(|e| Error::line(&self.path, self.line_no + 1, format!("cannot read (corrupt gzip?): {e}")))?;
         if n == 0 {
             return Ok(false);
         }
         self.line_no += 1;
-        let line = std::str::from_utf8(&self.buf).map_err(|_| Error::line(&self.path, self.line_no, "not valid UTF-8 text"))?;
+        let line = std::str::from_utf8(&self.buf)
+            .map_err(|_| Error::line(&self.path, self.line_no, "not valid UTF-8 text"))?;
         let msg = parse_line(line, &self.options).map_err(|m| Error::line(&self.path, self.line_no, m))?;
         match msg {
             CarmenMessage::Laser { scan, odom_from_robot } => {
@@ -349,7 +365,8 @@ impl<W: Write> CarmenWriter<W> {
         let (min, inc) = flaser_angles(n);
         let laser = odom_from_robot.compose(&scan.robot_from_sensor);
         let t = scan.stamp_s;
-        let on_convention = n >= 2 && (scan.angle_min_rad - min).abs() < 1e-6 && (scan.angle_increment_rad - inc).abs() < 1e-9;
+        let on_convention =
+            n >= 2 && (scan.angle_min_rad - min).abs() < 1e-6 && (scan.angle_increment_rad - inc).abs() < 1e-9;
         if on_convention {
             write!(self.out, "FLASER {n}")?;
             for r in &scan.ranges_m {
@@ -367,7 +384,11 @@ impl<W: Write> CarmenWriter<W> {
             }
             write!(self.out, " 0")?;
         }
-        write!(self.out, " {} {} {} {} {} {}", laser.x, laser.y, laser.theta, odom_from_robot.x, odom_from_robot.y, odom_from_robot.theta)?;
+        write!(
+            self.out,
+            " {} {} {} {} {} {}",
+            laser.x, laser.y, laser.theta, odom_from_robot.x, odom_from_robot.y, odom_from_robot.theta
+        )?;
         if !on_convention {
             write!(self.out, " 0 0 0 0 0")?;
         }
@@ -419,7 +440,12 @@ pub fn write_carmen(path: &Path, records: impl Iterator<Item = Result<LogRecord>
     let mut records = records;
     crate::write_atomic(path, |w| {
         if gz {
-            let enc = write_stream(flate2::write::GzEncoder::new(w, flate2::Compression::default()), &mut records, &mut stats, &mut input_error)?;
+            let enc = write_stream(
+                flate2::write::GzEncoder::new(w, flate2::Compression::default()),
+                &mut records,
+                &mut stats,
+                &mut input_error,
+            )?;
             enc.finish()?;
             Ok(())
         } else {
@@ -496,6 +522,9 @@ mod tests {
         assert_eq!(odom_from_robot, None);
         let short = "RAWLASER2 0 -1.5 3.0 0.75 30 0.01 1 5 1 2 3 4 5 2 0.5 976052857.3 host 0.1";
         let e = parse_line(short, &CarmenOptions::default()).unwrap_err();
-        assert!(e.starts_with("RAWLASER2 has 19 fields, expected 20: RAWLASER2 announces 5 ranges and 2 remissions"), "{e}");
+        assert!(
+            e.starts_with("RAWLASER2 has 19 fields, expected 20: RAWLASER2 announces 5 ranges and 2 remissions"),
+            "{e}"
+        );
     }
 }

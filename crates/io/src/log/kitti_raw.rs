@@ -72,7 +72,10 @@ impl Cutter {
             return Err(format!("step_deg {} must divide 360° into at least 2 whole bins", cfg.step_deg));
         }
         // Written positively so that NaN fails.
-        let ordered = cfg.z_min_m < cfg.z_max_m && cfg.range_min_m >= 0.0 && cfg.range_min_m < cfg.range_max_m && cfg.period_s >= 0.0;
+        let ordered = cfg.z_min_m < cfg.z_max_m
+            && cfg.range_min_m >= 0.0
+            && cfg.range_min_m < cfg.range_max_m
+            && cfg.period_s >= 0.0;
         if !ordered {
             return Err(format!(
                 "need z_min_m < z_max_m ({} < {}), 0 <= range_min_m < range_max_m ({} < {}), period_s >= 0",
@@ -91,7 +94,11 @@ impl Cutter {
     #[inline]
     pub fn bin_of(&self, azimuth_rad: f64) -> usize {
         let b = ((azimuth_rad + PI) / self.increment_rad).floor() as usize;
-        if b >= self.bins { b - self.bins } else { b }
+        if b >= self.bins {
+            b - self.bins
+        } else {
+            b
+        }
     }
 
     /// Cuts `[x, y, z, reflectance]` points (sensor frame) into a scan stamped `sweep_start_s`.
@@ -143,7 +150,10 @@ pub fn decode_velodyne(bytes: &[u8], path: &Path) -> Result<Vec<[f32; 4]>> {
         return Err(Error::offset(
             path,
             (bytes.len() - bytes.len() % 16) as u64,
-            format!("{} bytes is not a whole number of 16-byte points (x y z reflectance as f32): truncated", bytes.len()),
+            format!(
+                "{} bytes is not a whole number of 16-byte points (x y z reflectance as f32): truncated",
+                bytes.len()
+            ),
         ));
     }
     let f = |b: &[u8]| f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
@@ -172,8 +182,35 @@ pub struct OxtsPacket {
 }
 
 const OXTS_NAMES: [&str; 30] = [
-    "lat", "lon", "alt", "roll", "pitch", "yaw", "vn", "ve", "vf", "vl", "vu", "ax", "ay", "az", "af", "al", "au",
-    "wx", "wy", "wz", "wf", "wl", "wu", "pos_accuracy", "vel_accuracy", "navstat", "numsats", "posmode", "velmode",
+    "lat",
+    "lon",
+    "alt",
+    "roll",
+    "pitch",
+    "yaw",
+    "vn",
+    "ve",
+    "vf",
+    "vl",
+    "vu",
+    "ax",
+    "ay",
+    "az",
+    "af",
+    "al",
+    "au",
+    "wx",
+    "wy",
+    "wz",
+    "wf",
+    "wl",
+    "wu",
+    "pos_accuracy",
+    "vel_accuracy",
+    "navstat",
+    "numsats",
+    "posmode",
+    "velmode",
     "orimode",
 ];
 
@@ -181,7 +218,10 @@ const OXTS_NAMES: [&str; 30] = [
 pub fn parse_oxts(text: &str, path: &Path) -> Result<OxtsPacket> {
     let rows: Vec<_> = crate::text::rows(text, None).collect();
     let [row] = rows.as_slice() else {
-        return Err(Error::file(path, format!("an OXTS file holds one line of 30 numbers, found {} lines", rows.len())));
+        return Err(Error::file(
+            path,
+            format!("an OXTS file holds one line of 30 numbers, found {} lines", rows.len()),
+        ));
     };
     let v = row.numbers(path, &OXTS_NAMES)?;
     let mut fields = [0.0; 30];
@@ -288,7 +328,12 @@ pub fn parse_kitti_stamp(s: &str) -> std::result::Result<f64, String> {
     let (hms, frac) = time.split_once('.').unwrap_or((time, "0"));
     let t: Vec<i64> = hms.split(':').map(|v| v.parse().map_err(|_| bad())).collect::<std::result::Result<_, _>>()?;
     let ([y, m, day], [hh, mm, ss]) = (d.as_slice(), t.as_slice()) else { return Err(bad()) };
-    if !(1..=12).contains(m) || !(1..=31).contains(day) || !(0..24).contains(hh) || !(0..60).contains(mm) || !(0..61).contains(ss) {
+    if !(1..=12).contains(m)
+        || !(1..=31).contains(day)
+        || !(0..24).contains(hh)
+        || !(0..60).contains(mm)
+        || !(0..61).contains(ss)
+    {
         return Err(bad());
     }
     if frac.is_empty() || !frac.bytes().all(|b| b.is_ascii_digit()) {
@@ -367,7 +412,8 @@ fn sorted_files(dir: &Path, ext: &str) -> Result<Vec<std::path::PathBuf>> {
 
 impl KittiRawLog {
     pub fn open(path: &Path, options: &KittiOptions) -> Result<KittiRawLog> {
-        let cutter = Cutter::new(options.cut.clone()).map_err(|m| Error::file(path, format!("cut configuration: {m}")))?;
+        let cutter =
+            Cutter::new(options.cut.clone()).map_err(|m| Error::file(path, format!("cut configuration: {m}")))?;
         let mut ground_truth = Vec::new();
         let mut sweeps = Vec::new();
         if path.is_file() {
@@ -379,7 +425,10 @@ impl KittiRawLog {
                 let stamps_path = oxts.join("timestamps.txt");
                 let stamps = read_kitti_stamps(&stamps_path)?;
                 if stamps.len() < files.len() {
-                    return Err(Error::file(&stamps_path, format!("{} stamps for {} OXTS files", stamps.len(), files.len())));
+                    return Err(Error::file(
+                        &stamps_path,
+                        format!("{} stamps for {} OXTS files", stamps.len(), files.len()),
+                    ));
                 }
                 let packets = files.iter().map(|f| read_oxts(f)).collect::<Result<Vec<_>>>()?;
                 ground_truth = oxts_ground_truth(&stamps[..packets.len()], &packets, options.oxts_frame);
@@ -397,18 +446,31 @@ impl KittiRawLog {
                 if !files.is_empty() {
                     let stamps = read_kitti_stamps(&stamps_path)?;
                     if stamps.len() < files.len() {
-                        return Err(Error::file(&stamps_path, format!("{} stamps for {} Velodyne files", stamps.len(), files.len())));
+                        return Err(Error::file(
+                            &stamps_path,
+                            format!("{} stamps for {} Velodyne files", stamps.len(), files.len()),
+                        ));
                     }
                     sweeps = stamps.iter().map(|t| t + shift).zip(files).collect();
                 }
             }
             if ground_truth.is_empty() && sweeps.is_empty() {
-                return Err(Error::file(path, "not a KITTI raw drive: no oxts/data/*.txt nor velodyne_points/data/*.bin"));
+                return Err(Error::file(
+                    path,
+                    "not a KITTI raw drive: no oxts/data/*.txt nor velodyne_points/data/*.bin",
+                ));
             }
         }
         let mut ground_truth = ground_truth.into_iter();
         let mut sweeps = sweeps.into_iter();
-        Ok(KittiRawLog { cutter, next_gt: ground_truth.next(), next_sweep: sweeps.next(), ground_truth, sweeps, done: false })
+        Ok(KittiRawLog {
+            cutter,
+            next_gt: ground_truth.next(),
+            next_sweep: sweeps.next(),
+            ground_truth,
+            sweeps,
+            done: false,
+        })
     }
 }
 

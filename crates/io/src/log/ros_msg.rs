@@ -182,7 +182,10 @@ pub fn decode_tf_message(data: &[u8]) -> Result<Vec<PlanarTransform>, MsgError> 
         });
     }
     if c.pos != data.len() {
-        return Err(MsgError { offset: c.pos, msg: format!("{} bytes left after a complete {TF_MESSAGE_TYPE}", data.len() - c.pos) });
+        return Err(MsgError {
+            offset: c.pos,
+            msg: format!("{} bytes left after a complete {TF_MESSAGE_TYPE}", data.len() - c.pos),
+        });
     }
     Ok(out)
 }
@@ -210,15 +213,13 @@ pub fn decode_odometry(data: &[u8]) -> Result<Odometry, MsgError> {
     c.finish(MsgKind::Odometry)?;
     let [x, y, _z, qx, qy, qz, qw] = p;
     if p.iter().any(|v| !v.is_finite()) || qx * qx + qy * qy + qz * qz + qw * qw < 1e-12 {
-        return Err(MsgError { offset: 0, msg: format!("Odometry pose is not finite or its quaternion is zero: {p:?}") });
+        return Err(MsgError {
+            offset: 0,
+            msg: format!("Odometry pose is not finite or its quaternion is zero: {p:?}"),
+        });
     }
     let yaw = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
-    Ok(Odometry {
-        stamp_s,
-        odom_from_robot: Pose2::new(x, y, yaw),
-        linear_mps: Some(t[0]),
-        angular_radps: Some(t[5]),
-    })
+    Ok(Odometry { stamp_s, odom_from_robot: Pose2::new(x, y, yaw), linear_mps: Some(t[0]), angular_radps: Some(t[5]) })
 }
 
 fn put_u32(out: &mut Vec<u8>, v: u32) {

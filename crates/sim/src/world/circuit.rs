@@ -15,7 +15,8 @@ pub(crate) fn generate(rng: &mut Rng, b: &mut WorldBuilder, length_m: f64) -> Pl
     // Corners on a perturbed circle, then bent sides; scaled so the loop has the perimeter.
     let k = 12;
     let (a1, a2, a3) = (rng.range(0.0, 6.3), rng.range(0.0, 6.3), rng.range(0.0, 6.3));
-    let radius = |phi: f64| 1.0 + 0.18 * (2.0 * phi + a1).sin() + 0.08 * (3.0 * phi + a2).sin() + 0.04 * (5.0 * phi + a3).sin();
+    let radius =
+        |phi: f64| 1.0 + 0.18 * (2.0 * phi + a1).sin() + 0.08 * (3.0 * phi + a2).sin() + 0.04 * (5.0 * phi + a3).sin();
     let corners: Vec<[f64; 2]> = (0..k)
         .map(|i| {
             let phi = (i as f64 + rng.range(-0.25, 0.25)) * std::f64::consts::TAU / k as f64;
@@ -56,9 +57,8 @@ pub(crate) fn generate(rng: &mut Rng, b: &mut WorldBuilder, length_m: f64) -> Pl
             let sd = Side { street: &loop_line, s0: s, s1: end, side, width_m: WIDTH_M };
             fill(style, &sd, &mut fill_rng, b);
         }
-        let piece: Vec<[f64; 2]> = (0..=((end - s) / 10.0).ceil() as usize)
-            .map(|j| loop_line.at((s + 10.0 * j as f64).min(end)).0)
-            .collect();
+        let piece: Vec<[f64; 2]> =
+            (0..=((end - s) / 10.0).ceil() as usize).map(|j| loop_line.at((s + 10.0 * j as f64).min(end)).0).collect();
         if piece.len() >= 2 {
             add_movers(&ArcPolyline::new(piece), WIDTH_M, outside, &mut fill_rng, &mut movers);
         }

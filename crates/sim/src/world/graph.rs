@@ -32,7 +32,15 @@ impl StreetGraph {
 
     /// A jittered `nx × ny` grid with `spacing_m` between intersections; with `wiggle_m > 0`
     /// the streets bend (two sine modes across the street, sampled every 20 m).
-    pub fn grid(rng: &mut Rng, nx: usize, ny: usize, spacing_m: [f64; 2], jitter_m: f64, width_m: f64, wiggle_m: f64) -> Self {
+    pub fn grid(
+        rng: &mut Rng,
+        nx: usize,
+        ny: usize,
+        spacing_m: [f64; 2],
+        jitter_m: f64,
+        width_m: f64,
+        wiggle_m: f64,
+    ) -> Self {
         let mut nodes = Vec::with_capacity(nx * ny);
         for j in 0..ny {
             for i in 0..nx {

@@ -31,8 +31,7 @@ pub enum WorldKind {
 }
 
 impl WorldKind {
-    pub const ALL: [WorldKind; 4] =
-        [WorldKind::City, WorldKind::Residential, WorldKind::Road, WorldKind::Circuit];
+    pub const ALL: [WorldKind; 4] = [WorldKind::City, WorldKind::Residential, WorldKind::Road, WorldKind::Circuit];
 
     pub fn name(self) -> &'static str {
         match self {

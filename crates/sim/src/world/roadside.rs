@@ -235,7 +235,15 @@ fn road(side: &Side, rng: &mut Rng, b: &mut WorldBuilder) {
             for _ in 0..1 + rng.below(3) {
                 let sa = rng.range(s, end);
                 let da = front + rng.range(10.0, 50.0);
-                side.rect(b, sa, sa + rng.range(10.0, 40.0), da, da + rng.range(8.0, 25.0), Band::Tall, Material::Facade);
+                side.rect(
+                    b,
+                    sa,
+                    sa + rng.range(10.0, 40.0),
+                    da,
+                    da + rng.range(8.0, 25.0),
+                    Band::Tall,
+                    Material::Facade,
+                );
             }
         }
         s = end;
@@ -252,7 +260,12 @@ fn road(side: &Side, rng: &mut Rng, b: &mut WorldBuilder) {
 fn open(side: &Side, rng: &mut Rng, b: &mut WorldBuilder) {
     let mut s = side.s0 + rng.range(0.0, 60.0);
     while s < side.s1 {
-        b.add_circle(side.at(s, side.width_m / 2.0 + rng.range(30.0, 70.0)), rng.range(0.2, 0.5), Band::Tall, Material::Trunk);
+        b.add_circle(
+            side.at(s, side.width_m / 2.0 + rng.range(30.0, 70.0)),
+            rng.range(0.2, 0.5),
+            Band::Tall,
+            Material::Trunk,
+        );
         s += rng.range(30.0, 120.0);
     }
 }
@@ -273,7 +286,13 @@ pub fn add_movers(street: &ArcPolyline, width_m: f64, style: Style, rng: &mut Rn
             MoverShape::Car { half_length_m: 2.2, half_width_m: 0.9, band: Band::Car }
         };
         let speed_mps = rng.range(car_speed.0, car_speed.1);
-        out.push(Mover { path: street.clone(), lateral_m: -LANE_OFFSET_M, speed_mps, phase_m: rng.range(0.0, 2.0 * len), shape });
+        out.push(Mover {
+            path: street.clone(),
+            lateral_m: -LANE_OFFSET_M,
+            speed_mps,
+            phase_m: rng.range(0.0, 2.0 * len),
+            shape,
+        });
     }
     if rng.chance(p_ped) {
         let speed_mps = rng.range(0.8, 1.6);
@@ -298,18 +317,36 @@ struct GridParams {
 fn params(kind: WorldKind) -> GridParams {
     match kind {
         WorldKind::Residential => GridParams {
-            spacing_m: [120.0, 95.0], jitter_m: 10.0, width_m: 10.0, wiggle_m: 8.0,
-            turn_probability: 0.35, corner_radius_m: 8.0, cruise_mps: 8.5, stop_probability: 0.2,
+            spacing_m: [120.0, 95.0],
+            jitter_m: 10.0,
+            width_m: 10.0,
+            wiggle_m: 8.0,
+            turn_probability: 0.35,
+            corner_radius_m: 8.0,
+            cruise_mps: 8.5,
+            stop_probability: 0.2,
             style: Style::Residential,
         },
         WorldKind::Road => GridParams {
-            spacing_m: [900.0, 700.0], jitter_m: 120.0, width_m: 8.0, wiggle_m: 60.0,
-            turn_probability: 0.3, corner_radius_m: 25.0, cruise_mps: 14.0, stop_probability: 0.1,
+            spacing_m: [900.0, 700.0],
+            jitter_m: 120.0,
+            width_m: 8.0,
+            wiggle_m: 60.0,
+            turn_probability: 0.3,
+            corner_radius_m: 25.0,
+            cruise_mps: 14.0,
+            stop_probability: 0.1,
             style: Style::Road,
         },
         _ => GridParams {
-            spacing_m: [90.0, 80.0], jitter_m: 6.0, width_m: 12.0, wiggle_m: 0.0,
-            turn_probability: 0.45, corner_radius_m: 7.0, cruise_mps: 8.0, stop_probability: 0.3,
+            spacing_m: [90.0, 80.0],
+            jitter_m: 6.0,
+            width_m: 12.0,
+            wiggle_m: 0.0,
+            turn_probability: 0.45,
+            corner_radius_m: 7.0,
+            cruise_mps: 8.0,
+            stop_probability: 0.3,
             style: Style::City,
         },
     }
