@@ -23,6 +23,9 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
         if let Some(io) = cause.downcast_ref::<slamcorr_io::Error>() {
             return if io.is_bad_input() { 2 } else { 1 };
         }
+        if let Some(p) = cause.downcast_ref::<slamcorr_pipeline::Error>() {
+            return if p.is_bad_input() { 2 } else { 1 };
+        }
         if cause.is::<BadInput>() || cause.is::<slamcorr_sim::Error>() {
             return 2;
         }

@@ -4,13 +4,12 @@
 
 use crate::bail_input;
 use crate::common::{load, resolve_format, BadInput};
-use crate::train::load_run;
 use anyhow::Result;
 use clap::Args;
 use slamcorr_geom::Trajectory;
 use slamcorr_io::{write_trajectory, TrajectoryFormat};
-use slamcorr_learn::{self as learn, Features, Model};
-use std::path::{Path, PathBuf};
+use slamcorr_learn::{self as learn, Features};
+use std::path::PathBuf;
 
 #[derive(Args)]
 pub struct CorrectArgs {
@@ -31,21 +30,15 @@ pub struct CorrectArgs {
     out: PathBuf,
 }
 
-/// Reads and checks a model file; every problem is bad input (exit 2).
-pub(crate) fn load_model(path: &Path) -> Result<Model> {
-    let bytes = std::fs::read(path).map_err(|e| BadInput(format!("{}: {e}", path.display())))?;
-    Model::from_bytes(&bytes).map_err(|e| BadInput(format!("{}: {e}", path.display())).into())
-}
-
 pub fn run(args: &CorrectArgs) -> Result<()> {
-    let model = load_model(&args.model)?;
+    let model = slamcorr_pipeline::model_files::load_model(&args.model)?;
     let (name, est, format, likelihoods, layout) = match (&args.est, &args.run) {
         (Some(est), None) => {
             let f = resolve_format(est, None, args.format, "--format")?;
             (est.clone(), load(est, f, None)?.trajectory, f, None, None)
         }
         (None, Some(dir)) => {
-            let r = load_run(dir, model.spec.features.uses_likelihoods())?;
+            let r = slamcorr_io::read_slam_run(dir, model.spec.features.uses_likelihoods())?;
             (
                 dir.join("trajectory.tum"),
                 r.trajectory,

@@ -12,10 +12,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use slamcorr_geom::Trajectory;
-use slamcorr_sim::{paper_protocol, render_png, Scale, SensorPreset, Simulation, Split, TrackSpec, WorldKind};
+use slamcorr_sim::{paper_protocol, Scale, SensorPreset, Simulation, Split, TrackSpec, WorldKind};
 
 #[derive(clap::Args, Debug)]
 pub struct SimulateArgs {
@@ -104,57 +103,18 @@ fn progress_bar(total: u64) -> ProgressBar {
     bar
 }
 
-/// Simulates one track and writes its directory; returns its metadata.
-pub(crate) fn simulate_one(
+/// Simulates one track into `dir`, the bar counting its scans (a protocol run counts tracks).
+fn simulate_one(
     spec: &TrackSpec,
     split: Option<Split>,
     dir: &Path,
     bar: &ProgressBar,
 ) -> Result<slamcorr_sim::TrackMeta> {
-    let sim = Simulation::new(spec)?;
     if split.is_none() {
-        bar.set_length(sim.frames() as u64);
+        bar.set_length(Simulation::new(spec)?.frames() as u64);
     }
     bar.set_message(spec.name.clone());
-    let (track, world) = sim.run(&mut |_| bar.inc(1));
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let m = &track.meta;
-    let mut extra = std::collections::BTreeMap::new();
-    let mut put = |k: &str, v: String| {
-        extra.insert(k.to_string(), v);
-    };
-    put("name", m.name.clone());
-    put("world", m.world.to_string());
-    if let Some(s) = split {
-        put("split", s.name().to_string());
-    }
-    put("length_m", format!("{:.3}", m.length_m));
-    put("duration_s", format!("{:.3}", m.duration_s));
-    put("cruise_mps", format!("{:.3}", m.cruise_mps));
-    put("stops", m.stops.to_string());
-    put("movers", m.movers.to_string());
-    put("segments", m.segments.to_string());
-    put("groundtruth_frame", "rear axle, at each scan's stamp (start of its sweep)".to_string());
-    let mut odom = Trajectory::with_capacity(track.odometry.len());
-    for o in &track.odometry {
-        odom.push(o.stamp_s, o.odom_from_robot);
-    }
-    let io_track = slamcorr_io::Track {
-        meta: slamcorr_io::TrackMeta {
-            sensor: m.sensor.to_string(),
-            rate_hz: m.rate_hz,
-            source: format!("simulate {}", m.world),
-            seed: Some(m.seed),
-            extra,
-        },
-        scans: track.scans,
-        ground_truth: Some(track.groundtruth),
-        odometry: Some(odom),
-    };
-    let png = render_png(&world, io_track.ground_truth.as_ref().unwrap_or(&Trajectory::default()), 1600)?;
-    slamcorr_io::write_bytes_atomic(&dir.join("world.png"), &png)?;
-    slamcorr_io::write_track(dir, &io_track)?;
-    Ok(track.meta)
+    Ok(slamcorr_pipeline::simulation::simulate_track(spec, split, dir, &mut || bar.inc(1))?)
 }
 
 fn run_protocol(args: &SimulateArgs) -> Result<()> {

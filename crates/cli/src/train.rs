@@ -2,23 +2,20 @@
 //! truth and raw SLAM output, and writes the model file (safetensors + JSON header).
 //!
 //! Pairs are taken in order: the i-th `--gt` goes with the i-th `--est` (a trajectory; dS only)
-//! or the i-th `--run` (a `slamcorr slam` output directory: `trajectory.tum` and
-//! `likelihoods.npy`, f32 frames × candidates). KITTI inputs pair with the ground truth by index
-//! (same length required); timestamped inputs by nearest timestamp, and every estimated frame
-//! must find its ground truth (displacements across a gap would be wrong).
+//! or the i-th `--run` (a `slamcorr slam` run directory); how they pair frame by frame is
+//! [`slamcorr_pipeline::training`]'s.
 
 use crate::bail_input;
-use crate::common::{load, resolve_format, BadInput};
-use anyhow::{Context, Result};
+use crate::common::{resolve_format, BadInput};
+use anyhow::Result;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
-use slamcorr_geom::Trajectory;
-use slamcorr_io::{write_bytes_atomic, TrajectoryFormat};
+use slamcorr_io::TrajectoryFormat;
 use slamcorr_learn as learn;
-use slamcorr_learn::{
-    CandidateLayout, DriftGuard, Features, Filter, Likelihoods, ModelKind, Optimizer, Outputs, TrainConfig, TrainTrack,
-};
-use std::path::{Path, PathBuf};
+use slamcorr_learn::{DriftGuard, Features, Filter, ModelKind, Optimizer, Outputs, TrainConfig};
+use slamcorr_pipeline::model_files::save_model;
+use slamcorr_pipeline::training::{load_tracks, Estimate, Pair};
+use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -200,147 +197,6 @@ pub struct TrainArgs {
     guard_rot: f64,
 }
 
-/// The candidate layout of a `slamcorr slam` run, from its `slam.toml` (`[candidates]`: the
-/// position offsets in steps, the heading offsets in degrees, the steps and the index order), so
-/// that a model is checked against, and mirrored with, the layout the SLAM really used.
-pub(crate) fn run_layout(dir: &Path, candidates: usize) -> Result<CandidateLayout> {
-    #[derive(serde::Deserialize)]
-    struct SlamToml {
-        candidates: Candidates,
-    }
-    #[derive(serde::Deserialize)]
-    struct Candidates {
-        count: usize,
-        order: String,
-        position_step_m: f64,
-        heading_step_deg: f64,
-        position_offsets_steps: Vec<[i32; 2]>,
-        heading_offsets_deg: Vec<f64>,
-    }
-    let path = dir.join("slam.toml");
-    let text = slamcorr_io::read_text(&path)?;
-    let c = toml::from_str::<SlamToml>(&text).map_err(|e| BadInput(format!("{}: {e}", path.display())))?.candidates;
-    let order = match c.order.as_str() {
-        "heading_major" => learn::CandidateOrder::HeadingMajor,
-        "position_major" => learn::CandidateOrder::PositionMajor,
-        other => {
-            bail_input!("{}: candidates.order {other:?}: expected heading_major or position_major", path.display())
-        }
-    };
-    if !(c.heading_step_deg > 0.0 && c.position_step_m > 0.0) {
-        bail_input!("{}: candidates.position_step_m and heading_step_deg must be positive", path.display());
-    }
-    let mut headings = Vec::with_capacity(c.heading_offsets_deg.len());
-    for &deg in &c.heading_offsets_deg {
-        let steps = deg / c.heading_step_deg;
-        if (steps - steps.round()).abs() > 1e-6 {
-            bail_input!(
-                "{}: heading offset {deg}° is not a whole number of {}° steps",
-                path.display(),
-                c.heading_step_deg
-            );
-        }
-        headings.push(steps.round() as i32);
-    }
-    let layout = CandidateLayout {
-        positions: c.position_offsets_steps,
-        headings,
-        position_step_m: c.position_step_m,
-        heading_step_rad: c.heading_step_deg.to_radians(),
-        order,
-    };
-    if layout.len() != c.count || layout.len() != candidates {
-        bail_input!(
-            "{}: {} positions × {} headings = {} candidates, count {}, but likelihoods.npy has {candidates} columns",
-            path.display(),
-            layout.positions.len(),
-            layout.headings.len(),
-            layout.len(),
-            c.count
-        );
-    }
-    Ok(layout)
-}
-
-/// A `slamcorr slam` output directory: the raw trajectory and its likelihoods.
-pub(crate) struct Run {
-    pub trajectory: Trajectory,
-    pub likelihoods: Option<Likelihoods>,
-    pub layout: Option<CandidateLayout>,
-}
-
-pub(crate) fn load_run(dir: &Path, need_likelihoods: bool) -> Result<Run> {
-    let traj_path = dir.join("trajectory.tum");
-    let trajectory = load(&traj_path, TrajectoryFormat::Tum, None)?.trajectory;
-    let l_path = dir.join("likelihoods.npy");
-    if !l_path.is_file() {
-        if need_likelihoods {
-            bail_input!(
-                "{}: missing; ml and dsml models need the SLAM's likelihoods (run slamcorr slam)",
-                l_path.display()
-            );
-        }
-        return Ok(Run { trajectory, likelihoods: None, layout: None });
-    }
-    if dir.join("frame_stamps.txt").is_file() {
-        bail_input!(
-            "{}: the rows of likelihoods.npy are in log order, not in the (sorted) order of trajectory.tum (frame_stamps.txt); such runs cannot be paired frame by frame",
-            dir.display()
-        );
-    }
-    let (shape, values) = slamcorr_io::npy::read::<f32>(&l_path)?;
-    let [rows, cols] = shape[..] else {
-        bail_input!("{}: shape {shape:?}: expected 2 dimensions (frames × candidates)", l_path.display());
-    };
-    if rows != trajectory.len() {
-        bail_input!(
-            "{}: {rows} likelihood rows for the {} poses of {}",
-            l_path.display(),
-            trajectory.len(),
-            traj_path.display()
-        );
-    }
-    let layout = run_layout(dir, cols)?;
-    Ok(Run { trajectory, likelihoods: Some(Likelihoods { candidates: cols, values }), layout: Some(layout) })
-}
-
-/// Pairs ground truth and estimate frame by frame (see the module doc).
-pub(crate) fn pair(
-    gt_path: &Path,
-    gt: &Trajectory,
-    gt_format: TrajectoryFormat,
-    est_name: &Path,
-    est: &Trajectory,
-    est_stamped: bool,
-) -> Result<Vec<slamcorr_geom::Pose2>> {
-    if !gt_format.has_stamps() || !est_stamped {
-        if gt.len() != est.len() {
-            bail_input!(
-                "{}: {} poses, but the ground truth {} has {}; files without timestamps pair by index",
-                est_name.display(),
-                est.len(),
-                gt_path.display(),
-                gt.len()
-            );
-        }
-        return Ok(gt.poses().to_vec());
-    }
-    let a = slamcorr_metrics::associate(gt, est, 0.01);
-    let mut by_est = vec![usize::MAX; est.len()];
-    for (r, e) in a.reference.iter().zip(&a.estimate) {
-        by_est[*e] = *r;
-    }
-    if let Some(missing) = by_est.iter().position(|r| *r == usize::MAX) {
-        bail_input!(
-            "{}: frame {missing} (t = {}) has no ground-truth pose in {} within 0.01 s",
-            est_name.display(),
-            est.stamps()[missing],
-            gt_path.display()
-        );
-    }
-    Ok(by_est.iter().map(|r| gt.poses()[*r]).collect())
-}
-
 fn filter(frames: f64) -> Result<Filter> {
     if frames == 0.0 {
         Ok(Filter::Off)
@@ -396,38 +252,20 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     args.optim.apply(&mut cfg.ensemble.optim)?;
     cfg.guard = DriftGuard { lin: filter(args.guard_lin)?, rot: filter(args.guard_rot)? };
 
-    let mut tracks = Vec::new();
-    let mut first_layout: Option<CandidateLayout> = None;
-    for (gt_path, src) in args.gt.iter().zip(sources) {
-        let gt_format = resolve_format(gt_path, None, args.format, "--format")?;
-        let gt = load(gt_path, gt_format, None)?;
-        let (est, likelihoods, layout, stamped) = if args.run.is_empty() {
-            let f = resolve_format(src, None, args.format, "--format")?;
-            (load(src, f, None)?.trajectory, None, None, f.has_stamps())
-        } else {
-            let r = load_run(src, args.features.uses_likelihoods())?;
-            (r.trajectory, r.likelihoods, r.layout, true)
-        };
-        // The runs' own layout (slam.toml) replaces the default one; all runs must share it.
-        if let Some(l) = layout {
-            match &first_layout {
-                None => {
-                    cfg.layout = Some(l.clone());
-                    first_layout = Some(l);
-                }
-                Some(first) if *first != l => {
-                    bail_input!("{}: candidate layout (slam.toml) differs from the first run's", src.display())
-                }
-                Some(_) => {}
-            }
-        }
-        let reference = pair(gt_path, &gt.trajectory, gt_format, src, &est, stamped)?;
-        let track =
-            TrainTrack { name: src.display().to_string(), reference, estimate: est.poses().to_vec(), likelihoods };
-        learn::check_track(&track, &cfg.spec, cfg.layout.as_ref().filter(|_| args.features.uses_likelihoods()))
-            .map_err(|e| BadInput(e.to_string()))?;
-        tracks.push(track);
-    }
+    let pairs = args
+        .gt
+        .iter()
+        .zip(sources)
+        .map(|(gt, src)| {
+            let estimate = if args.run.is_empty() {
+                Estimate::File(src.clone(), resolve_format(src, None, args.format, "--format")?)
+            } else {
+                Estimate::Run(src.clone())
+            };
+            Ok(Pair { gt: gt.clone(), gt_format: resolve_format(gt, None, args.format, "--format")?, estimate })
+        })
+        .collect::<Result<Vec<Pair>>>()?;
+    let tracks = load_tracks(&pairs, &mut cfg)?;
     let frames: usize = tracks.iter().map(|t| t.estimate.len()).sum();
     let start = Instant::now();
     if args.select {
@@ -461,8 +299,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let trainer = learn::Trainer::new(cfg).map_err(|e| BadInput(e.to_string()))?;
     let model = trainer.fit(&tracks).map_err(|e| BadInput(e.to_string()))?;
     spinner.finish_and_clear();
-    let bytes = model.to_bytes().context("serialising the model")?;
-    write_bytes_atomic(&args.out, &bytes)?;
+    save_model(&args.out, &model)?;
     println!(
         "trained {} {} model (n {}, k {}, m {}, {} members × {} hidden, gain {}) on {} tracks, {} frames in {:.1} s -> {}",
         model.spec.features,

@@ -31,11 +31,6 @@ fn stderr(o: &Output) -> String {
 
 /// The `[candidates]` section `slamcorr slam` writes for its default layout (diamond of radius 2,
 /// sorted by dy then dx; headings −3.2..3.2° in 0.1° steps; heading-major).
-const SLAM_TOML: &str = "format_version = 1\n[candidates]\ncount = 845\norder = \"heading_major\"\n\
-positions = 13\nheadings = 65\nposition_step_m = 0.05\nheading_step_deg = 0.1\n\
-position_offsets_steps = [[0, -2], [-1, -1], [0, -1], [1, -1], [-2, 0], [-1, 0], [0, 0], [1, 0], [2, 0], [-1, 1], [0, 1], [1, 1], [0, 2]]\n\
-heading_offsets_deg = [-3.2, -3.1, -3.0, -2.9, -2.8, -2.7, -2.6, -2.5, -2.4, -2.3, -2.2, -2.1, -2.0, -1.9, -1.8, -1.7, -1.6, -1.5, -1.4, -1.3, -1.2, -1.1, -1.0, -0.9, -0.8, -0.7, -0.6, -0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8, 1.9, 2.0, 2.1, 2.2, 2.3, 2.4, 2.5, 2.6, 2.7, 2.8, 2.9, 3.0, 3.1, 3.2]\n";
-
 /// A run directory: `trajectory.tum` (a gentle curve) and, if asked, `likelihoods.npy`.
 fn run_dir(dir: &Path, frames: usize, likelihoods: bool) -> PathBuf {
     std::fs::create_dir_all(dir).unwrap();
@@ -49,25 +44,21 @@ fn run_dir(dir: &Path, frames: usize, likelihoods: bool) -> PathBuf {
         tum.push_str(&format!("{t} {} {} 0 0 0 {qz} {qw}\n", i as f64 + wobble, 0.1 * i as f64));
         gt.push_str(&format!("{t} {} {} 0 0 0 {qz} {qw}\n", i as f64, 0.1 * i as f64));
     }
-    std::fs::write(dir.join("trajectory.tum"), tum).unwrap();
     std::fs::write(dir.join("gt.tum"), gt).unwrap();
     if likelihoods {
-        let header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({frames}, 845), }}");
-        let mut h = header.into_bytes();
-        while (10 + h.len() + 1) % 64 != 0 {
-            h.push(b' ');
+        // A run directory as `slamcorr slam` writes it (slamcorr_io's writer), with a peaked
+        // distribution over the paper's 845 candidates at every frame.
+        let layout = slamcorr_geom::CandidateLayout::paper();
+        let traj = slamcorr_io::parse_trajectory(&tum, Path::new("t.tum"), slamcorr_io::TrajectoryFormat::Tum).unwrap();
+        let mut w = slamcorr_io::SlamRunWriter::create(dir, frames, &layout).unwrap();
+        for (t, (stamp, pose)) in traj.stamps().iter().zip(traj.poses()).enumerate() {
+            let row: Vec<f32> = (0..845).map(|k| if k == t % 845 { 0.5 } else { 0.5 / 844.0 }).collect();
+            w.push(*stamp, *pose, None, &row).unwrap();
         }
-        h.push(b'\n');
-        let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
-        bytes.extend((h.len() as u16).to_le_bytes());
-        bytes.extend(h);
-        for i in 0..frames * 845 {
-            let v: f32 = if i % 845 == (i / 845) % 845 { 0.5 } else { 0.5 / 844.0 };
-            bytes.extend(v.to_le_bytes());
-        }
-        std::fs::write(dir.join("likelihoods.npy"), bytes).unwrap();
-        std::fs::write(dir.join("slam.toml"), SLAM_TOML).unwrap();
+        w.finish("a test run", &std::collections::BTreeMap::<String, String>::new(), b"").unwrap();
     }
+    // The trajectory as written above (the writer rounds poses as TUM does).
+    std::fs::write(dir.join("trajectory.tum"), tum).unwrap();
     dir.to_path_buf()
 }
 
@@ -241,15 +232,8 @@ fn bad_inputs_exit_2_with_a_clear_message() {
 fn the_paper_layout_is_the_order_the_slam_writes() {
     // learn's built-in layout (bench, defaults) must be what `slamcorr slam` writes by default,
     // or a model built with it would turn, mirror and check the wrong candidates.
-    let cfg = slamcorr_slam::CandidateConfig::default();
-    let set = slamcorr_slam::CandidateSet::new(&cfg);
-    let paper = slamcorr_learn::CandidateLayout::paper();
-    let offsets: Vec<[i32; 2]> = set.offsets.iter().map(|&(i, j)| [i, j]).collect();
-    assert_eq!(offsets, paper.positions);
-    assert_eq!(set.heading_count, paper.headings.len());
-    assert!(
-        (set.heading_step_rad - paper.heading_step_rad).abs() < 1e-15
-            && (set.position_step_m - paper.position_step_m).abs() < 1e-15
-    );
-    assert_eq!(paper.order, slamcorr_learn::CandidateOrder::HeadingMajor);
+    // One type (slamcorr_geom::CandidateLayout) for both: the SLAM's default set equals the paper's.
+    let set = slamcorr_slam::candidate_layout(&slamcorr_slam::CandidateConfig::default());
+    assert_eq!(set, slamcorr_learn::CandidateLayout::paper());
+    assert_eq!(set.order, slamcorr_learn::CandidateOrder::HeadingMajor);
 }

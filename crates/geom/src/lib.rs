@@ -9,6 +9,9 @@
 //! - The displacement at frame t is `δ_t = x_t ⊖ x_{t−1}` ([`Trajectory::displacements`]);
 //!   [`Pose2::lin`] and [`Pose2::rot`] split it into signed travelled distance and turn.
 //!
+//! [`CandidateLayout`] is the candidate set of a likelihood SLAM, shared by the SLAM, the run
+//! directory and the correction models.
+//!
 //! Angles are radians wrapped to (−π, π] ([`wrap_angle`]); positions are metres.
 //!
 //! ```
@@ -28,10 +31,12 @@
 //! assert!((deltas[0].lin() - 0.5).abs() < 1e-12);
 //! ```
 
+mod candidates;
 mod pose;
 mod scan;
 mod trajectory;
 
+pub use candidates::{CandidateLayout, CandidateOrder, Likelihoods, NotSymmetric};
 pub use pose::{wrap_angle, Pose2};
 pub use scan::{Odometry, Relation, Scan};
 pub use trajectory::Trajectory;

@@ -9,6 +9,8 @@
 //!   Velodyne cut and OXTS poses; [`LogSummary`] is what `slamcorr info` prints.
 //! - [`track`]: the track directory (`track.toml`, `scans.npy`, `times.txt`, `groundtruth.tum`,
 //!   `odometry.tum`) the simulator writes and the SLAM reads; [`npy`]: `.npy` arrays.
+//! - [`slam_run`]: the SLAM run directory (`trajectory.tum`, `likelihoods.npy`, `slam.toml`, ...),
+//!   [`read_slam_run`] and [`SlamRunWriter`].
 //! - [`write_atomic`]: every output is written to a temporary file and renamed.
 //!
 //! Every error names the file, and for text formats the 1-based line and the field:
@@ -27,7 +29,9 @@ mod error;
 pub mod log;
 pub mod npy;
 pub mod relations;
+pub mod slam_run;
 mod text;
+pub mod tile_dir;
 pub mod track;
 pub mod trajectory;
 
@@ -35,5 +39,6 @@ pub use atomic::{read_text, write_atomic, write_bytes_atomic};
 pub use error::{Error, Result};
 pub use log::{read_log, GroundTruth, LaserLog, LogData, LogFormat, LogOptions, LogRecord, LogSummary};
 pub use relations::{read_relations, write_relations};
+pub use slam_run::{read_slam_run, SlamRun, SlamRunWriter};
 pub use track::{read_track, track_from_log, write_track, Track, TrackMeta};
 pub use trajectory::{parse_trajectory, read_times, read_trajectory, write_times, write_trajectory, TrajectoryFormat};

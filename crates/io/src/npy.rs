@@ -8,7 +8,8 @@
 //! what this writes (checked by `tests/track_dir.rs` when python3 with numpy is available).
 
 use crate::{Error, Result};
-use std::path::Path;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 
 const MAGIC: &[u8] = b"\x93NUMPY";
 
@@ -44,24 +45,98 @@ impl NpyElement for f64 {
     }
 }
 
-/// Encodes a C-order array of `shape` (the product of `shape` must equal `data.len()`).
-pub fn encode<T: NpyElement>(shape: &[usize], data: &[T]) -> Vec<u8> {
-    assert_eq!(shape.iter().product::<usize>(), data.len(), "npy shape {shape:?} does not match {} values", data.len());
+/// The `.npy` 1.0 header of a C-order array of `shape`, padded to a multiple of 64 bytes.
+fn header<T: NpyElement>(shape: &[usize]) -> Vec<u8> {
     let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
     let shape_txt = if dims.len() == 1 { format!("({},)", dims[0]) } else { format!("({})", dims.join(", ")) };
     let mut header = format!("{{'descr': '{}', 'fortran_order': False, 'shape': {shape_txt}, }}", T::DESCR);
     let unpadded = MAGIC.len() + 2 + 2 + header.len() + 1;
     header.push_str(&" ".repeat((64 - unpadded % 64) % 64));
     header.push('\n');
-    let mut out = Vec::with_capacity(MAGIC.len() + 4 + header.len() + data.len() * T::SIZE);
+    let mut out = Vec::with_capacity(MAGIC.len() + 4 + header.len());
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&[1, 0]);
     out.extend_from_slice(&(header.len() as u16).to_le_bytes());
     out.extend_from_slice(header.as_bytes());
+    out
+}
+
+/// Encodes a C-order array of `shape` (the product of `shape` must equal `data.len()`).
+pub fn encode<T: NpyElement>(shape: &[usize], data: &[T]) -> Vec<u8> {
+    assert_eq!(shape.iter().product::<usize>(), data.len(), "npy shape {shape:?} does not match {} values", data.len());
+    let mut out = header::<T>(shape);
+    out.reserve(data.len() * T::SIZE);
     for &v in data {
         v.write_le(&mut out);
     }
     out
+}
+
+/// A `rows × cols` array written row by row to a temporary sibling of its path and renamed into
+/// place by [`StreamWriter::finish`] once every row is there, so that memory stays flat however
+/// many rows there are and an interrupted run leaves no half-written array under the final name.
+pub struct StreamWriter<T: NpyElement> {
+    path: PathBuf,
+    tmp: PathBuf,
+    out: Option<std::io::BufWriter<std::fs::File>>,
+    rows: usize,
+    cols: usize,
+    written: usize,
+    buf: Vec<u8>,
+    _element: std::marker::PhantomData<T>,
+}
+
+impl<T: NpyElement> StreamWriter<T> {
+    pub fn create(path: &Path, rows: usize, cols: usize) -> Result<StreamWriter<T>> {
+        let tmp = crate::atomic::temp_path(path);
+        let err = |cause| Error::Write { path: path.to_path_buf(), cause };
+        let file = std::fs::File::create(&tmp).map_err(err)?;
+        let mut out = std::io::BufWriter::with_capacity(1 << 20, file);
+        out.write_all(&header::<T>(&[rows, cols])).map_err(err)?;
+        Ok(StreamWriter {
+            path: path.to_path_buf(),
+            tmp,
+            out: Some(out),
+            rows,
+            cols,
+            written: 0,
+            buf: Vec::with_capacity(cols * T::SIZE),
+            _element: std::marker::PhantomData,
+        })
+    }
+
+    /// Appends one row of `cols` values.
+    pub fn row(&mut self, values: &[T]) -> Result<()> {
+        assert_eq!(values.len(), self.cols, "npy row of {} values for {} columns", values.len(), self.cols);
+        assert!(self.written < self.rows, "more than the {} declared npy rows", self.rows);
+        self.buf.clear();
+        for &v in values {
+            v.write_le(&mut self.buf);
+        }
+        let out = self.out.as_mut().expect("open until finish");
+        out.write_all(&self.buf).map_err(|cause| Error::Write { path: self.path.clone(), cause })?;
+        self.written += 1;
+        Ok(())
+    }
+
+    /// Flushes, syncs and renames the array into place; every declared row must have been written.
+    pub fn finish(mut self) -> Result<()> {
+        assert_eq!(self.written, self.rows, "npy stream closed after {} of {} rows", self.written, self.rows);
+        let err = |cause| Error::Write { path: self.path.clone(), cause };
+        let out = self.out.take().expect("open until finish");
+        let file = out.into_inner().map_err(|e| err(e.into_error()))?;
+        file.sync_all().map_err(err)?;
+        std::fs::rename(&self.tmp, &self.path).map_err(err)
+    }
+}
+
+impl<T: NpyElement> Drop for StreamWriter<T> {
+    /// A stream dropped before [`StreamWriter::finish`] (an error upstream) removes its temporary file.
+    fn drop(&mut self) {
+        if self.out.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 /// Writes an array atomically.
@@ -159,5 +234,27 @@ mod tests {
         let bytes = encode(&[3], &[1.0f32, 2.0, 3.0]);
         let e = decode::<f32>(&bytes[..bytes.len() - 1], Path::new("x.npy")).unwrap_err().to_string();
         assert!(e.contains("needs 12 data bytes, the file has 11"), "{e}");
+    }
+
+    #[test]
+    fn a_streamed_array_equals_the_encoded_one_and_a_dropped_stream_leaves_nothing() {
+        let dir = std::env::temp_dir().join(format!("slamcorr-npy-stream-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("l.npy");
+        let data = [0.25f32, 0.75, 0.5, 0.5, 1.0, 0.0];
+        let mut w = StreamWriter::<f32>::create(&path, 3, 2).unwrap();
+        for row in data.chunks(2) {
+            w.row(row).unwrap();
+        }
+        assert!(!path.exists(), "the array appears only when finished");
+        w.finish().unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), encode(&[3, 2], &data));
+        let dropped = dir.join("dropped.npy");
+        let mut w = StreamWriter::<f32>::create(&dropped, 3, 2).unwrap();
+        w.row(&data[..2]).unwrap();
+        drop(w);
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left, vec![std::ffi::OsString::from("l.npy")]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -15,21 +15,9 @@ use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use slamcorr_geom::Pose2;
 
-/// Likelihood distributions of a run: `frames × candidates` values, row-major.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Likelihoods {
-    pub candidates: usize,
-    pub values: Vec<f32>,
-}
-
-impl Likelihoods {
-    pub fn frames(&self) -> usize {
-        self.values.len() / self.candidates.max(1)
-    }
-    pub fn row(&self, t: usize) -> &[f32] {
-        &self.values[t * self.candidates..(t + 1) * self.candidates]
-    }
-}
+/// One likelihood distribution per frame (the type lives in `slamcorr-geom`, shared with the run
+/// directory).
+pub use slamcorr_geom::Likelihoods;
 
 /// One training track: the raw SLAM estimate, its ground truth (same frames) and, for ML models,
 /// the SLAM's likelihoods per frame.

@@ -19,12 +19,14 @@
 
 mod figures;
 mod likelihood;
+mod map;
 mod markdown;
 pub mod paper;
 mod results;
 
 pub use figures::{histogram_figure, path_figure, HistogramPanel, HistogramSeries, PathSeries};
 pub use likelihood::{likelihood_figure, LikelihoodPanel};
+pub use map::{map_figure, OccupancyImage};
 pub use markdown::{block_cells, cell, render_report};
 pub use results::{
     LinScores, Module, ModuleScores, Parameters, RelationScores, Results, RotScores, Section, TrackInfo,

@@ -3,7 +3,7 @@
 //!
 //! Per scan: predict the pose (odometry or constant velocity, [`motion`]), optionally search a
 //! coarse window ([`config::CoarseConfig`]), score the fine candidate set (default 13 positions ×
-//! 65 headings = 845, [`CandidateSet`], order documented there) against the log-likelihood field
+//! 65 headings = 845, a [`CandidateLayout`], order documented in [`candidates`]) against the log-likelihood field
 //! ([`field`]) with the hot loop of [`matcher`], keep the arg-max (of likelihood × a Gaussian
 //! motion prior, [`config::MotionConfig`]; σ = 0 gives the plain arg-max), return the distribution
 //! ([`Frame::likelihoods`], sums to 1), then update the tiled log-odds grid ([`grid`]) whose map
@@ -45,7 +45,7 @@ pub mod scene;
 mod slam;
 pub mod tiles;
 
-pub use candidates::CandidateSet;
+pub use candidates::{lattice as candidate_lattice, layout as candidate_layout};
 pub use config::{
     CandidateConfig, CoarseConfig, FieldConfig, GridConfig, MotionConfig, MotionModel, PositionLayout, SlamConfig,
 };
@@ -53,4 +53,5 @@ pub use error::{ConfigError, Error, Result};
 pub use grid::MapExport;
 pub use motion::odometry_at;
 pub use slam::{Frame, Slam};
+pub use slamcorr_geom::{CandidateLayout, CandidateOrder};
 pub use tiles::{MemoryStore, TileKey, TileStore};

@@ -31,8 +31,8 @@
 
 use rayon::prelude::*;
 
-use crate::candidates::CandidateSet;
 use crate::field::FIELD_QMAX;
+use slamcorr_geom::CandidateLayout;
 
 /// Read-only view of the field window the scorer needs ([`crate::grid::Grid::field_view`]).
 #[derive(Clone, Copy)]
@@ -134,12 +134,12 @@ fn madd(p: u32, w: u32) -> u32 {
 }
 
 /// Scores a candidate set whose position step is a whole number of cells, `cells_per_step`,
-/// into `out` (candidate order of [`CandidateSet`]): the fast kernel for radii up to 3 steps of
+/// into `out` (candidate order of [`CandidateLayout`], heading-major): the fast kernel for radii up to 3 steps of
 /// 1–3 cells (the fine set, and the default coarse square of 3 steps of 2 cells), one lookup
 /// per candidate otherwise. `pool` = `None` runs on the calling thread.
 pub fn score_fine(
     view: &FieldView,
-    set: &CandidateSet,
+    set: &CandidateLayout,
     cells_per_step: i32,
     points: &[[f32; 2]],
     centre: Centre,
@@ -217,7 +217,7 @@ fn vnni() -> bool {
 pub fn score_fine_with(
     backend: Backend,
     view: &FieldView,
-    set: &CandidateSet,
+    set: &CandidateLayout,
     cells_per_step: i32,
     points: &[[f32; 2]],
     centre: Centre,
@@ -227,14 +227,14 @@ pub fn score_fine_with(
     let p = set.position_count();
     assert_eq!(out.len(), set.len());
     assert!(view.pairs.len() == view.width * view.width && view.width >= 16, "field window");
-    let rs = set.offsets.iter().map(|&(i, j)| i.abs().max(j.abs())).max().unwrap_or(0);
+    let rs = set.positions.iter().map(|&[i, j]| i.abs().max(j.abs())).max().unwrap_or(0);
     let backend = if Backend::available().contains(&backend) { backend } else { Backend::Scalar };
     // The diamond of radius 2 (the default fine set) fits the packed AVX2 kernel: off the centre
     // row every position is at most one cell right of the centre (≤ 4 lanes).
     #[cfg(target_arch = "x86_64")]
     let backend = match backend {
         Backend::Avx2 | Backend::Avx2Diamond | Backend::VnniDiamond
-            if rs == 2 && cells_per_step == 1 && set.offsets.iter().all(|&(i, j)| j == 0 || i <= 1) =>
+            if rs == 2 && cells_per_step == 1 && set.positions.iter().all(|&[i, j]| j == 0 || i <= 1) =>
         {
             if backend != Backend::Avx2Diamond && vnni() {
                 Backend::VnniDiamond
@@ -278,7 +278,7 @@ pub fn score_fine_with(
 /// Scores any candidate set with one bilinear lookup per beam and candidate.
 pub fn score_generic(
     view: &FieldView,
-    set: &CandidateSet,
+    set: &CandidateLayout,
     points: &[[f32; 2]],
     centre: Centre,
     out: &mut [f32],
@@ -301,15 +301,15 @@ pub fn score_generic(
     }
 }
 
-fn generic_heading(view: &FieldView, set: &CandidateSet, points: &[[f32; 2]], rot: Rotation, row: &mut [f32]) {
+fn generic_heading(view: &FieldView, set: &CandidateLayout, points: &[[f32; 2]], rot: Rotation, row: &mut [f32]) {
     let step = (set.position_step_m / view.cell_m * f64::from(ONE)) as f32;
     // Sums per candidate, reusing `row`'s length: at most 8 positions per pass on the stack.
     for (pass, out) in row.chunks_mut(LANES).enumerate() {
-        let offsets = &set.offsets[pass * LANES..pass * LANES + out.len()];
+        let offsets = &set.positions[pass * LANES..pass * LANES + out.len()];
         let mut sums = [0u64; LANES];
         for &pt in points {
             let (u, v) = rot.apply(pt);
-            for (s, &(i, j)) in sums.iter_mut().zip(offsets) {
+            for (s, &[i, j]) in sums.iter_mut().zip(offsets) {
                 *s += view.bilinear_q(u + i as f32 * step, v + j as f32 * step);
             }
         }
@@ -385,7 +385,7 @@ fn prepare(w: usize, q: usize, v: usize, rot: &Rotation, points: &[[f32; 2]], ch
 fn fast_dispatch<const RS: usize, const CPS: usize, const V: usize>(
     backend: Backend,
     view: &FieldView,
-    set: &CandidateSet,
+    set: &CandidateLayout,
     points: &[[f32; 2]],
     rots: &[Rotation],
     rows: &mut [f32],
@@ -420,7 +420,7 @@ fn fast_dispatch<const RS: usize, const CPS: usize, const V: usize>(
         Backend::Scalar => headings_scalar::<RS, CPS, V>(view, rots, points, sums),
     }
     for (row, sums) in rows.chunks_mut(set.position_count()).zip(sums.iter()) {
-        for (out, &(i, j)) in row.iter_mut().zip(&set.offsets) {
+        for (out, &[i, j]) in row.iter_mut().zip(&set.positions) {
             let (l, r) = ((i * CPS as i32) as isize + (RS * CPS) as isize, j as isize + RS as isize);
             *out = view.score(points.len(), sums[r as usize][l as usize]);
         }

@@ -6,13 +6,13 @@
 
 use slamcorr_geom::{Pose2, Scan};
 
-use crate::candidates::CandidateSet;
 use crate::config::SlamConfig;
 use crate::error::{ConfigError, Error, Result};
 use crate::grid::{Grid, MapExport, Ray};
 use crate::matcher::{distribution, score_fine, score_generic, Centre};
 use crate::motion::MotionState;
 use crate::tiles::TileStore;
+use slamcorr_geom::CandidateLayout;
 
 /// What the SLAM says about one scan.
 #[derive(Debug)]
@@ -36,9 +36,9 @@ pub struct Frame<'a> {
 pub struct Slam {
     cfg: SlamConfig,
     grid: Grid,
-    fine: CandidateSet,
+    fine: CandidateLayout,
     cells_per_step: i32,
-    coarse: Option<CandidateSet>,
+    coarse: Option<CandidateLayout>,
     /// The coarse step in cells, when it is a whole number of them (fast kernel).
     coarse_cells_per_step: Option<i32>,
     motion: MotionState,
@@ -97,11 +97,11 @@ impl Slam {
         } else {
             None
         };
-        let fine = CandidateSet::new(&cfg.candidates);
+        let fine = crate::candidates::layout(&cfg.candidates);
         let cells_per_step = (cfg.candidates.position_step_m / cfg.grid.cell_size_m).round() as i32;
         let k = &cfg.coarse;
         let coarse = k.enabled.then(|| {
-            CandidateSet::from_layout(
+            crate::candidates::lattice(
                 crate::config::PositionLayout::Square,
                 k.radius as i32,
                 k.position_step_m,
@@ -143,7 +143,7 @@ impl Slam {
     }
 
     /// The fine candidate set (its order is the order of [`Frame::likelihoods`]).
-    pub fn candidates(&self) -> &CandidateSet {
+    pub fn candidates(&self) -> &CandidateLayout {
         &self.fine
     }
 
@@ -190,8 +190,8 @@ impl Slam {
             predicted,
             predicted,
             self.fine.index(
-                (self.fine.heading_count - 1) / 2,
-                self.fine.offsets.iter().position(|&o| o == (0, 0)).unwrap_or(0),
+                self.fine.positions.iter().position(|&o| o == [0, 0]).unwrap_or(0),
+                self.fine.headings.iter().position(|&h| h == 0).unwrap_or(0),
             ),
             0.0,
         );
@@ -348,7 +348,7 @@ impl Slam {
 /// `positions` is scratch space (no allocation per scan once it has grown).
 fn argmax_with_prior(
     scores: &[f32],
-    set: &CandidateSet,
+    set: &CandidateLayout,
     predicted: &Pose2,
     centre: &Pose2,
     beams: usize,
@@ -372,9 +372,9 @@ fn argmax_with_prior(
     let step = set.position_step_m;
     positions.clear();
     positions.extend(
-        set.offsets
+        set.positions
             .iter()
-            .map(|&(i, j)| (cx + f64::from(i) * step, cy + f64::from(j) * step))
+            .map(|&[i, j]| (cx + f64::from(i) * step, cy + f64::from(j) * step))
             .map(|(ex, ey)| wp * (ex * ex + ey * ey)),
     );
     let (mut arg, mut top) = (best, f64::NEG_INFINITY);

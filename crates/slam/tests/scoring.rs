@@ -4,7 +4,7 @@
 use slamcorr_geom::Pose2;
 use slamcorr_slam::grid::Grid;
 use slamcorr_slam::matcher::{distribution, score_fine, score_fine_with, score_generic, Backend, Centre, FieldView};
-use slamcorr_slam::{CandidateConfig, CandidateSet, PositionLayout, Slam, SlamConfig};
+use slamcorr_slam::{candidate_lattice, candidate_layout, CandidateConfig, PositionLayout, Slam, SlamConfig};
 
 /// An L-shaped wall of saturated cells, and the points of its cell centres seen from `truth`.
 fn l_shaped_map(truth: &Pose2) -> (Grid, Vec<[f32; 2]>) {
@@ -33,14 +33,14 @@ fn view(grid: &Grid) -> FieldView<'_> {
 
 #[test]
 fn the_best_candidate_on_a_hand_built_grid_is_the_known_one() {
-    let set = CandidateSet::new(&CandidateConfig::default());
+    let set = candidate_layout(&CandidateConfig::default());
     let truth = Pose2::new(0.4, 0.3, 0.2);
     let (grid, pts) = l_shaped_map(&truth);
     // Centre the candidates so that the truth is candidate (h = 35, offset (1, -1)).
     let step_rad = 0.1f64.to_radians();
     let centre = Centre { x_m: truth.x - 0.05, y_m: truth.y + 0.05, theta_rad: truth.theta - 3.0 * step_rad };
-    let p = set.offsets.iter().position(|&o| o == (1, -1)).unwrap();
-    let known = set.index(35, p);
+    let p = set.positions.iter().position(|&o| o == [1, -1]).unwrap();
+    let known = set.index(p, 35);
     let mut scores = vec![0.0; set.len()];
     score_fine(&view(&grid), &set, 1, &pts, centre, &mut scores, None);
     let mut probs = vec![0.0; set.len()];
@@ -61,7 +61,7 @@ fn the_fast_kernel_equals_one_lookup_per_candidate() {
         for (radius, step) in
             [(0, 0.05), (1, 0.05), (2, 0.05), (3, 0.05), (1, 0.1), (2, 0.1), (3, 0.1), (1, 0.15), (2, 0.15), (4, 0.05)]
         {
-            let set = CandidateSet::from_layout(layout, radius, step, 9, 0.3f64.to_radians());
+            let set = candidate_lattice(layout, radius, step, 9, 0.3f64.to_radians());
             let centre = Centre { x_m: 0.437, y_m: 0.291, theta_rad: 0.23 };
             let (mut fast, mut slow) = (vec![0.0; set.len()], vec![0.0; set.len()]);
             score_fine(&view(&grid), &set, (step / 0.05f64).round() as i32, &pts, centre, &mut fast, None);
@@ -77,7 +77,7 @@ fn the_fast_kernel_equals_one_lookup_per_candidate() {
 fn points_outside_the_window_score_the_floor_for_every_candidate() {
     let truth = Pose2::new(0.0, 0.0, 0.0);
     let (grid, _) = l_shaped_map(&truth);
-    let set = CandidateSet::new(&CandidateConfig::default());
+    let set = candidate_layout(&CandidateConfig::default());
     let far = vec![[10_000.0f32, 0.0]; 7];
     let mut scores = vec![0.0; set.len()];
     score_fine(&view(&grid), &set, 1, &far, Centre { x_m: 0.0, y_m: 0.0, theta_rad: 0.0 }, &mut scores, None);
@@ -132,7 +132,7 @@ fn every_build_of_the_kernel_gives_the_same_bits() {
         for (radius, step) in
             [(0, 0.05), (1, 0.05), (2, 0.05), (3, 0.05), (1, 0.1), (2, 0.1), (3, 0.1), (1, 0.15), (2, 0.15)]
         {
-            let set = CandidateSet::from_layout(layout, radius, step, 9, 0.3f64.to_radians());
+            let set = candidate_lattice(layout, radius, step, 9, 0.3f64.to_radians());
             let centre = Centre { x_m: 0.437, y_m: 0.291, theta_rad: 0.23 };
             let cps = (step / 0.05f64).round() as i32;
             let mut reference = vec![0.0f32; set.len()];
@@ -181,7 +181,7 @@ fn fixed_point_scores_match_a_float_field_interpolated_in_f64() {
     let truth = Pose2::new(0.41, 0.33, 0.25);
     let (grid, pts) = l_shaped_map(&truth);
     let walls: Vec<(i64, i64)> = (0..30).flat_map(|k| [(20 + k, 30), (50, 10 + k)]).collect();
-    let set = CandidateSet::new(&CandidateConfig::default());
+    let set = candidate_layout(&CandidateConfig::default());
     let centre = Centre { x_m: 0.437, y_m: 0.291, theta_rad: 0.23 };
     let mut scores = vec![0.0f32; set.len()];
     score_fine(&view(&grid), &set, 1, &pts, centre, &mut scores, None);

@@ -1,0 +1,155 @@
+//! Stage 6: the figures (Figures 3, 5/6 and 7 analogues of every evaluated track), `results.json`
+//! and `report.md` of an experiment directory, from its results and cached outputs; also what
+//! `slamcorr report DIR` redoes from `results.json` alone.
+
+use std::path::Path;
+
+use slamcorr_geom::Trajectory;
+use slamcorr_io::{read_slam_run, read_trajectory, write_bytes_atomic, TrajectoryFormat};
+use slamcorr_metrics as metrics;
+use slamcorr_report::{
+    histogram_figure, likelihood_figure, path_figure, render_report, HistogramPanel, HistogramSeries, LikelihoodPanel,
+    Module, PathSeries, Results,
+};
+
+use super::paths::Paths;
+use crate::pairs::{anchored, reference_poses};
+use crate::{bad_input, Context, Error, Result};
+
+const CM: f64 = 100.0;
+const DEG: f64 = 180.0 / std::f64::consts::PI;
+
+pub fn write_results(paths: &Paths, r: &Results) -> Result<()> {
+    let text = serde_json::to_string_pretty(r).map_err(|e| Error::Failed(e.to_string()))? + "\n";
+    write_bytes_atomic(&paths.results(), text.as_bytes())?;
+    Ok(())
+}
+
+pub fn write_markdown(paths: &Paths, r: &Results) -> Result<()> {
+    write_bytes_atomic(&paths.report(), render_report(r).as_bytes())?;
+    Ok(())
+}
+
+/// The results of an experiment directory.
+pub fn read_results(dir: &Path) -> Result<Results> {
+    let path = Paths::new(dir).results();
+    if !path.is_file() {
+        bad_input!("{}: missing; run slamcorr experiment --out {} first", path.display(), dir.display());
+    }
+    let text = slamcorr_io::read_text(&path)?;
+    serde_json::from_str(&text).map_err(|e| Error::BadInput(format!("{}:{}: {e}", path.display(), e.line())))
+}
+
+fn points(t: &Trajectory) -> Vec<(f64, f64)> {
+    t.poses().iter().map(|p| (p.x, p.y)).collect()
+}
+
+/// Figures 5/6 and 7 analogues of every evaluated track: ground truth, raw and +dSML paths; the
+/// per-frame error histograms raw vs +dSML; Figure 3 where the run has likelihoods. Records their
+/// names in `r.figures`.
+pub fn write_figures(paths: &Paths, r: &mut Results) -> Result<()> {
+    // Figures of the real-data sections are written by their stage; keep them.
+    r.figures.retain(|f| f.starts_with("figures/kitti-"));
+    for (name, info) in &r.track_info {
+        let gt_path = paths.track_by(&info.split, name).join(slamcorr_io::track::GROUNDTRUTH_TUM);
+        let gt = read_trajectory(&gt_path, TrajectoryFormat::Tum, None)?;
+        let raw_path = paths.slam(name).join(slamcorr_io::slam_run::TRAJECTORY);
+        let raw = read_trajectory(&raw_path, TrajectoryFormat::Tum, None)?;
+        let fixed = read_trajectory(&paths.corrected(name, Module::Dsml), TrajectoryFormat::Tum, None)?;
+        let poses = reference_poses(&gt_path, &gt, true, &raw_path, &raw, true)?;
+        let reference = Trajectory::new(raw.stamps().to_vec(), poses);
+        let series = vec![
+            PathSeries { name: "ground truth".into(), points: points(&reference) },
+            PathSeries { name: "SLAM".into(), points: points(&anchored(&reference, &raw)) },
+            PathSeries { name: "SLAM+dSML".into(), points: points(&anchored(&reference, &fixed)) },
+        ];
+        let png = path_figure(&format!("{name}: paths (x, y in m)"), &series)?;
+        let f = format!("figures/{name}-paths.png");
+        write_bytes_atomic(&paths.root.join(&f), &png)?;
+        r.figures.push(f);
+        let e_raw = metrics::frame_errors(&reference, &raw).context(|| "frame errors")?;
+        let e_fix = metrics::frame_errors(&reference, &fixed).context(|| "frame errors")?;
+        let panel = |title: &str, unit: &str, pick: fn(&metrics::FrameErrors) -> Vec<f64>, scale: f64| HistogramPanel {
+            title: title.into(),
+            x_label: unit.into(),
+            series: [("SLAM", &e_raw), ("SLAM+dSML", &e_fix)]
+                .iter()
+                .map(|(n, e)| HistogramSeries {
+                    name: n.to_string(),
+                    values: pick(e).iter().map(|v| v * scale).collect(),
+                })
+                .collect(),
+        };
+        let panels = [
+            panel(
+                "along-track error",
+                "error (cm); 1 % tails folded into the end bins",
+                metrics::FrameErrors::lin_m,
+                CM,
+            ),
+            panel(
+                "heading error",
+                "error (deg); 1 % tails folded into the end bins",
+                metrics::FrameErrors::rot_rad,
+                DEG,
+            ),
+        ];
+        let png = histogram_figure(&format!("{name}: per-frame errors, SLAM vs SLAM+dSML"), &panels)?;
+        let f = format!("figures/{name}-errors.png");
+        write_bytes_atomic(&paths.root.join(&f), &png)?;
+        r.figures.push(f);
+        if let Some(png) = likelihood_png(name, &paths.slam(name))? {
+            let f = format!("figures/{name}-likelihood.png");
+            write_bytes_atomic(&paths.root.join(&f), &png)?;
+            r.figures.push(f);
+        }
+    }
+    Ok(())
+}
+
+/// Figure 3 analogue: the likelihood over the positions at the best heading, for the most
+/// distinctive frame (highest peak probability) and the most ambiguous one (lowest), frame 0
+/// (empty map, uniform) excluded. None when the run has no likelihoods or fewer than 2 frames.
+fn likelihood_png(name: &str, slam_dir: &Path) -> Result<Option<Vec<u8>>> {
+    if !slam_dir.join(slamcorr_io::slam_run::LIKELIHOODS).is_file() {
+        return Ok(None);
+    }
+    let run = read_slam_run(slam_dir, true)?;
+    let (Some(l), Some(layout)) = (run.likelihoods, run.layout) else { return Ok(None) };
+    let rows = l.frames();
+    if rows < 2 || layout.is_empty() {
+        return Ok(None);
+    }
+    let peak =
+        |t: usize| l.row(t).iter().enumerate().fold((0, f32::MIN), |a, (k, &p)| if p > a.1 { (k, p) } else { a });
+    let by_peak = |better: fn(f32, f32) -> bool| {
+        (1..rows).fold(1, |best, t| if better(peak(t).1, peak(best).1) { t } else { best })
+    };
+    let distinctive = by_peak(|a, b| a > b);
+    let ambiguous = by_peak(|a, b| a < b);
+    let panel = |t: usize, what: &str| {
+        let (k, p) = peak(t);
+        let h = layout.split(k).1;
+        let row = l.row(t);
+        let cells = layout
+            .positions
+            .iter()
+            .enumerate()
+            .map(|(i, d)| {
+                (
+                    d[0] as f64 * layout.position_step_m,
+                    d[1] as f64 * layout.position_step_m,
+                    row[layout.index(i, h)] as f64,
+                )
+            })
+            .collect();
+        let heading_deg = layout.heading_offset_rad(h) * DEG;
+        LikelihoodPanel {
+            title: format!("frame {t} ({what}): peak {p:.3}, heading {heading_deg:+.1}°"),
+            cells,
+            step_m: layout.position_step_m,
+        }
+    };
+    let panels = [panel(distinctive, "distinctive"), panel(ambiguous, "ambiguous")];
+    Ok(Some(likelihood_figure(&format!("{name}: likelihood over the positions at the best heading"), &panels)?))
+}
