@@ -44,17 +44,35 @@ for crate in sorted(os.listdir(root)):
         # strip #[cfg(test)] mod tests { ... } roughly: cut from '#[cfg(test)]' at line start to end
         text = re.split(r"\n#\[cfg\(test\)\]\s*\nmod tests", text)[0]
         refs = set()
-        for mm in re.finditer(r"\bcrate((?:::[A-Za-z_][A-Za-z0-9_]*)+)", text):
-            refs.add(tuple(mm.group(1).split("::")[1:]))
+        for mm in re.finditer(r"\bcrate((?:::[A-Za-z_][A-Za-z0-9_]*)+)(::\{([^}]*)\})?", text):
+            base = tuple(mm.group(1).split("::")[1:])
+            if mm.group(3) is None:
+                refs.add(base)
+            else:  # use crate::a::b::{x, y::z}: one reference per item
+                for item in mm.group(3).split(","):
+                    item = item.strip().split(" as ")[0]
+                    if item:
+                        refs.add(base + tuple(p for p in item.split("::") if p != "self"))
         for mm in re.finditer(r"\b((?:super::)+)((?:[A-Za-z_][A-Za-z0-9_]*::)*[A-Za-z_][A-Za-z0-9_]*)", text):
             up = mm.group(1).count("super")
             base = m[:len(m)-up] if up <= len(m) else ()
             refs.add(base + tuple(mm.group(2).split("::")))
+        for mm in re.finditer(r"\b((?:super::)+)((?:[A-Za-z_][A-Za-z0-9_]*::)*)\{([^}]*)\}", text):
+            up = mm.group(1).count("super")
+            base = (m[:len(m)-up] if up <= len(m) else ()) + tuple(x for x in mm.group(2).split("::") if x)
+            for item in mm.group(3).split(","):
+                item = item.strip().split(" as ")[0]
+                if item:
+                    refs.add(base + tuple(x for x in item.split("::") if x != "self"))
         # grouped imports: use crate::{a, b::c}
         for mm in re.finditer(r"\buse crate::\{([^}]*)\}", text):
             for item in mm.group(1).split(","):
                 item = item.strip()
                 if item: refs.add(tuple(item.split("::")))
+        # paths relative to this module: `child::item` for a child declared with `mod child;`
+        for child in re.findall(r"^\s*(?:pub(?:\([a-z]+\))?\s+)?mod\s+([a-z_0-9]+)\s*;", text, re.M):
+            if re.search(r"(?<![:\w])" + child + r"::", text):
+                refs.add(m + (child,))
         for r in refs:
             t = resolve(r)
             if t != m and t != () and t in mods:

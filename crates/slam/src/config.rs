@@ -20,6 +20,10 @@ pub struct SlamConfig {
     pub motion: MotionConfig,
 }
 
+/// Log-odds fixed-point scale of the grid's cells (shared by the map and its field): the stored
+/// `i16` is `round(1000 · l)`.
+pub const LOG_ODDS_SCALE: f64 = 1000.0;
+
 /// The tiled log-odds occupancy grid and its map manager.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

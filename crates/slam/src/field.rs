@@ -17,8 +17,7 @@
 //! and a cell that gains log-odds only raises its neighbours to its own term (a "max splat"),
 //! which is how `grid.rs` updates the field without recomputing whole neighbourhoods.
 
-use crate::config::FieldConfig;
-use crate::grid::LOG_ODDS_SCALE;
+use crate::config::{FieldConfig, LOG_ODDS_SCALE};
 
 #[derive(Clone, Debug)]
 pub struct FieldKernel {

@@ -22,14 +22,11 @@
 
 use slamcorr_geom::Pose2;
 
-use crate::config::{FieldConfig, GridConfig};
+use crate::config::{FieldConfig, GridConfig, LOG_ODDS_SCALE};
 use crate::error::{Error, Result};
 use crate::field::FieldKernel;
 use crate::line::for_each_cell;
 use crate::tiles::{decode_tile, encode_tile, MemoryStore, TileKey, TileStore};
-
-/// Log-odds fixed-point scale: the stored `i16` is `round(1000 · l)`.
-pub const LOG_ODDS_SCALE: f64 = 1000.0;
 
 /// One beam for the map update, in world metres.
 #[derive(Clone, Copy, Debug)]

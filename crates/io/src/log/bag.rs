@@ -21,8 +21,9 @@
 //! mounting `robot_from_sensor` of a scan is the `/tf_static` transform whose child is the scan's
 //! `frame_id` (one level, the parent taken as the robot), when one came before it; else identity.
 
+use super::reading::{open, read_err, read_up_to};
+use super::record::{GroundTruth, LogRecord};
 use super::ros_msg::{self, MsgKind};
-use super::{GroundTruth, LogRecord};
 use crate::{Error, Result};
 use slamcorr_geom::Pose2;
 use std::collections::{BTreeMap, VecDeque};
@@ -256,8 +257,8 @@ pub struct BagLog<R> {
 impl BagLog<std::io::BufReader<std::fs::File>> {
     /// Opens a bag file.
     pub fn open(path: &Path, topics: &BagTopics) -> Result<Self> {
-        let file = super::open(path)?;
-        let len = file.metadata().map_err(|e| super::read_err(path, e))?.len();
+        let file = open(path)?;
+        let len = file.metadata().map_err(|e| read_err(path, e))?.len();
         BagLog::from_reader(std::io::BufReader::with_capacity(1 << 16, file), path, len, topics)
     }
 }
@@ -266,7 +267,7 @@ impl<R: Read> BagLog<R> {
     /// Reads a bag from any reader of `len` bytes; `path` names it in errors.
     pub fn from_reader(mut reader: R, path: &Path, len: u64, topics: &BagTopics) -> Result<Self> {
         let mut magic = [0u8; 13];
-        let n = super::read_up_to(&mut reader, &mut magic).map_err(|e| super::read_err(path, e))?;
+        let n = read_up_to(&mut reader, &mut magic).map_err(|e| read_err(path, e))?;
         if magic[..n] != *MAGIC {
             let shown = String::from_utf8_lossy(&magic[..n]).trim_end().to_string();
             return Err(Error::offset(

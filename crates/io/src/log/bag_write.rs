@@ -7,8 +7,8 @@
 //! that decode by definition (rospy's dynamic messages) need the type from elsewhere.
 
 use super::bag::{Compression, MAGIC};
+use super::record::LogRecord;
 use super::ros_msg::{self, MsgKind};
-use super::LogRecord;
 use crate::Result;
 use std::io::Write;
 use std::path::Path;

@@ -20,7 +20,8 @@
 //! embedded in each laser line. FLASER carries no range limits: `range_max` is
 //! [`CarmenOptions::flaser_range_max_m`] and a range of 0 (no return) is below `range_min`.
 
-use super::{GroundTruth, LogRecord};
+use super::reading::{open_buffered, read_err};
+use super::record::{GroundTruth, LogRecord};
 use crate::{Error, Result};
 use slamcorr_geom::{Odometry, Pose2, Scan};
 use std::collections::VecDeque;
@@ -242,8 +243,8 @@ pub struct CarmenLog {
 
 /// Opens a CARMEN file as lines, through gzip when it starts with the gzip magic.
 fn open_lines(path: &Path) -> Result<Box<dyn BufRead + Send>> {
-    let mut reader = super::open_buffered(path)?;
-    let gz = reader.fill_buf().map_err(|e| super::read_err(path, e))?.starts_with(&[0x1f, 0x8b]);
+    let mut reader = open_buffered(path)?;
+    let gz = reader.fill_buf().map_err(|e| read_err(path, e))?.starts_with(&[0x1f, 0x8b]);
     Ok(if gz {
         Box::new(std::io::BufReader::with_capacity(1 << 16, flate2::bufread::MultiGzDecoder::new(reader)))
     } else {

@@ -19,7 +19,8 @@
 //! counter-clockwise) with the origin at the first position; [`OxtsFrame::FirstPose`] expresses
 //! every pose in the first one, `T₀⁻¹·Tᵢ`, as the devkit does.
 
-use super::{read_err, GroundTruth};
+use super::reading::read_err;
+use super::record::{GroundTruth, LogRecord};
 use crate::{Error, Result};
 use slamcorr_geom::{Pose2, Scan};
 use std::f64::consts::PI;
@@ -475,7 +476,7 @@ impl KittiRawLog {
 }
 
 impl Iterator for KittiRawLog {
-    type Item = Result<super::LogRecord>;
+    type Item = Result<LogRecord>;
     fn next(&mut self) -> Option<Self::Item> {
         if self.done {
             return None;
@@ -488,12 +489,12 @@ impl Iterator for KittiRawLog {
         if gt_first {
             let g = self.next_gt.take();
             self.next_gt = self.ground_truth.next();
-            return g.map(|g| Ok(super::LogRecord::GroundTruth(g)));
+            return g.map(|g| Ok(LogRecord::GroundTruth(g)));
         }
         let (stamp_s, file) = self.next_sweep.take()?;
         self.next_sweep = self.sweeps.next();
         match read_velodyne(&file) {
-            Ok(points) => Some(Ok(super::LogRecord::Scan(self.cutter.cut(&points, stamp_s)))),
+            Ok(points) => Some(Ok(LogRecord::Scan(self.cutter.cut(&points, stamp_s)))),
             Err(e) => {
                 self.done = true;
                 Some(Err(e))

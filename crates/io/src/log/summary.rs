@@ -1,7 +1,8 @@
 //! What `slamcorr info` reports about a log, like `rosbag info`: counts, beams, angles, time span
 //! and the backward time steps of each stream. A fold over the records, so it streams.
 
-use super::{LaserLog, LogRecord};
+use super::laser_log::LaserLog;
+use super::record::LogRecord;
 use crate::Result;
 use serde::Serialize;
 

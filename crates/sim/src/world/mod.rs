@@ -6,157 +6,20 @@
 //! tall it is: a beam passes above a parked car but not above a facade) and a [`Material`] (how it
 //! reflects: glass drops returns, leaves scatter them).
 
+mod builder;
 mod circuit;
 mod graph;
 mod roadside;
+mod shapes;
 
 pub use graph::{Edge, StreetGraph};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::movers::Mover;
 use crate::raycast::Geometry;
 use crate::rng::Rng;
-
-/// The kinds of world of DESIGN §5.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum WorldKind {
-    /// Dense blocks, facades with recesses, narrow streets, many turns.
-    City,
-    /// Detached houses, hedges, trees, parked vehicles, gaps.
-    Residential,
-    /// Sparse structure, long straights, guard rails, tree lines.
-    Road,
-    /// A peri-urban loop (~9 km by default) mixing all of the above with open areas.
-    Circuit,
-}
-
-impl WorldKind {
-    pub const ALL: [WorldKind; 4] = [WorldKind::City, WorldKind::Residential, WorldKind::Road, WorldKind::Circuit];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            WorldKind::City => "city",
-            WorldKind::Residential => "residential",
-            WorldKind::Road => "road",
-            WorldKind::Circuit => "circuit",
-        }
-    }
-}
-
-impl std::fmt::Display for WorldKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for WorldKind {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        WorldKind::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| Error::Unknown {
-            field: "world",
-            value: s.to_string(),
-            expected: "city, residential, road, circuit",
-        })
-    }
-}
-
-/// How tall an obstacle is. A beam at height `z` over the ground hits an obstacle only where
-/// `0 ≤ z ≤ top`; the scan plane is tilted by pitch and roll, so `z` changes along the beam.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Band {
-    /// Guard rails, low walls, bollards: 0.8 m.
-    Rail = 0,
-    /// Parked cars, low hedges: 1.5 m.
-    Car = 1,
-    /// Vans, high hedges, fences: 2.3 m.
-    Van = 2,
-    /// Facades, walls, tree trunks, poles: taller than any beam reaches.
-    Tall = 3,
-}
-
-impl Band {
-    pub const ALL: [Band; 4] = [Band::Rail, Band::Car, Band::Van, Band::Tall];
-
-    pub fn top_m(self) -> f64 {
-        match self {
-            Band::Rail => 0.8,
-            Band::Car => 1.5,
-            Band::Van => 2.3,
-            Band::Tall => f64::INFINITY,
-        }
-    }
-}
-
-/// Surface type, which sets the return's noise and drop-out probability (see `scanner`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Material {
-    Facade,
-    /// Shop windows: most beams pass or reflect away (no return).
-    Glass,
-    /// Hedges and bushes: returns scatter in depth.
-    Vegetation,
-    /// Cars, rails, poles.
-    Metal,
-    /// Tree trunks.
-    Trunk,
-    /// The road surface, hit when the scan plane tilts down.
-    Ground,
-}
-
-/// One obstacle edge, metres in the world frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Segment {
-    pub a: [f64; 2],
-    pub b: [f64; 2],
-    pub band: Band,
-    pub material: Material,
-}
-
-/// Collects obstacles as segments while a generator runs.
-#[derive(Default)]
-pub struct WorldBuilder {
-    pub segments: Vec<Segment>,
-}
-
-impl WorldBuilder {
-    pub fn add_segment(&mut self, a: [f64; 2], b: [f64; 2], band: Band, material: Material) {
-        if (a[0] - b[0]).hypot(a[1] - b[1]) > 1e-6 {
-            self.segments.push(Segment { a, b, band, material });
-        }
-    }
-
-    /// A closed polygon (last point joins the first).
-    pub fn add_polygon(&mut self, points: &[[f64; 2]], band: Band, material: Material) {
-        for i in 0..points.len() {
-            self.add_segment(points[i], points[(i + 1) % points.len()], band, material);
-        }
-    }
-
-    /// An oriented box: centre, heading, half length along the heading, half width.
-    pub fn add_box(&mut self, c: [f64; 2], yaw_rad: f64, hl: f64, hw: f64, band: Band, m: Material) {
-        self.add_polygon(&box_corners(c, yaw_rad, hl, hw), band, m);
-    }
-
-    /// A circle as a 16-gon whose edges are tangent-corrected: the polygon's mean radius
-    /// equals `radius_m` (chord sagitta at r = 0.3 m is 6 mm, below the range noise).
-    pub fn add_circle(&mut self, c: [f64; 2], radius_m: f64, band: Band, m: Material) {
-        const N: usize = 16;
-        let r = radius_m / (0.5 * (1.0 + (std::f64::consts::PI / N as f64).cos()));
-        let pts: Vec<[f64; 2]> = (0..N)
-            .map(|i| {
-                let a = (i as f64 + 0.5) * std::f64::consts::TAU / N as f64;
-                [c[0] + r * a.cos(), c[1] + r * a.sin()]
-            })
-            .collect();
-        self.add_polygon(&pts, band, m);
-    }
-}
-
-pub fn box_corners(c: [f64; 2], yaw_rad: f64, hl: f64, hw: f64) -> [[f64; 2]; 4] {
-    let (s, co) = yaw_rad.sin_cos();
-    let p = |u: f64, v: f64| [c[0] + co * u - s * v, c[1] + s * u + co * v];
-    [p(hl, hw), p(-hl, hw), p(-hl, -hw), p(hl, -hw)]
-}
+pub use builder::{box_corners, WorldBuilder, WorldKind};
+pub use shapes::{ArcPolyline, Band, Material, Segment};
 
 /// A generated world: static geometry (indexed for ray casts), streets, moving objects, and
 /// the centreline of the drive (in the driving lane, corners not yet rounded).
@@ -224,64 +87,5 @@ impl World {
             stop_probability: 0.0,
             intersections_m: Vec::new(),
         }
-    }
-}
-
-/// What a generator hands back besides the obstacles.
-pub(crate) struct Plan {
-    pub graph: StreetGraph,
-    pub movers: Vec<Mover>,
-    pub route_m: Vec<[f64; 2]>,
-    pub corner_radius_m: f64,
-    pub cruise_mps: f64,
-    pub stop_probability: f64,
-    pub intersections_m: Vec<f64>,
-}
-
-/// Arc-length parametrisation of a polyline (placing things along streets, moving objects).
-#[derive(Clone, Debug)]
-pub struct ArcPolyline {
-    pts: Vec<[f64; 2]>,
-    cum_m: Vec<f64>,
-}
-
-impl ArcPolyline {
-    pub fn new(pts: Vec<[f64; 2]>) -> Self {
-        assert!(pts.len() >= 2, "a polyline needs two points");
-        let mut cum_m = Vec::with_capacity(pts.len());
-        cum_m.push(0.0);
-        for w in pts.windows(2) {
-            let last = *cum_m.last().unwrap_or(&0.0);
-            cum_m.push(last + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]));
-        }
-        Self { pts, cum_m }
-    }
-
-    pub fn points(&self) -> &[[f64; 2]] {
-        &self.pts
-    }
-
-    pub fn length_m(&self) -> f64 {
-        *self.cum_m.last().unwrap_or(&0.0)
-    }
-
-    /// Point and unit tangent at arc length `s` (clamped to the polyline).
-    pub fn at(&self, s: f64) -> ([f64; 2], [f64; 2]) {
-        let s = s.clamp(0.0, self.length_m());
-        let i = match self.cum_m.binary_search_by(|c| c.total_cmp(&s)) {
-            Ok(i) => i.min(self.pts.len() - 2),
-            Err(i) => i.saturating_sub(1).min(self.pts.len() - 2),
-        };
-        let (a, b) = (self.pts[i], self.pts[i + 1]);
-        let len = (self.cum_m[i + 1] - self.cum_m[i]).max(1e-12);
-        let u = (s - self.cum_m[i]) / len;
-        let t = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
-        ([a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1])], t)
-    }
-
-    /// The point at arc length `s`, shifted `left_m` to the left of the direction of travel.
-    pub fn offset(&self, s: f64, left_m: f64) -> [f64; 2] {
-        let (p, t) = self.at(s);
-        [p[0] - t[1] * left_m, p[1] + t[0] * left_m]
     }
 }

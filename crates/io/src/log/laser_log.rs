@@ -1,0 +1,137 @@
+//! [`LaserLog`]: any supported log, detected from its content, as one stream of records.
+
+use super::reading::{open, read_err, read_up_to};
+use super::record::{GroundTruth, LogRecord};
+use super::{bag, carmen, kitti_raw};
+use crate::Result;
+use slamcorr_geom::{Odometry, Scan, Trajectory};
+use std::path::{Path, PathBuf};
+
+/// The log formats `slamcorr` reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LogFormat {
+    /// CARMEN text log, plain (`.log`, `.clf`) or gzip-compressed (detected from the content).
+    Carmen,
+    /// ROS1 bag, format 2.0.
+    RosBag,
+    /// KITTI raw: a drive directory (`oxts/`, `velodyne_points/`) or one Velodyne `.bin`.
+    KittiRaw,
+}
+
+impl LogFormat {
+    pub fn name(self) -> &'static str {
+        match self {
+            LogFormat::Carmen => "carmen",
+            LogFormat::RosBag => "rosbag",
+            LogFormat::KittiRaw => "kitti-raw",
+        }
+    }
+
+    /// Detects the format: a directory or a `.bin` file is KITTI raw; a file starting with the
+    /// bag magic `#ROSBAG V` is a bag; anything else is read as CARMEN text.
+    pub fn detect(path: &Path) -> Result<LogFormat> {
+        if path.is_dir() || path.extension().is_some_and(|e| e == "bin") {
+            return Ok(LogFormat::KittiRaw);
+        }
+        let mut head = [0u8; 13];
+        let mut file = open(path)?;
+        let n = read_up_to(&mut file, &mut head).map_err(|source| read_err(path, source))?;
+        if head[..n].starts_with(b"#ROSBAG V") {
+            return Ok(LogFormat::RosBag);
+        }
+        Ok(LogFormat::Carmen)
+    }
+}
+
+impl std::fmt::Display for LogFormat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How to read a log: which bag topics hold what, and which CARMEN odometry to use.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LogOptions {
+    pub bag: bag::BagTopics,
+    pub carmen: carmen::CarmenOptions,
+    pub kitti: kitti_raw::KittiOptions,
+}
+
+/// A streaming laser log: an iterator over its records, in file order.
+pub struct LaserLog {
+    format: LogFormat,
+    path: PathBuf,
+    inner: Box<dyn Iterator<Item = Result<LogRecord>> + Send>,
+}
+
+impl LaserLog {
+    /// Opens a log, detecting its format from its content.
+    pub fn open(path: &Path, options: &LogOptions) -> Result<LaserLog> {
+        let format = LogFormat::detect(path)?;
+        let inner: Box<dyn Iterator<Item = Result<LogRecord>> + Send> = match format {
+            LogFormat::RosBag => Box::new(bag::BagLog::open(path, &options.bag)?),
+            LogFormat::Carmen => Box::new(carmen::CarmenLog::open(path, &options.carmen)?),
+            LogFormat::KittiRaw => Box::new(kitti_raw::KittiRawLog::open(path, &options.kitti)?),
+        };
+        Ok(LaserLog { format, path: path.to_path_buf(), inner })
+    }
+
+    pub fn format(&self) -> LogFormat {
+        self.format
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Reads the whole log into memory.
+    pub fn read_all(self) -> Result<LogData> {
+        let mut data = LogData::default();
+        for record in self {
+            match record? {
+                LogRecord::Scan(s) => data.scans.push(s),
+                LogRecord::Odometry(o) => data.odometry.push(o),
+                LogRecord::GroundTruth(g) => data.ground_truth.push(g),
+            }
+        }
+        Ok(data)
+    }
+}
+
+impl Iterator for LaserLog {
+    type Item = Result<LogRecord>;
+    fn next(&mut self) -> Option<Self::Item> {
+        self.inner.next()
+    }
+}
+
+/// A whole log in memory, each stream in file order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LogData {
+    pub scans: Vec<Scan>,
+    pub odometry: Vec<Odometry>,
+    pub ground_truth: Vec<GroundTruth>,
+}
+
+impl LogData {
+    /// The odometry poses as a trajectory (in file order; stamps may not increase).
+    pub fn odometry_trajectory(&self) -> Trajectory {
+        Trajectory::new(
+            self.odometry.iter().map(|o| o.stamp_s).collect(),
+            self.odometry.iter().map(|o| o.odom_from_robot).collect(),
+        )
+    }
+
+    /// The ground-truth poses as a trajectory.
+    pub fn ground_truth_trajectory(&self) -> Trajectory {
+        Trajectory::new(
+            self.ground_truth.iter().map(|g| g.stamp_s).collect(),
+            self.ground_truth.iter().map(|g| g.world_from_robot).collect(),
+        )
+    }
+}
+
+/// Reads a whole log (any format) into memory.
+pub fn read_log(path: &Path, options: &LogOptions) -> Result<LogData> {
+    LaserLog::open(path, options)?.read_all()
+}
