@@ -9,7 +9,8 @@
 //! - The displacement at frame t is `δ_t = x_t ⊖ x_{t−1}` ([`Trajectory::displacements`]);
 //!   [`Pose2::lin`] and [`Pose2::rot`] split it into signed travelled distance and turn.
 //!
-//! Angles are radians wrapped to (−π, π] ([`wrap_angle`]); positions are metres.
+//! Angles are radians wrapped to (−π, π] ([`wrap_angle`]); positions are metres; [`units`] holds the
+//! centimetre and degree factors of the reports.
 //!
 //! ```
 //! use slamcorr_geom::{Pose2, Trajectory};
@@ -31,6 +32,7 @@
 mod pose;
 mod scan;
 mod trajectory;
+pub mod units;
 
 pub use pose::{wrap_angle, Pose2};
 pub use scan::{Odometry, Relation, Scan};
