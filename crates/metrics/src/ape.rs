@@ -6,6 +6,9 @@
 //!   reference. In the plane the SVD of the 2 × 2 cross-covariance reduces to a closed form:
 //!   `θ = atan2(Σ₁₀ − Σ₀₁, Σ₀₀ + Σ₁₁)`, `t = μ_y − R(θ) μ_x`, the same optimum evo's 3-D SVD finds
 //!   for planar inputs.
+//! - First-pose anchoring (not in evo): the rigid motion `x_ref,0 ⊕ x_est,0⁻¹` that puts the
+//!   estimate's first pose on the reference's. A SLAM starts at the identity and the ground truth
+//!   in its world frame; anchored, the APE measures the drift from the common start.
 //! - Translation part: `‖p_est − p_ref‖` (evo `translation_part`); rotation part: the angle of
 //!   `x_est⁻¹ x_ref` (evo `rotation_angle_rad`), after the estimate is aligned.
 
@@ -13,14 +16,42 @@ use crate::stats::{stats, Stats};
 use crate::{Error, Result};
 use slamcorr_geom::{Pose2, Trajectory};
 
-/// Whether the estimate is aligned to the reference before the APE.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+/// Whether the estimate is aligned to the reference before the APE (serialized as `none`, `se2`,
+/// `first_pose`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Alignment {
     /// Compare in the given frames (evo without `--align`).
     #[default]
     None,
     /// SE(2) Umeyama alignment on the positions (evo `--align`, no scale).
     Se2,
+    /// Move the estimate rigidly so that its first pose is the reference's first pose.
+    FirstPose,
+}
+
+impl Alignment {
+    /// The rigid motion applied to the estimate, `reference_from_estimate`.
+    pub fn reference_from_estimate(self, reference: &Trajectory, estimate: &Trajectory) -> Result<Pose2> {
+        match self {
+            Alignment::None => Ok(Pose2::identity()),
+            Alignment::Se2 => umeyama_se2(reference, estimate),
+            Alignment::FirstPose => match (reference.poses().first(), estimate.poses().first()) {
+                (Some(reference_0), Some(estimate_0)) => Ok(reference_0.compose(&estimate_0.inverse())),
+                _ => Err(Error::TooFewPoses {
+                    what: "first-pose alignment",
+                    needed: 1,
+                    got: reference.len().min(estimate.len()),
+                }),
+            },
+        }
+    }
+}
+
+/// `estimate` moved by `alignment` into the reference's frame (for figures; [`ape`] does the same
+/// internally).
+pub fn aligned(reference: &Trajectory, estimate: &Trajectory, alignment: Alignment) -> Result<Trajectory> {
+    Ok(estimate.transformed(&alignment.reference_from_estimate(reference, estimate)?))
 }
 
 /// The least-squares rigid motion taking the estimate's positions onto the reference's
@@ -89,10 +120,7 @@ pub fn ape(reference: &Trajectory, estimate: &Trajectory, alignment: Alignment) 
     if reference.is_empty() {
         return Err(Error::TooFewPoses { what: "APE", needed: 1, got: 0 });
     }
-    let reference_from_estimate = match alignment {
-        Alignment::None => Pose2::identity(),
-        Alignment::Se2 => umeyama_se2(reference, estimate)?,
-    };
+    let reference_from_estimate = alignment.reference_from_estimate(reference, estimate)?;
     let mut trans_m = Vec::with_capacity(reference.len());
     let mut rot_rad = Vec::with_capacity(reference.len());
     for (q, p) in reference.poses().iter().zip(estimate.poses()) {
@@ -159,6 +187,27 @@ mod tests {
         // headings 3 and −3 differ by 2π − 6 across ±π
         assert_abs_diff_eq!(r.rot_rad[1], std::f64::consts::TAU - 6.0, epsilon = 1e-12);
         assert_abs_diff_eq!(r.trans.rmse, 12.5f64.sqrt(), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn first_pose_anchoring_by_hand() {
+        // The ground truth starts at (1, 2) facing +y; the estimate at the origin facing +x and
+        // overshoots the 1 m step by 10 cm. Anchored, the estimate's step points along +y too:
+        // its second pose is (1, 3.1, π/2), 0.1 m from the ground truth's (1, 3, π/2).
+        let gt = Trajectory::from_poses(vec![
+            Pose2::new(1.0, 2.0, std::f64::consts::FRAC_PI_2),
+            Pose2::new(1.0, 3.0, std::f64::consts::FRAC_PI_2),
+        ]);
+        let est = Trajectory::from_poses(vec![Pose2::new(0.0, 0.0, 0.0), Pose2::new(1.1, 0.0, 0.0)]);
+        let moved = aligned(&gt, &est, Alignment::FirstPose).unwrap();
+        assert_abs_diff_eq!(moved.poses()[1].x, 1.0, epsilon = 1e-12);
+        assert_abs_diff_eq!(moved.poses()[1].y, 3.1, epsilon = 1e-12);
+        let r = ape(&gt, &est, Alignment::FirstPose).unwrap();
+        assert_abs_diff_eq!(r.trans_m[0], 0.0, epsilon = 1e-12);
+        assert_abs_diff_eq!(r.trans_m[1], 0.1, epsilon = 1e-12);
+        assert_abs_diff_eq!(r.rot.max, 0.0, epsilon = 1e-12);
+        let empty = Trajectory::default();
+        assert!(matches!(aligned(&empty, &est, Alignment::FirstPose), Err(Error::TooFewPoses { got: 0, .. })));
     }
 
     #[test]

@@ -23,6 +23,19 @@ pub enum Error {
         "relations: none of the {total} relations has both endpoints within {max_diff_s} s of a trajectory timestamp"
     )]
     NoMatchedRelations { total: usize, max_diff_s: f64 },
+    /// Pairing by index: the two sides differ in length. The caller names the files.
+    #[error("{estimate} poses, but the reference has {reference}; without timestamps poses pair by index, so the lengths must agree")]
+    IndexPairing { reference: usize, estimate: usize },
+    /// Pairing by timestamp: an estimate frame has no reference pose close enough in time.
+    #[error("frame {frame} (t = {stamp_s} s) has no reference pose within {max_diff_s} s")]
+    NoPartner { frame: usize, stamp_s: f64, max_diff_s: f64 },
+    /// Pairing by timestamp: two estimate frames found the same reference pose, so the reference
+    /// displacement between them would be zero (the reference is sparser than the estimate).
+    #[error("frames {first} and {second} both pair with reference pose {reference}; the reference is too sparse to pair frame by frame")]
+    SharedPartner { first: usize, second: usize, reference: usize },
+    /// Relative fields against a raw evaluation of another number of frames (another track).
+    #[error("relative errors: the raw evaluation has {raw} frames, this one {frames}; compare on the same frames")]
+    RawMismatch { raw: usize, frames: usize },
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -24,7 +24,7 @@ pub const KITTI_LENGTHS_M: [f64; 8] = [100.0, 200.0, 300.0, 400.0, 500.0, 600.0,
 pub const KITTI_STEP_FRAMES: usize = 10;
 
 /// Averages over the segments of one length.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct KittiLength {
     pub length_m: f64,
     pub segments: usize,
@@ -33,7 +33,7 @@ pub struct KittiLength {
 }
 
 /// The segment metric of one sequence.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct KittiResult {
     /// Number of segments over all lengths.
     pub segments: usize,

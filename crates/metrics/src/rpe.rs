@@ -21,10 +21,12 @@ use crate::stats::{stats, Stats};
 use crate::{Error, Result};
 use slamcorr_geom::{Pose2, Trajectory};
 
-/// The unit of the RPE delta.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The unit of the RPE delta (serialized as `frames` / `m`, as [`DeltaUnit::name`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum DeltaUnit {
+    #[serde(rename = "frames")]
     Frames,
+    #[serde(rename = "m")]
     Meters,
 }
 
@@ -38,10 +40,11 @@ impl DeltaUnit {
 }
 
 /// RPE parameters; `Default` is evo's: 1 frame, consecutive pairs.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RpeParams {
     /// Pair distance, in `unit`; a whole number ≥ 1 for frames, > 0 for metres.
     pub delta: f64,
+    #[serde(rename = "delta_unit")]
     pub unit: DeltaUnit,
     /// All pairs at distance `delta` instead of consecutive ones.
     pub all_pairs: bool,

@@ -4,7 +4,7 @@
 //! for an even count).
 
 /// evo's statistics of one error array (units of the array).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Stats {
     pub n: usize,
     /// `sqrt(sse / n)`.

@@ -24,6 +24,11 @@ impl Association {
     pub fn is_empty(&self) -> bool {
         self.reference.is_empty()
     }
+
+    /// The paired poses: `(reference[k], estimate[k])` for every pair k, each with its own stamps.
+    pub fn select(&self, reference: &Trajectory, estimate: &Trajectory) -> (Trajectory, Trajectory) {
+        (reference.select(&self.reference), estimate.select(&self.estimate))
+    }
 }
 
 /// evo's nearest-timestamp association of `reference` and `estimate`.
