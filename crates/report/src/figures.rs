@@ -223,46 +223,154 @@ fn draw_histogram_panel(
     Ok(())
 }
 
+/// PNG decoding and pixel counting for the figure tests of this crate.
 #[cfg(test)]
-mod tests {
-    use super::*;
+pub(crate) mod test_png {
+    /// An RGB image decoded from PNG bytes.
+    pub struct Image {
+        pub width: u32,
+        pub height: u32,
+        rgb: Vec<u8>,
+    }
 
-    fn decode(png_bytes: &[u8]) -> (u32, u32, Vec<u8>) {
+    pub fn decode(png_bytes: &[u8]) -> Image {
         let decoder = png::Decoder::new(std::io::Cursor::new(png_bytes));
         let mut reader = decoder.read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         let info = reader.next_frame(&mut buf).unwrap();
-        (info.width, info.height, buf)
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        buf.truncate(info.buffer_size());
+        Image { width: info.width, height: info.height, rgb: buf }
+    }
+
+    /// `color` drawn at opacity `alpha` over white, as plotters blends it (to ±3 per channel).
+    pub fn tint(color: [u8; 3], alpha: f64) -> [u8; 3] {
+        color.map(|c| (255.0 - (255.0 - c as f64) * alpha) as u8)
+    }
+
+    impl Image {
+        fn pixel(&self, x: u32, y: u32) -> [u8; 3] {
+            let i = 3 * (y * self.width + x) as usize;
+            [self.rgb[i], self.rgb[i + 1], self.rgb[i + 2]]
+        }
+
+        /// Pixels within ±`tol` of `color` per channel in columns `xs`.
+        pub fn count(&self, color: [u8; 3], tol: u8, xs: std::ops::Range<u32>) -> usize {
+            self.columns_with(color, tol, xs).iter().sum()
+        }
+
+        /// Per column of `xs`, the pixels within ±`tol` of `color`.
+        pub fn columns_with(&self, color: [u8; 3], tol: u8, xs: std::ops::Range<u32>) -> Vec<usize> {
+            let near = |p: [u8; 3]| p.iter().zip(color).all(|(a, b)| a.abs_diff(b) <= tol);
+            xs.map(|x| (0..self.height).filter(|&y| near(self.pixel(x, y))).count()).collect()
+        }
+
+        /// Pixels in columns `xs` that are not white.
+        pub fn inked(&self, xs: std::ops::Range<u32>) -> usize {
+            xs.map(|x| (0..self.height).filter(|&y| self.pixel(x, y) != [255, 255, 255]).count()).sum()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::test_png::{decode, tint};
+    use super::*;
+
+    const RED: [u8; 3] = [214, 39, 40];
+    const BLUE: [u8; 3] = [31, 119, 180];
+    const GREEN: [u8; 3] = [44, 160, 44];
+
+    fn line(name: &str, slope: f64) -> PathSeries {
+        PathSeries { name: name.into(), points: (0..100).map(|i| (i as f64, slope * i as f64)).collect() }
     }
 
     #[test]
-    fn path_figure_draws_the_series_colours() {
-        let gt = PathSeries { name: "ground truth".into(), points: (0..100).map(|i| (i as f64, 0.0)).collect() };
-        let est = PathSeries { name: "SLAM".into(), points: (0..100).map(|i| (i as f64, 0.1 * i as f64)).collect() };
-        let (w, h, rgb) = decode(&path_figure("test", &[gt, est]).unwrap());
-        assert_eq!((w, h), (1000, 900));
-        let red = rgb.chunks(3).filter(|p| p == &[214, 39, 40]).count();
-        assert!(red > 200, "the estimate's red line is drawn ({red} px)");
-        let dark_text = rgb.chunks(3).filter(|p| p[0] < 60 && p[1] < 60 && p[2] < 60).count();
-        assert!(dark_text > 1000, "axes, labels and the black ground truth are drawn ({dark_text} px)");
+    fn path_figure_draws_each_series_in_its_colour() {
+        let series = [line("ground truth", 0.0), line("SLAM", 0.1), line("corrected", 0.05)];
+        let img = decode(&path_figure("test", &series).unwrap());
+        assert_eq!((img.width, img.height), (1000, 900));
+        let all = 0..img.width;
+        let red = img.count(RED, 0, all.clone());
+        let blue = img.count(BLUE, 0, all.clone());
+        assert!(red > 200 && blue > 200, "the estimates' lines are drawn (red {red} px, blue {blue} px)");
+        assert_eq!(img.count(GREEN, 0, all.clone()), 0, "no fourth series, no green");
+        let dark = img.count([0, 0, 0], 60, all.clone());
+        assert!(dark > 1000, "axes, labels and the black ground truth are drawn ({dark} px)");
+        // Two series: the third colour is absent.
+        let img = decode(&path_figure("test", &series[..2]).unwrap());
+        assert_eq!(img.count(BLUE, 0, 0..img.width), 0);
+        assert!(img.count(RED, 0, 0..img.width) > 200);
     }
 
     #[test]
-    fn histogram_figure_has_one_panel_per_quantity() {
-        let s = |name: &str, k: f64| HistogramSeries {
-            name: name.into(),
-            values: (0..500).map(|i| k * ((i as f64) * 0.37).sin()).collect(),
-        };
+    fn path_figure_keeps_a_metre_a_metre() {
+        // A 100 m × 10 m path: with equal scales the red line spans far more columns than rows.
+        let img = decode(&path_figure("flat", &[line("gt", 0.0), line("SLAM", 0.1)]).unwrap());
+        let cols = img.columns_with(RED, 0, 0..img.width);
+        let (first, last) = (cols.iter().position(|&c| c > 0).unwrap(), cols.iter().rposition(|&c| c > 0).unwrap());
+        let tallest = *cols.iter().max().unwrap();
+        // The legend's sample stroke is red too (24 px wide); the line itself runs across the plot.
+        assert!(last - first > 500, "the 100 m line spans {} px", last - first);
+        assert!(tallest < 20, "a 0.1 slope rises at most a few px per column ({tallest})");
+    }
+
+    fn series(name: &str, values: Vec<f64>) -> HistogramSeries {
+        HistogramSeries { name: name.into(), values }
+    }
+
+    fn spread(k: f64) -> Vec<f64> {
+        (0..500).map(|i| k * ((i as f64) * 0.37).sin()).collect()
+    }
+
+    #[test]
+    fn histogram_figure_has_one_panel_per_quantity_with_its_series() {
         let panels = vec![
             HistogramPanel {
                 title: "lin".into(),
                 x_label: "ε_d (cm)".into(),
-                series: vec![s("SLAM", 2.0), s("corrected", 1.0)],
+                series: vec![series("SLAM", spread(2.0)), series("corrected", spread(1.0))],
             },
-            HistogramPanel { title: "rot".into(), x_label: "ε_θ (deg)".into(), series: vec![s("SLAM", 0.05)] },
+            HistogramPanel {
+                title: "rot".into(),
+                x_label: "ε_θ (deg)".into(),
+                series: vec![series("SLAM", spread(0.05))],
+            },
         ];
-        let (w, h, _) = decode(&histogram_figure("errors", &panels).unwrap());
-        assert_eq!((w, h), (1400, 600));
+        let img = decode(&histogram_figure("errors", &panels).unwrap());
+        assert_eq!((img.width, img.height), (1400, 600));
+        let (left, right) = (0..700, 700..1400);
+        // The first series is red, the second blue (the ground-truth black is skipped), as bars at
+        // 35 % opacity.
+        let (red, blue) = (tint(RED, 0.35), tint(BLUE, 0.35));
+        assert!(img.count(red, 3, left.clone()) > 2000, "red bars in the first panel");
+        assert!(img.count(blue, 3, left.clone()) > 2000, "blue bars in the first panel");
+        assert!(img.count(red, 3, right.clone()) > 2000, "red bars in the second panel");
+        assert_eq!(img.count(blue, 3, right.clone()), 0, "the second panel has one series");
+        assert!(img.inked(right) > 10_000, "the second panel is drawn");
+    }
+
+    #[test]
+    fn a_single_value_fills_one_bin_and_a_spread_many() {
+        let draw = |values: Vec<f64>| {
+            let panel =
+                HistogramPanel { title: "lin".into(), x_label: "x".into(), series: vec![series("SLAM", values)] };
+            decode(&histogram_figure("bins", &[panel]).unwrap())
+        };
+        let bar_columns = |img: &test_png::Image| {
+            // Columns where the red tint fills more than a legend swatch's height (12 px).
+            img.columns_with(tint(RED, 0.35), 3, 0..img.width).iter().filter(|&&c| c > 12).count()
+        };
+        let one = draw(vec![1.0; 200]);
+        // 600 values evenly over [0, 1): 10 per bin, so every bar has the same height.
+        let even = draw((0..600).map(|i| i as f64 / 600.0).collect());
+        // 60 bins over ~575 px: one bin is about 10 px wide.
+        let (n_one, n_even) = (bar_columns(&one), bar_columns(&even));
+        assert!((3..=15).contains(&n_one), "one bin: {n_one} columns");
+        assert!(n_even > 450, "an even distribution fills every bin: {n_even} columns");
+        // The single bin holds every frame: its bar rises to the top of the value axis.
+        let tallest = one.columns_with(tint(RED, 0.35), 3, 0..one.width).into_iter().max().unwrap_or(0);
+        assert!(tallest > 300, "the one bar is {tallest} px tall");
     }
 
     #[test]
@@ -271,5 +379,7 @@ mod tests {
         let nan = PathSeries { name: "nan".into(), points: vec![(f64::NAN, 0.0)] };
         assert!(matches!(path_figure("e", &[nan]), Err(Error::Empty { .. })));
         assert!(matches!(histogram_figure("e", &[]), Err(Error::Empty { .. })));
+        let no_values = HistogramPanel { title: "p".into(), x_label: "x".into(), series: vec![series("s", vec![])] };
+        assert!(matches!(histogram_figure("e", &[no_values]), Err(Error::Empty { .. })));
     }
 }

@@ -99,10 +99,17 @@ mod tests {
             LikelihoodPanel { title: "distinctive".into(), cells: cells(0.9), step_m: 0.05 },
             LikelihoodPanel { title: "ambiguous".into(), cells: cells(0.1), step_m: 0.05 },
         ];
-        let png = likelihood_figure("Figure 3", &panels).unwrap();
-        let decoder = png::Decoder::new(std::io::Cursor::new(&png));
-        let reader = decoder.read_info().unwrap();
-        assert_eq!((reader.info().width, reader.info().height), (1120, 600));
+        let img = crate::figures::test_png::decode(&likelihood_figure("Figure 3", &panels).unwrap());
+        assert_eq!((img.width, img.height), (1120, 600));
+        // Shades: p = 0.9 → (255 − 224·0.9, 255 − 136·0.9, 255 − 75·0.9) = (53, 132, 187), the
+        // distinctive panel's peak; p = 0.1 → (232, 241, 247), the ambiguous panel's peak; the
+        // other cells (p = 0.1/12 and 0.9/12) are nearly white.
+        let (left, right) = (0..560, 560..1120);
+        let (dark, pale) = ([53, 132, 187], [232, 241, 247]);
+        assert!(img.count(dark, 0, left.clone()) > 500, "the distinctive peak is dark");
+        assert_eq!(img.count(dark, 0, right.clone()), 0, "no dark cell in the ambiguous panel");
+        assert!(img.count(pale, 0, right) > 500, "the ambiguous peak is pale");
+        assert_eq!(img.count(pale, 0, left), 0);
         assert!(matches!(likelihood_figure("e", &[]), Err(Error::Empty { .. })));
         let empty = LikelihoodPanel { title: "x".into(), cells: vec![], step_m: 0.05 };
         assert!(matches!(likelihood_figure("e", &[empty]), Err(Error::Empty { .. })));
