@@ -1,25 +1,25 @@
 //! `slamcorr eval`: the paper's frame-level error table (DESIGN §3, paper eq. 1–2, Tables II–V)
-//! beside the standard trajectory metrics (evo RPE / APE, KITTI segments, Freiburg relations).
+//! beside the standard trajectory metrics (evo RPE / APE, KITTI segments, Freiburg relations),
+//! all from `slamcorr_metrics::evaluate`; `--json` writes its `Evaluation` (SI units) of the
+//! estimate and of the corrected estimate, with the association and the relations.
 //!
-//! Association: KITTI inputs (no timestamps of their own) pair by index and must have the same
-//! length, unless `--times` stamps them; everything else pairs by nearest timestamp within
-//! `--t-max-diff` (evo's rule). A corrected estimate must cover every associated frame of the
-//! estimate.
+//! Association (`metrics::pair_frames`): inputs without timestamps of their own (KITTI, unless
+//! `--times` stamps them) pair by index and must have the same length; otherwise poses pair by
+//! nearest timestamp within `--t-max-diff` (evo's rule: estimated poses without ground truth are
+//! left out). A corrected estimate has one pose per estimated pose, paired the same way.
 
 use crate::bail_input;
-use crate::common::{load, resolve_format, Loaded};
+use crate::common::{load, resolve_format, BadInput, Loaded};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use serde_json::{json, Value};
+use slamcorr_geom::units::DEG_PER_RAD;
 use slamcorr_geom::Trajectory;
 use slamcorr_io::{read_relations, write_bytes_atomic, TrajectoryFormat};
-use slamcorr_metrics as metrics;
-use slamcorr_report::{histogram_figure, path_figure, HistogramPanel, HistogramSeries, PathSeries};
+use slamcorr_metrics::{self as metrics, Evaluation, Pairing, Unmatched};
+use slamcorr_report::{block_values, frame_error_figure, path_figure, PathSeries};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-
-const CM: f64 = 100.0;
-const DEG: f64 = 180.0 / std::f64::consts::PI;
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Align {
@@ -101,144 +101,79 @@ struct Associated {
     method: &'static str,
 }
 
+/// A pairing error of `file` against `reference` (exit code 2, both files named).
+fn pairing_error(e: metrics::Error, file: &Path, what: &str, reference: &Path) -> anyhow::Error {
+    let hint = if matches!(e, metrics::Error::IndexPairing { .. }) { " (or give --times)" } else { "" };
+    BadInput(format!("{}: {e}{hint}; the reference is {what} {}", file.display(), reference.display())).into()
+}
+
 fn associate(args: &EvalArgs, gt: &Loaded, est: &Loaded, corrected: Option<&Loaded>) -> Result<Associated> {
-    let by_index = !gt.format.has_stamps() && !est.format.has_stamps() && args.times.is_none();
-    let (gt_t, est_t) = (&gt.trajectory, &est.trajectory);
-    let (gt_sel, est_sel) = if by_index {
-        if gt_t.len() != est_t.len() {
-            bail_input!(
-                "{}: {} poses, but the ground truth {} has {}; KITTI files pair by index, so they must have the same length (or give --times)",
-                est.path.display(),
-                est_t.len(),
-                gt.path.display(),
-                gt_t.len()
-            );
-        }
-        (gt_t.clone(), est_t.clone())
-    } else {
-        let a = metrics::associate(gt_t, est_t, args.t_max_diff);
-        (gt_t.select(&a.reference), est_t.select(&a.estimate))
-    };
-    if gt_sel.len() < 2 {
+    // --times stamps the KITTI inputs; every other format has stamps of its own.
+    let stamped = |l: &Loaded| l.format.has_stamps() || args.times.is_some();
+    let pairing = Pairing::for_inputs(stamped(gt), stamped(est), args.t_max_diff, Unmatched::Skip);
+    let a = metrics::pair_frames(&gt.trajectory, &est.trajectory, pairing)
+        .map_err(|e| pairing_error(e, &est.path, "the ground truth", &gt.path))?;
+    if a.len() < 2 {
         bail_input!(
             "{}: only {} poses pair with the ground truth {} within {} s; nothing to evaluate",
             est.path.display(),
-            gt_sel.len(),
+            a.len(),
             gt.path.display(),
             args.t_max_diff
         );
     }
+    let (gt_sel, est_sel) = a.select(&gt.trajectory, &est.trajectory);
     let corrected_sel = match corrected {
         None => None,
-        Some(c) => Some(match_corrected(args, &est_sel, est, c, by_index)?),
-    };
-    Ok(Associated {
-        gt: gt_sel,
-        est: est_sel,
-        corrected: corrected_sel,
-        method: if by_index { "index" } else { "timestamp" },
-    })
-}
-
-/// The corrected estimate at the associated frames of the raw one.
-fn match_corrected(
-    args: &EvalArgs,
-    est_sel: &Trajectory,
-    est: &Loaded,
-    corrected: &Loaded,
-    by_index: bool,
-) -> Result<Trajectory> {
-    let c = &corrected.trajectory;
-    if by_index || !corrected.format.has_stamps() {
-        if c.len() != est.trajectory.len() {
-            bail_input!(
-                "{}: {} poses, but the estimate {} has {}; a corrected estimate has one pose per estimated pose",
-                corrected.path.display(),
-                c.len(),
-                est.path.display(),
-                est.trajectory.len()
-            );
+        Some(c) => {
+            // Every estimated pose has its corrected pose: equal lengths, and each corrected frame
+            // pairs with its own estimated frame.
+            if c.trajectory.len() != est.trajectory.len() {
+                bail_input!(
+                    "{}: {} poses, but the estimate {} has {}; a corrected estimate has one pose per estimated pose",
+                    c.path.display(),
+                    c.trajectory.len(),
+                    est.path.display(),
+                    est.trajectory.len()
+                );
+            }
+            let pairing = Pairing::for_inputs(stamped(est), stamped(c), args.t_max_diff, Unmatched::Error);
+            let by_corrected = metrics::pair_frames(&est.trajectory, &c.trajectory, pairing)
+                .map_err(|e| pairing_error(e, &c.path, "the estimate", &est.path))?;
+            // Equal lengths and no shared partner: a one-to-one map, inverted here.
+            let mut corrected_of = vec![0; est.trajectory.len()];
+            for (k, &i) in by_corrected.reference.iter().enumerate() {
+                corrected_of[i] = k;
+            }
+            let ids: Vec<usize> = a.estimate.iter().map(|&i| corrected_of[i]).collect();
+            Some(c.trajectory.select(&ids))
         }
-        if by_index {
-            return Ok(c.clone());
-        }
-    }
-    let a = metrics::associate(est_sel, c, args.t_max_diff);
-    if a.reference.len() != est_sel.len() {
-        bail_input!(
-            "{}: only {} of the {} associated estimate frames have a corrected pose within {} s",
-            corrected.path.display(),
-            a.reference.len(),
-            est_sel.len(),
-            args.t_max_diff
-        );
-    }
-    Ok(c.select(&a.estimate))
-}
-
-/// Every number for one estimate (raw or corrected) against the ground truth.
-struct Scores {
-    table: metrics::ErrorTable,
-    errors: metrics::FrameErrors,
-    rpe: metrics::RpeResult,
-    ape: metrics::ApeResult,
-    kitti: Option<metrics::KittiResult>,
-}
-
-fn score(args: &EvalArgs, gt: &Trajectory, est: &Trajectory) -> Result<Scores> {
-    let errors = metrics::frame_errors(gt, est).context("frame errors")?;
-    let table = metrics::error_table(&errors);
-    let params = metrics::RpeParams {
-        delta: args.delta,
-        unit: match args.delta_unit {
-            DeltaUnit::F => metrics::DeltaUnit::Frames,
-            DeltaUnit::M => metrics::DeltaUnit::Meters,
-        },
-        all_pairs: args.all_pairs,
-        rel_delta_tol: args.delta_tol,
-        pairs_from_reference: args.pairs_from_reference,
     };
-    let rpe = metrics::rpe(gt, est, &params).map_err(|e| crate::common::BadInput(format!("RPE: {e}")))?;
-    let alignment = match args.align {
-        Align::None => metrics::Alignment::None,
-        Align::Se2 => metrics::Alignment::Se2,
-    };
-    let ape = metrics::ape(gt, est, alignment).context("APE")?;
-    let kitti = metrics::kitti_segments(gt, est).context("KITTI segments")?;
-    Ok(Scores { table, errors, rpe, ape, kitti })
+    Ok(Associated { gt: gt_sel, est: est_sel, corrected: corrected_sel, method: pairing.method() })
 }
 
-fn stats_json(s: &metrics::Stats, scale: f64) -> Value {
-    json!({
-        "n": s.n, "rmse": s.rmse * scale, "mean": s.mean * scale, "median": s.median * scale,
-        "std": s.std * scale, "min": s.min * scale, "max": s.max * scale, "sse": s.sse * scale * scale,
-    })
+fn eval_params(args: &EvalArgs) -> metrics::EvalParams {
+    metrics::EvalParams {
+        rpe: metrics::RpeParams {
+            delta: args.delta,
+            unit: match args.delta_unit {
+                DeltaUnit::F => metrics::DeltaUnit::Frames,
+                DeltaUnit::M => metrics::DeltaUnit::Meters,
+            },
+            all_pairs: args.all_pairs,
+            rel_delta_tol: args.delta_tol,
+            pairs_from_reference: args.pairs_from_reference,
+        },
+        alignment: match args.align {
+            Align::None => metrics::Alignment::None,
+            Align::Se2 => metrics::Alignment::Se2,
+        },
+    }
 }
 
-fn scores_json(s: &Scores, args: &EvalArgs) -> Value {
-    let t = &s.table;
-    json!({
-        "frames": t.frames,
-        "lin": { "mae_cm": t.lin_m.mae * CM, "rmse_cm": t.lin_m.rmse * CM, "msd_cm": t.lin_m.msd * CM },
-        "rot": { "mae_deg": t.rot_rad.mae * DEG, "rmse_deg": t.rot_rad.rmse * DEG, "msd_deg": t.rot_rad.msd * DEG },
-        "lateral": { "mae_cm": t.lateral_m.mae * CM, "rmse_cm": t.lateral_m.rmse * CM, "msd_cm": t.lateral_m.msd * CM },
-        "rpe": {
-            "delta": args.delta,
-            "delta_unit": match args.delta_unit { DeltaUnit::F => "frames", DeltaUnit::M => "m" },
-            "all_pairs": args.all_pairs,
-            "pairs": s.rpe.pairs.len(),
-            "trans_m": stats_json(&s.rpe.trans, 1.0),
-            "rot_deg": stats_json(&s.rpe.rot, DEG),
-        },
-        "ape": {
-            "align": match args.align { Align::None => "none", Align::Se2 => "se2" },
-            "trans_m": stats_json(&s.ape.trans, 1.0),
-            "rot_deg": stats_json(&s.ape.rot, DEG),
-        },
-        "kitti": s.kitti.as_ref().map(|k| json!({
-            "segments": k.segments, "t_err_pct": k.t_err_pct, "r_err_deg_per_100m": k.r_err_deg_per_100m,
-        })),
-    })
+/// A metric's error on the user's inputs (every metrics error names its metric): exit code 2.
+fn bad_input(e: metrics::Error) -> anyhow::Error {
+    BadInput(e.to_string()).into()
 }
 
 fn relations_json(r: &metrics::RelationsResult) -> Value {
@@ -248,60 +183,76 @@ fn relations_json(r: &metrics::RelationsResult) -> Value {
         "unmatched": r.unmatched,
         "trans_abs_m": ms(&r.trans_abs_m, 1.0),
         "trans_sq_m2": ms(&r.trans_sq_m2, 1.0),
-        "rot_abs_deg": ms(&r.rot_abs_rad, DEG),
-        "rot_sq_deg2": ms(&r.rot_sq_rad2, DEG * DEG),
+        "rot_abs_deg": ms(&r.rot_abs_rad, DEG_PER_RAD),
+        "rot_sq_deg2": ms(&r.rot_sq_rad2, DEG_PER_RAD * DEG_PER_RAD),
     })
 }
 
+/// How the ground truth and the estimate were paired (`association` in the JSON).
+#[derive(serde::Serialize)]
+struct AssociationJson {
+    method: &'static str,
+    t_max_diff_s: f64,
+    /// Paired poses.
+    poses: usize,
+    gt_poses: usize,
+    est_poses: usize,
+}
+
+/// What `--json` writes: the estimate's evaluation at the top level, then the association, the
+/// corrected estimate's evaluation (relative to the estimate's) and the relations.
+#[derive(serde::Serialize)]
+struct EvalJson<'a> {
+    #[serde(flatten)]
+    raw: Option<&'a Evaluation>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    association: Option<AssociationJson>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    corrected: Option<&'a Evaluation>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    relations: Option<Value>,
+}
+
 /// The paper's table layout: one block per component, rows SLAM and corrected.
-fn render_table(raw: &Scores, corrected: Option<&Scores>) -> String {
+fn render_table(raw: &Evaluation, corrected: Option<&Evaluation>) -> String {
     let mut out = String::new();
-    let blocks: [(&str, fn(&metrics::ErrorTable) -> &metrics::ComponentStats, f64); 2] =
-        [("lin (cm)", |t| &t.lin_m, CM), ("rot (deg)", |t| &t.rot_rad, DEG)];
-    for (name, pick, scale) in blocks {
+    for (name, lin) in [("lin (cm)", true), ("rot (deg)", false)] {
         let _ = writeln!(
             out,
             "{name:<11} {:>10} {:>10} {:>10} {:>9} {:>9} {:>10}",
             "MAE", "RMSE", "MSD", "NMAE", "NRMSE", "dMSD"
         );
-        let r = pick(&raw.table);
-        let _ =
-            writeln!(out, "{:<11} {:>10.5} {:>10.5} {:>10.5}", "SLAM", r.mae * scale, r.rmse * scale, r.msd * scale);
+        let (r, _) = block_values(raw, lin);
+        let _ = writeln!(out, "{:<11} {:>10.5} {:>10.5} {:>10.5}", "SLAM", r[0], r[1], r[2]);
         if let Some(c) = corrected {
-            let cs = pick(&c.table);
-            let rel = metrics::compare(r, cs);
+            let (c, rel) = block_values(c, lin);
+            let [nmae, nrmse, dmsd] = rel.map(|v| v.unwrap_or(f64::NAN));
             let _ = writeln!(
                 out,
                 "{:<11} {:>10.5} {:>10.5} {:>10.5} {:>8.2}% {:>8.2}% {:>+10.5}",
-                "corrected",
-                cs.mae * scale,
-                cs.rmse * scale,
-                cs.msd * scale,
-                rel.nmae_pct,
-                rel.nrmse_pct,
-                rel.dmsd * scale
+                "corrected", c[0], c[1], c[2], nmae, nrmse, dmsd
             );
         }
     }
     out
 }
 
-fn render_trajectory_block(args: &EvalArgs, raw: &Scores, corrected: Option<&Scores>) -> String {
-    let delta_unit = match args.delta_unit {
-        DeltaUnit::F => "frames",
-        DeltaUnit::M => "m",
-    };
+/// A row of the trajectory block: its label and its number of one evaluation.
+type TrajectoryRow = (String, fn(&Evaluation) -> Option<f64>);
+
+fn render_trajectory_block(args: &EvalArgs, raw: &Evaluation, corrected: Option<&Evaluation>) -> String {
+    let delta_unit = raw.rpe.params.unit.name();
     let align = match args.align {
         Align::None => "none",
         Align::Se2 => "se2",
     };
-    let rows: [(String, fn(&Scores) -> Option<f64>); 6] = [
-        (format!("RPE trans RMSE (m), delta {} {delta_unit}", args.delta), |s| Some(s.rpe.trans.rmse)),
-        ("RPE rot RMSE (deg)".into(), |s| Some(s.rpe.rot.rmse * DEG)),
-        (format!("APE trans RMSE (m), align {align}"), |s| Some(s.ape.trans.rmse)),
-        ("APE trans max (m)".into(), |s| Some(s.ape.trans.max)),
-        ("KITTI t_err (%)".into(), |s| s.kitti.as_ref().map(|k| k.t_err_pct)),
-        ("KITTI r_err (deg/100 m)".into(), |s| s.kitti.as_ref().map(|k| k.r_err_deg_per_100m)),
+    let rows: [TrajectoryRow; 6] = [
+        (format!("RPE trans RMSE (m), delta {} {delta_unit}", args.delta), |e| Some(e.rpe.trans_m.rmse)),
+        ("RPE rot RMSE (deg)".into(), |e| Some(e.rpe.rot_rad.rmse * DEG_PER_RAD)),
+        (format!("APE trans RMSE (m), align {align}"), |e| Some(e.ape.trans_m.rmse)),
+        ("APE trans max (m)".into(), |e| Some(e.ape.trans_m.max)),
+        ("KITTI t_err (%)".into(), |e| e.kitti.as_ref().map(|k| k.t_err_pct)),
+        ("KITTI r_err (deg/100 m)".into(), |e| e.kitti.as_ref().map(|k| k.r_err_deg_per_100m)),
     ];
     let mut out = String::new();
     let _ =
@@ -321,6 +272,8 @@ fn path_points(t: &Trajectory) -> Vec<(f64, f64)> {
     t.poses().iter().map(|p| (p.x, p.y)).collect()
 }
 
+/// `trajectory.png` (every path) and, when there are frame errors, `errors.png` (their
+/// histograms, one series per estimate).
 fn write_plots(
     dir: &Path,
     title: &str,
@@ -332,32 +285,7 @@ fn write_plots(
     let png = path_figure(&format!("{title}: trajectories"), &series)?;
     write_bytes_atomic(&dir.join("trajectory.png"), &png)?;
     if !errors.is_empty() {
-        let panel = |name: &str, unit: &str, pick: fn(&metrics::FrameErrors) -> Vec<f64>, scale: f64| HistogramPanel {
-            title: name.to_string(),
-            x_label: unit.to_string(),
-            series: errors
-                .iter()
-                .map(|(n, e)| HistogramSeries {
-                    name: n.to_string(),
-                    values: pick(e).iter().map(|v| v * scale).collect(),
-                })
-                .collect(),
-        };
-        let panels = [
-            panel(
-                "along-track error ε_d",
-                "ε_d (cm); the 1 % tails are folded into the end bins",
-                metrics::FrameErrors::lin_m,
-                CM,
-            ),
-            panel(
-                "heading error ε_θ",
-                "ε_θ (deg); the 1 % tails are folded into the end bins",
-                metrics::FrameErrors::rot_rad,
-                DEG,
-            ),
-        ];
-        let png = histogram_figure(&format!("{title}: per-frame errors"), &panels)?;
+        let png = frame_error_figure(&format!("{title}: per-frame errors"), errors)?;
         write_bytes_atomic(&dir.join("errors.png"), &png)?;
     }
     Ok(())
@@ -389,9 +317,10 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         None => None,
     };
     let title = args.est.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let mut report = serde_json::Map::new();
+    let params = eval_params(args);
 
     let mut scored = None;
+    let mut association = None;
     if let Some(gt) = &gt {
         let assoc = associate(args, gt, &est, corrected.as_ref())?;
         println!(
@@ -402,37 +331,25 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             gt.trajectory.len(),
             assoc.method
         );
-        let raw = score(args, &assoc.gt, &assoc.est)?;
+        let raw = metrics::evaluate(&assoc.gt, &assoc.est, None, &params).map_err(bad_input)?;
         let corr = match &assoc.corrected {
-            Some(c) => Some(score(args, &assoc.gt, c)?),
+            Some(c) => Some(metrics::evaluate(&assoc.gt, c, Some(&raw), &params).map_err(bad_input)?),
             None => None,
         };
         print!("{}", render_table(&raw, corr.as_ref()));
         println!();
         print!("{}", render_trajectory_block(args, &raw, corr.as_ref()));
-        if let Value::Object(m) = scores_json(&raw, args) {
-            report.extend(m);
-        }
-        report.insert(
-            "association".into(),
-            json!({ "method": assoc.method, "t_max_diff_s": args.t_max_diff, "poses": assoc.gt.len(),
-                    "gt_poses": gt.trajectory.len(), "est_poses": est.trajectory.len() }),
-        );
-        if let Some(c) = &corr {
-            let mut cj = scores_json(c, args);
-            let lin = metrics::compare(&raw.table.lin_m, &c.table.lin_m);
-            let rot = metrics::compare(&raw.table.rot_rad, &c.table.rot_rad);
-            cj["lin"]["nmae_pct"] = json!(lin.nmae_pct);
-            cj["lin"]["nrmse_pct"] = json!(lin.nrmse_pct);
-            cj["lin"]["dmsd_cm"] = json!(lin.dmsd * CM);
-            cj["rot"]["nmae_pct"] = json!(rot.nmae_pct);
-            cj["rot"]["nrmse_pct"] = json!(rot.nrmse_pct);
-            cj["rot"]["dmsd_deg"] = json!(rot.dmsd * DEG);
-            report.insert("corrected".into(), cj);
-        }
+        association = Some(AssociationJson {
+            method: assoc.method,
+            t_max_diff_s: args.t_max_diff,
+            poses: assoc.gt.len(),
+            gt_poses: gt.trajectory.len(),
+            est_poses: est.trajectory.len(),
+        });
         scored = Some((assoc, raw, corr));
     }
 
+    let mut relations_out = None;
     if let Some(rel_path) = &args.relations {
         let relations = read_relations(rel_path)?;
         let mut rel_json = serde_json::Map::new();
@@ -447,8 +364,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 r.unmatched,
                 r.trans_abs_m.mean,
                 r.trans_abs_m.std,
-                r.rot_abs_rad.mean * DEG,
-                r.rot_abs_rad.std * DEG
+                r.rot_abs_rad.mean * DEG_PER_RAD,
+                r.rot_abs_rad.std * DEG_PER_RAD
             );
             if name == "SLAM" {
                 rel_json = relations_json(&r).as_object().cloned().unwrap_or_default();
@@ -456,19 +373,24 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 rel_json.insert("corrected".into(), relations_json(&r));
             }
         }
-        report.insert("relations".into(), Value::Object(rel_json));
+        relations_out = Some(Value::Object(rel_json));
     }
 
     if let Some(dir) = &args.plot {
         match &scored {
-            Some((assoc, raw, corr)) => {
+            Some((assoc, _, _)) => {
                 let mut paths = vec![("ground truth", &assoc.gt), ("SLAM", &assoc.est)];
-                let mut errs = vec![("SLAM", &raw.errors)];
-                if let (Some(c), Some(cs)) = (&assoc.corrected, corr) {
-                    paths.push(("corrected", c));
-                    errs.push(("corrected", &cs.errors));
-                }
-                write_plots(dir, &title, &paths, &errs)?;
+                let raw_errors = metrics::frame_errors(&assoc.gt, &assoc.est).map_err(bad_input)?;
+                let corrected_errors = match &assoc.corrected {
+                    Some(c) => {
+                        paths.push(("corrected", c));
+                        Some(metrics::frame_errors(&assoc.gt, c).map_err(bad_input)?)
+                    }
+                    None => None,
+                };
+                let mut errors = vec![("SLAM", &raw_errors)];
+                errors.extend(corrected_errors.as_ref().map(|e| ("corrected", e)));
+                write_plots(dir, &title, &paths, &errors)?;
             }
             None => {
                 let mut paths = vec![("SLAM", &est.trajectory)];
@@ -482,7 +404,13 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     }
 
     if let Some(out) = &args.json {
-        let text = serde_json::to_string_pretty(&Value::Object(report))? + "\n";
+        let report = EvalJson {
+            raw: scored.as_ref().map(|s| &s.1),
+            association,
+            corrected: scored.as_ref().and_then(|s| s.2.as_ref()),
+            relations: relations_out,
+        };
+        let text = serde_json::to_string_pretty(&report)? + "\n";
         write_bytes_atomic(out, text.as_bytes())?;
         println!("numbers written to {}", out.display());
     }

@@ -31,15 +31,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 use slamcorr_geom::Trajectory;
 use slamcorr_io::{read_trajectory, write_bytes_atomic, write_trajectory, TrajectoryFormat};
 use slamcorr_learn::{self as learn, Features, ModelKind, TrainConfig, TrainTrack};
-use slamcorr_metrics as metrics;
-use slamcorr_report::{Module, ModuleScores, Parameters, Results, TrackInfo};
+use slamcorr_metrics::{self as metrics, Evaluation, Pairing, Unmatched};
+use slamcorr_report::{Module, Parameters, Results, TrackInfo, RESULTS_FORMAT_VERSION};
 use slamcorr_sim::{paper_protocol, ProtocolTrack, Scale, SensorPreset, Split, TrackSpec, WorldKind};
 
 use crate::bail_input;
 use crate::common::BadInput;
-
-const CM: f64 = 100.0;
-const DEG: f64 = 180.0 / std::f64::consts::PI;
 
 #[derive(clap::Args, Debug)]
 pub struct ExperimentArgs {
@@ -292,60 +289,22 @@ fn load_pair(track_dir: &Path, slam_dir: &Path, likelihoods: bool) -> Result<Loa
     let gt_path = track_dir.join(slamcorr_io::track::GROUNDTRUTH_TUM);
     let gt = read_trajectory(&gt_path, TrajectoryFormat::Tum, None)?;
     let run = crate::train::load_run(slam_dir, likelihoods)?;
-    let poses = crate::train::pair(
-        &gt_path,
-        &gt,
-        TrajectoryFormat::Tum,
-        &slam_dir.join("trajectory.tum"),
-        &run.trajectory,
-        true,
-    )?;
-    Ok(Loaded { reference: Trajectory::new(run.trajectory.stamps().to_vec(), poses), run })
+    Ok(Loaded { reference: reference_of(&gt_path, &gt, &slam_dir.join("trajectory.tum"), &run.trajectory)?, run })
 }
 
-/// `est` expressed in the frame of `gt`: moved rigidly so that both start at the same pose (the
-/// SLAM starts at the identity, the ground truth in its world frame). Frame errors do not change.
-pub(crate) fn anchored(gt: &Trajectory, est: &Trajectory) -> Trajectory {
-    let (Some(g0), Some(e0)) = (gt.poses().first(), est.poses().first()) else { return est.clone() };
-    let gt_from_est = g0.compose(&e0.inverse());
-    Trajectory::new(est.stamps().to_vec(), est.poses().iter().map(|p| gt_from_est.compose(p)).collect())
+/// The ground-truth pose of every frame of a SLAM run (both TUM, stamped by the same clock).
+pub(crate) fn reference_of(gt_path: &Path, gt: &Trajectory, run_path: &Path, run: &Trajectory) -> Result<Trajectory> {
+    let pairing = Pairing::Timestamp { max_diff_s: 0.01, unmatched: Unmatched::Error };
+    let a = metrics::pair_frames(gt, run, pairing).map_err(|e| {
+        BadInput(format!("{}: {e}; the reference is the ground truth {}", run_path.display(), gt_path.display()))
+    })?;
+    Ok(gt.select(&a.reference))
 }
 
-/// Scores of one estimate against the ground truth; relative fields against `raw` when given.
-pub(crate) fn score(
-    gt: &Trajectory,
-    est: &Trajectory,
-    raw: Option<&metrics::ErrorTable>,
-) -> Result<(ModuleScores, metrics::ErrorTable, metrics::FrameErrors)> {
-    let errors = metrics::frame_errors(gt, est).context("frame errors")?;
-    let t = metrics::error_table(&errors);
-    let rpe = metrics::rpe(gt, est, &metrics::RpeParams::default()).map_err(|e| BadInput(format!("RPE: {e}")))?;
-    // APE with both paths started at the same pose (the SLAM's frame is its first pose).
-    let ape = metrics::ape(gt, &anchored(gt, est), metrics::Alignment::None).context("APE")?;
-    let kitti = metrics::kitti_segments(gt, est).context("KITTI segments")?;
-    let mut s = ModuleScores { frames: t.frames, ..ModuleScores::default() };
-    s.lin.mae_cm = t.lin_m.mae * CM;
-    s.lin.rmse_cm = t.lin_m.rmse * CM;
-    s.lin.msd_cm = t.lin_m.msd * CM;
-    s.rot.mae_deg = t.rot_rad.mae * DEG;
-    s.rot.rmse_deg = t.rot_rad.rmse * DEG;
-    s.rot.msd_deg = t.rot_rad.msd * DEG;
-    if let Some(r) = raw {
-        let lin = metrics::compare(&r.lin_m, &t.lin_m);
-        let rot = metrics::compare(&r.rot_rad, &t.rot_rad);
-        s.lin.nmae_pct = Some(lin.nmae_pct);
-        s.lin.nrmse_pct = Some(lin.nrmse_pct);
-        s.lin.dmsd_cm = Some(lin.dmsd * CM);
-        s.rot.nmae_pct = Some(rot.nmae_pct);
-        s.rot.nrmse_pct = Some(rot.nrmse_pct);
-        s.rot.dmsd_deg = Some(rot.dmsd * DEG);
-    }
-    s.trajectory.ape_trans_rmse_m = ape.trans.rmse;
-    s.trajectory.rpe_trans_rmse_m = rpe.trans.rmse;
-    s.trajectory.rpe_rot_rmse_deg = rpe.rot.rmse * DEG;
-    s.trajectory.kitti_t_err_pct = kitti.as_ref().map(|k| k.t_err_pct);
-    s.trajectory.kitti_r_err_deg_per_100m = kitti.as_ref().map(|k| k.r_err_deg_per_100m);
-    Ok((s, t, errors))
+/// Scores of one estimate against the ground truth (the experiment's metrics,
+/// `EvalParams::default()`); relative fields against `raw` when given.
+pub(crate) fn score(gt: &Trajectory, est: &Trajectory, raw: Option<&Evaluation>) -> Result<Evaluation> {
+    Ok(metrics::evaluate(gt, est, raw, &metrics::EvalParams::default()).map_err(|e| BadInput(e.to_string()))?)
 }
 
 pub fn run(args: &ExperimentArgs) -> Result<()> {
@@ -498,7 +457,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
     }
     let eval: Vec<usize> = (0..tracks.len()).filter(|&i| tracks[i].split != Split::Train).collect();
     let mut results = Results {
-        format_version: 1,
+        format_version: RESULTS_FORMAT_VERSION,
         scale: scale.name().into(),
         seed: args.seed,
         train_tracks: train.len(),
@@ -512,9 +471,9 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
         let name = &t.spec.name;
         b.set_message(name.clone());
         let l = load_pair(&lay.track(t), &lay.slam(name), true)?;
-        let (raw, raw_table, _) = score(&l.reference, &l.run.trajectory, None)?;
+        let raw = score(&l.reference, &l.run.trajectory, None)?;
         let mut rows = BTreeMap::new();
-        rows.insert(Module::Slam, raw);
+        rows.insert(Module::Slam, raw.clone());
         for (&m, model) in &models {
             let likelihoods = if model.spec.features.uses_likelihoods() { l.run.likelihoods.as_ref() } else { None };
             let out = learn::correct(model, name, l.run.trajectory.poses(), likelihoods)
@@ -525,7 +484,7 @@ pub fn run(args: &ExperimentArgs) -> Result<()> {
                 std::fs::create_dir_all(p).with_context(|| format!("creating {}", p.display()))?;
             }
             write_trajectory(&path, TrajectoryFormat::Tum, &corrected)?;
-            rows.insert(m, score(&l.reference, &corrected, Some(&raw_table))?.0);
+            rows.insert(m, score(&l.reference, &corrected, Some(&raw))?);
         }
         let paper_table = match t.split {
             Split::Validation => Some("VII".to_string()),

@@ -122,14 +122,14 @@ No likelihoods exist for these estimates, so there are no +ML / +dSML rows. The 
                 gt.len()
             );
         }
-        let (raw, raw_table, _) = score(&gt, &est, None)?;
+        let raw = score(&gt, &est, None)?;
         let mut rows = BTreeMap::new();
-        rows.insert(Module::Slam, raw);
+        rows.insert(Module::Slam, raw.clone());
         let mut ds_path = None;
         for (&m, model) in &models {
             let c = learn::correct(model, seq, est.poses(), None).map_err(|e| BadInput(e.to_string()))?;
             let corrected = Trajectory::new(est.stamps().to_vec(), c.iter().map(|c| c.pose).collect());
-            rows.insert(m, score(&gt, &corrected, Some(&raw_table))?.0);
+            rows.insert(m, score(&gt, &corrected, Some(&raw))?);
             if m == Module::Ds {
                 let p = out.join("kitti").join("corrected").join(format!("{seq}-ds.txt"));
                 if let Some(d) = p.parent() {

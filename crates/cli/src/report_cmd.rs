@@ -6,26 +6,23 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use slamcorr_geom::units::DEG_PER_RAD;
 use slamcorr_geom::Trajectory;
 use slamcorr_io::{read_trajectory, write_bytes_atomic, TrajectoryFormat};
-use slamcorr_metrics as metrics;
+use slamcorr_metrics::{self as metrics, Alignment};
 use slamcorr_report::{
-    histogram_figure, likelihood_figure, path_figure, render_report, HistogramPanel, HistogramSeries, LikelihoodPanel,
-    Module, PathSeries, Results,
+    frame_error_figure, likelihood_figure, path_figure, render_report, LikelihoodPanel, Module, PathSeries, Results,
 };
 
 use crate::bail_input;
 use crate::common::BadInput;
-use crate::experiment::{anchored, Layout};
+use crate::experiment::{reference_of, Layout};
 
 #[derive(clap::Args, Debug)]
 pub struct ReportArgs {
     /// The output directory of `slamcorr experiment`.
     pub dir: PathBuf,
 }
-
-const CM: f64 = 100.0;
-const DEG: f64 = 180.0 / std::f64::consts::PI;
 
 pub(crate) fn write_results(lay: &Layout, r: &Results) -> Result<()> {
     let text = serde_json::to_string_pretty(r)? + "\n";
@@ -55,45 +52,29 @@ pub(crate) fn write_all(lay: &Layout, r: &mut Results) -> Result<()> {
         let raw_path = lay.slam(name).join("trajectory.tum");
         let raw = read_trajectory(&raw_path, TrajectoryFormat::Tum, None)?;
         let fixed = read_trajectory(&lay.corrected(name, Module::Dsml), TrajectoryFormat::Tum, None)?;
-        let poses = crate::train::pair(&gt_path, &gt, TrajectoryFormat::Tum, &raw_path, &raw, true)?;
-        let reference = Trajectory::new(raw.stamps().to_vec(), poses);
+        let reference = reference_of(&gt_path, &gt, &raw_path, &raw)?;
+        let bad = |e: metrics::Error| BadInput(e.to_string());
         let series = vec![
             PathSeries { name: "ground truth".into(), points: points(&reference) },
-            PathSeries { name: "SLAM".into(), points: points(&anchored(&reference, &raw)) },
-            PathSeries { name: "SLAM+dSML".into(), points: points(&anchored(&reference, &fixed)) },
+            PathSeries {
+                name: "SLAM".into(),
+                points: points(&metrics::aligned(&reference, &raw, Alignment::FirstPose).map_err(bad)?),
+            },
+            PathSeries {
+                name: "SLAM+dSML".into(),
+                points: points(&metrics::aligned(&reference, &fixed, Alignment::FirstPose).map_err(bad)?),
+            },
         ];
         let png = path_figure(&format!("{name}: paths (x, y in m)"), &series)?;
         let f = format!("figures/{name}-paths.png");
         write_bytes_atomic(&lay.root.join(&f), &png)?;
         r.figures.push(f);
-        let e_raw = metrics::frame_errors(&reference, &raw).context("frame errors")?;
-        let e_fix = metrics::frame_errors(&reference, &fixed).context("frame errors")?;
-        let panel = |title: &str, unit: &str, pick: fn(&metrics::FrameErrors) -> Vec<f64>, scale: f64| HistogramPanel {
-            title: title.into(),
-            x_label: unit.into(),
-            series: [("SLAM", &e_raw), ("SLAM+dSML", &e_fix)]
-                .iter()
-                .map(|(n, e)| HistogramSeries {
-                    name: n.to_string(),
-                    values: pick(e).iter().map(|v| v * scale).collect(),
-                })
-                .collect(),
-        };
-        let panels = [
-            panel(
-                "along-track error",
-                "error (cm); 1 % tails folded into the end bins",
-                metrics::FrameErrors::lin_m,
-                CM,
-            ),
-            panel(
-                "heading error",
-                "error (deg); 1 % tails folded into the end bins",
-                metrics::FrameErrors::rot_rad,
-                DEG,
-            ),
-        ];
-        let png = histogram_figure(&format!("{name}: per-frame errors, SLAM vs SLAM+dSML"), &panels)?;
+        let e_raw = metrics::frame_errors(&reference, &raw).map_err(bad)?;
+        let e_fix = metrics::frame_errors(&reference, &fixed).map_err(bad)?;
+        let png = frame_error_figure(
+            &format!("{name}: per-frame errors, SLAM vs SLAM+dSML"),
+            &[("SLAM", &e_raw), ("SLAM+dSML", &e_fix)],
+        )?;
         let f = format!("figures/{name}-errors.png");
         write_bytes_atomic(&lay.root.join(&f), &png)?;
         r.figures.push(f);
@@ -151,7 +132,7 @@ fn likelihood_png(name: &str, slam_dir: &Path) -> Result<Option<Vec<u8>>> {
                 (d[0] as f64 * layout.position_step_m, d[1] as f64 * layout.position_step_m, row[index(h, i)] as f64)
             })
             .collect();
-        let heading_deg = layout.headings[h] as f64 * layout.heading_step_rad * DEG;
+        let heading_deg = layout.headings[h] as f64 * layout.heading_step_rad * DEG_PER_RAD;
         LikelihoodPanel {
             title: format!("frame {t} ({what}): peak {p:.3}, heading {heading_deg:+.1}°"),
             cells,

@@ -1,5 +1,6 @@
-//! End-to-end tests of `slamcorr eval` and `slamcorr convert`: the acceptance numbers of issue 2
-//! on real KITTI data, and the exit code and message for each kind of bad input.
+//! End-to-end tests of `slamcorr eval` and `slamcorr convert`: the acceptance numbers on real
+//! KITTI data (the JSON is `slamcorr_metrics::Evaluation`, SI units), and the exit code and
+//! message for each kind of bad input.
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -35,7 +36,8 @@ fn assert_rel(actual: f64, expected: f64, tol: f64, what: &str) {
     assert!(rel <= tol, "{what}: {actual} vs {expected} (relative difference {rel:e})");
 }
 
-/// Issue 2 acceptance: values from an independent implementation of DESIGN §3.
+/// Acceptance: values from an independent implementation of DESIGN §3 (printed in cm and
+/// degrees; the JSON is in metres and radians).
 #[test]
 fn kitti_08_simple_matches_the_independent_implementation() {
     let dir = scratch("k08");
@@ -56,17 +58,25 @@ fn kitti_08_simple_matches_the_independent_implementation() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["frames"].as_u64(), Some(4070));
-    assert_rel(get(&v, "lin.rmse_cm"), 3.05048, 1e-4, "lin RMSE");
-    assert_rel(get(&v, "lin.msd_cm"), -0.104456, 1e-4, "lin MSD");
-    assert_rel(get(&v, "rot.rmse_deg"), 0.0289923, 1e-4, "rot RMSE");
+    assert_rel(100.0 * get(&v, "lin.rmse_m"), 3.05048, 1e-4, "lin RMSE (cm)");
+    assert_rel(100.0 * get(&v, "lin.msd_m"), -0.104456, 1e-4, "lin MSD (cm)");
+    assert_rel(get(&v, "rot.rmse_rad").to_degrees(), 0.0289923, 1e-4, "rot RMSE (deg)");
     assert_rel(get(&v, "kitti.t_err_pct"), 0.603911, 1e-4, "t_err");
     assert_rel(get(&v, "kitti.r_err_deg_per_100m"), 0.136958, 1e-4, "r_err");
-    for key in ["lin.mae_cm", "rot.mae_deg", "rot.msd_deg", "rpe.trans_m.rmse", "rpe.rot_deg.rmse", "ape.trans_m.rmse"]
-    {
+    for key in ["lin.mae_m", "rot.mae_rad", "rot.msd_rad", "rpe.trans_m.rmse", "rpe.rot_rad.rmse", "ape.trans_m.rmse"] {
         assert!(get(&v, key).is_finite(), "{key}");
     }
+    // One RPE pair per consecutive frames, the parameters beside the numbers; no corrected block.
+    assert_eq!(v["rpe"]["trans_m"]["n"].as_u64(), Some(4070));
+    assert_eq!((&v["rpe"]["delta_unit"], &v["rpe"]["all_pairs"]), (&Value::from("frames"), &Value::from(false)));
+    assert_eq!(v["ape"]["alignment"], "none");
+    assert!(v.get("corrected").is_none() && v["lin"].get("nrmse_pct").is_none(), "{v}");
+    assert_eq!(v["association"]["poses"].as_u64(), Some(4071));
+    // The text table prints the same numbers in cm and degrees.
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("frames: 4070"), "{stdout}");
+    let rmse_cm = format!("{:.5}", 100.0 * get(&v, "lin.rmse_m"));
+    assert!(stdout.lines().any(|l| l.starts_with("SLAM") && l.contains(&rmse_cm)), "{rmse_cm} in {stdout}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -97,12 +107,20 @@ fn corrected_equal_to_raw_gives_100_percent_and_figures() {
     for key in ["lin.nmae_pct", "lin.nrmse_pct", "rot.nmae_pct", "rot.nrmse_pct"] {
         assert_eq!(get(&v["corrected"], key), 100.0, "{key}");
     }
-    assert_eq!(get(&v["corrected"], "lin.dmsd_cm"), 0.0);
-    assert_eq!(get(&v["corrected"], "rot.dmsd_deg"), 0.0);
+    assert_eq!(get(&v["corrected"], "lin.dmsd_m"), 0.0);
+    assert_eq!(get(&v["corrected"], "rot.dmsd_rad"), 0.0);
     assert_eq!(get(&v["corrected"], "kitti.t_err_pct"), get(&v, "kitti.t_err_pct"));
-    for fig in ["trajectory.png", "errors.png"] {
+    assert_eq!(v["corrected"]["lin"], {
+        let mut lin = v["lin"].clone();
+        for (k, x) in [("nmae_pct", 100.0), ("nrmse_pct", 100.0), ("dmsd_m", 0.0)] {
+            lin[k] = Value::from(x);
+        }
+        lin
+    });
+    for (fig, size) in [("trajectory.png", (1000, 900)), ("errors.png", (1400, 600))] {
         let bytes = std::fs::read(dir.join(fig)).unwrap();
-        assert_eq!(&bytes[1..4], b"PNG", "{fig}");
+        let info = png::Decoder::new(std::io::Cursor::new(bytes)).read_info().unwrap().info().clone();
+        assert_eq!((info.width, info.height), size, "{fig}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -149,8 +167,7 @@ fn tum_by_timestamp_equals_kitti_by_index() {
     assert_eq!(a["association"]["method"], "timestamp");
     assert_eq!(b["association"]["method"], "index");
     assert_eq!(a["frames"], b["frames"]);
-    for key in ["lin.rmse_cm", "lin.msd_cm", "rot.rmse_deg", "kitti.t_err_pct", "rpe.trans_m.rmse", "ape.trans_m.rmse"]
-    {
+    for key in ["lin.rmse_m", "lin.msd_m", "rot.rmse_rad", "kitti.t_err_pct", "rpe.trans_m.rmse", "ape.trans_m.rmse"] {
         let (x, y) = (get(&a, key), get(&b, key));
         assert!((x - y).abs() <= 1e-9 * y.abs().max(1e-12), "{key}: {x} vs {y}");
     }
@@ -211,11 +228,45 @@ fn bad_input_tum_timestamps_out_of_order() {
 
 #[test]
 fn bad_input_kitti_lengths_differ_without_times() {
-    assert_bad(
-        eval_bad("len", &KITTI_ROW.repeat(3), &KITTI_ROW.repeat(2), "kitti"),
-        "est.txt",
-        ": 2 poses, but the ground truth",
-    );
+    let case = eval_bad("len", &KITTI_ROW.repeat(3), &KITTI_ROW.repeat(2), "kitti");
+    let gt = case.2.join("gt.txt");
+    assert!(case.1.contains(&format!("; the reference is the ground truth {}", gt.display())), "{}", case.1);
+    assert_bad(case, "est.txt", ": 2 poses, but the reference has 3; without timestamps poses pair by index");
+}
+
+/// Writes `files` (name, text) into a scratch directory and runs `slamcorr eval ARGS` there, with
+/// the file names as given; returns the exit code and stderr.
+fn eval_in_scratch(name: &str, files: &[(&str, &str)], args: &[&str]) -> (Option<i32>, String) {
+    let dir = scratch(name);
+    for (file, text) in files {
+        std::fs::write(dir.join(file), text).unwrap();
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_slamcorr")).arg("eval").args(args).current_dir(&dir).output().unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn an_rpe_without_pairs_is_bad_input_named_once() {
+    let files = [("gt.tum", TUM_OK), ("est.tum", TUM_OK)];
+    let (code, stderr) =
+        eval_in_scratch("rpe", &files, &["--gt", "gt.tum", "--est", "est.tum", "--delta", "50", "--delta-unit", "m"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("error: RPE: delta = 50 m produced no pose pair among 3 poses"), "{stderr}");
+    assert!(!stderr.contains("RPE: RPE:"), "{stderr}");
+}
+
+#[test]
+fn a_corrected_frame_without_its_estimate_frame_is_named() {
+    // The corrected pose of frame 2 is stamped 0.25 s: no estimated pose within 0.01 s.
+    let corrected = "0 0 0 0 0 0 0 1\n0.1 1 0 0 0 0 0 1\n0.25 2 0 0 0 0 0 1\n";
+    let files = [("gt.tum", TUM_OK), ("est.tum", TUM_OK), ("corr.tum", corrected)];
+    let (code, stderr) =
+        eval_in_scratch("corr-gap", &files, &["--gt", "gt.tum", "--est", "est.tum", "--corrected", "corr.tum"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    let want =
+        "corr.tum: frame 2 (t = 0.25 s) has no reference pose within 0.01 s; the reference is the estimate est.tum";
+    assert!(stderr.contains(want), "{stderr:?} lacks {want:?}");
 }
 
 #[test]

@@ -1,7 +1,10 @@
 //! Figures, tables and the report of a slamcorr experiment (DESIGN §7): the trajectory overlays
-//! of the paper's Figures 5/6, the error histograms of its Figure 7, the likelihood panels of its Figure 3, the error tables of its
+//! of the paper's Figures 5/6 ([`path_figure`]), the frame-error histograms of its Figure 7
+//! ([`frame_error_figure`]), the likelihood panels of its Figure 3, the error tables of its
 //! Tables II–V and VII with the paper's own numbers beside ours ([`paper`]), and `report.md`
-//! ([`render_report`]) from the serde data of `results.json` ([`Results`]).
+//! ([`render_report`]) from the serde data of `results.json` ([`Results`]: one
+//! `slamcorr_metrics::Evaluation` per track and module, SI units; converted to centimetres and
+//! degrees only when printed).
 //!
 //! Everything is rendered in memory, returned as PNG bytes or strings; writing them is the
 //! caller's job (only `io` and `cli` touch files). Text uses DejaVu Sans, embedded in the binary,
@@ -17,19 +20,18 @@
 //! assert!(md.starts_with("# slamcorr experiment (quick scale"));
 //! ```
 
+mod error_figure;
 mod figures;
 mod likelihood;
 mod markdown;
 pub mod paper;
 mod results;
 
+pub use error_figure::frame_error_figure;
 pub use figures::{histogram_figure, path_figure, HistogramPanel, HistogramSeries, PathSeries};
 pub use likelihood::{likelihood_figure, LikelihoodPanel};
-pub use markdown::{block_cells, cell, render_report};
-pub use results::{
-    LinScores, Module, ModuleScores, Parameters, RelationScores, Results, RotScores, Section, TrackInfo,
-    TrajectoryScores,
-};
+pub use markdown::{block_cells, block_values, cell, render_report};
+pub use results::{Module, Parameters, RelationScores, Results, Section, TrackInfo, RESULTS_FORMAT_VERSION};
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {

@@ -2,10 +2,13 @@
 //! ours, the Table VI analogue, the trajectory-level metrics and the figures (DESIGN §7).
 //!
 //! Number formats are fixed (the test suite reads them back): lin 3 decimals (cm), rot 4
-//! decimals (deg), percentages 1 decimal, trajectory metrics 4 decimals.
+//! decimals (deg), percentages 1 decimal, trajectory metrics 4 decimals. The results are SI
+//! ([`Evaluation`]); the centimetres and degrees are made here, with `slamcorr_geom::units`.
 
 use crate::paper::{self, PaperTable};
-use crate::results::{Module, ModuleScores, Results, Section, TrackInfo};
+use crate::results::{Module, Results, Section, TrackInfo};
+use slamcorr_geom::units::{CM_PER_M, DEG_PER_RAD};
+use slamcorr_metrics::Evaluation;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
@@ -18,14 +21,23 @@ pub fn cell(v: Option<f64>, decimals: usize) -> String {
     }
 }
 
-/// Our six columns of one block (lin or rot) for one module.
-pub fn block_cells(s: &ModuleScores, lin: bool) -> [String; 6] {
-    let d = if lin { 3 } else { 4 };
-    let (abs, rel) = if lin {
-        ([s.lin.mae_cm, s.lin.rmse_cm, s.lin.msd_cm], [s.lin.nmae_pct, s.lin.nrmse_pct, s.lin.dmsd_cm])
+/// The numbers of one block of the paper's table for one module, in the report's units: MAE,
+/// RMSE, MSD and NMAE %, NRMSE %, dMSD, of `lin` in cm, else of `rot` in degrees.
+pub fn block_values(e: &Evaluation, lin: bool) -> ([f64; 3], [Option<f64>; 3]) {
+    if lin {
+        let (l, cm) = (&e.lin, CM_PER_M);
+        ([l.mae_m * cm, l.rmse_m * cm, l.msd_m * cm], [l.nmae_pct, l.nrmse_pct, l.dmsd_m.map(|v| v * cm)])
     } else {
-        ([s.rot.mae_deg, s.rot.rmse_deg, s.rot.msd_deg], [s.rot.nmae_pct, s.rot.nrmse_pct, s.rot.dmsd_deg])
-    };
+        let (r, deg) = (&e.rot, DEG_PER_RAD);
+        ([r.mae_rad * deg, r.rmse_rad * deg, r.msd_rad * deg], [r.nmae_pct, r.nrmse_pct, r.dmsd_rad.map(|v| v * deg)])
+    }
+}
+
+/// Our six columns of one block for one module ([`block_values`]), lin with 3 decimals, rot
+/// with 4, percentages with 1.
+pub fn block_cells(e: &Evaluation, lin: bool) -> [String; 6] {
+    let d = if lin { 3 } else { 4 };
+    let (abs, rel) = block_values(e, lin);
     [
         cell(Some(abs[0]), d),
         cell(Some(abs[1]), d),
@@ -36,7 +48,7 @@ pub fn block_cells(s: &ModuleScores, lin: bool) -> [String; 6] {
     ]
 }
 
-fn error_table(out: &mut String, modules: &BTreeMap<Module, ModuleScores>, paper: Option<&PaperTable>) {
+fn error_table(out: &mut String, modules: &BTreeMap<Module, Evaluation>, paper: Option<&PaperTable>) {
     for lin in [true, false] {
         let unit = if lin { "lin (cm)" } else { "rot (°)" };
         if paper.is_some() {
@@ -72,20 +84,19 @@ fn error_table(out: &mut String, modules: &BTreeMap<Module, ModuleScores>, paper
     }
 }
 
-fn trajectory_table(out: &mut String, modules: &BTreeMap<Module, ModuleScores>) {
+fn trajectory_table(out: &mut String, modules: &BTreeMap<Module, Evaluation>) {
     let _ = writeln!(out, "| trajectory | APE trans RMSE (m, same start pose) | RPE trans RMSE (m) | RPE rot RMSE (°) | KITTI t_err (%) | KITTI r_err (°/100 m) |");
     let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|");
-    for (m, s) in modules {
-        let t = &s.trajectory;
+    for (m, e) in modules {
         let _ = writeln!(
             out,
             "| {} | {} | {} | {} | {} | {} |",
             m.label(),
-            cell(Some(t.ape_trans_rmse_m), 4),
-            cell(Some(t.rpe_trans_rmse_m), 4),
-            cell(Some(t.rpe_rot_rmse_deg), 4),
-            cell(t.kitti_t_err_pct, 4),
-            cell(t.kitti_r_err_deg_per_100m, 4)
+            cell(Some(e.ape.trans_m.rmse), 4),
+            cell(Some(e.rpe.trans_m.rmse), 4),
+            cell(Some(e.rpe.rot_rad.rmse * DEG_PER_RAD), 4),
+            cell(e.kitti.as_ref().map(|k| k.t_err_pct), 4),
+            cell(e.kitti.as_ref().map(|k| k.r_err_deg_per_100m), 4)
         );
     }
     out.push('\n');
@@ -108,7 +119,7 @@ fn paper_table(name: &str) -> Option<&'static PaperTable> {
 
 fn tracks_block(
     out: &mut String,
-    tracks: &BTreeMap<String, BTreeMap<Module, ModuleScores>>,
+    tracks: &BTreeMap<String, BTreeMap<Module, Evaluation>>,
     info: &BTreeMap<String, TrackInfo>,
     figures: &[String],
 ) {
@@ -173,13 +184,15 @@ The paper's columns are its KITTI / Bordeaux numbers, for scale only: the tracks
     let _ = writeln!(out, "|---|---:|---:|---:|---:|");
     for (name, modules) in &r.tracks {
         if let Some(s) = modules.get(&Module::Dsml) {
+            // [NMAE, NRMSE, dMSD] of each block, dMSD in cm / degrees.
+            let (lin, rot) = (block_values(s, true).1, block_values(s, false).1);
             let _ = writeln!(
                 out,
                 "| {name} | {} | {} | {} | {} |",
-                cell(s.lin.nrmse_pct, 1),
-                cell(s.rot.nrmse_pct, 1),
-                cell(s.lin.dmsd_cm, 3),
-                cell(s.rot.dmsd_deg, 4)
+                cell(lin[1], 1),
+                cell(rot[1], 1),
+                cell(lin[2], 3),
+                cell(rot[2], 4)
             );
         }
     }
@@ -234,49 +247,91 @@ The paper's columns are its KITTI / Bordeaux numbers, for scale only: the tracks
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::results::{LinScores, RotScores};
+    use slamcorr_metrics::{
+        Alignment, AngularErrors, ApeSummary, KittiResult, LinearErrors, RpeParams, RpeSummary, Stats,
+    };
 
-    fn scores(rmse_cm: f64, rel: bool) -> ModuleScores {
-        ModuleScores {
+    /// Stats whose only meaningful field is the RMSE (the report prints no other).
+    fn rmse(rmse: f64) -> Stats {
+        Stats { n: 10, rmse, mean: 0.0, median: 0.0, std: 0.0, min: 0.0, max: 0.0, sse: 0.0 }
+    }
+
+    /// An evaluation in SI units; `rel` = (NMAE %, NRMSE %, dMSD m) of lin and (NRMSE %, dMSD rad)
+    /// of rot.
+    fn evaluation(lin_m: [f64; 3], rot_rad: [f64; 3], rel: Option<([f64; 3], [f64; 2])>) -> Evaluation {
+        Evaluation {
             frames: 10,
-            lin: LinScores {
-                mae_cm: 1.0,
-                rmse_cm,
-                msd_cm: -0.5,
-                nmae_pct: rel.then_some(90.0),
-                nrmse_pct: rel.then_some(80.25),
-                dmsd_cm: rel.then_some(-0.1),
+            lin: LinearErrors {
+                mae_m: lin_m[0],
+                rmse_m: lin_m[1],
+                msd_m: lin_m[2],
+                nmae_pct: rel.map(|r| r.0[0]),
+                nrmse_pct: rel.map(|r| r.0[1]),
+                dmsd_m: rel.map(|r| r.0[2]),
             },
-            rot: RotScores {
-                mae_deg: 0.01,
-                rmse_deg: 0.02,
-                msd_deg: 0.0,
+            rot: AngularErrors {
+                mae_rad: rot_rad[0],
+                rmse_rad: rot_rad[1],
+                msd_rad: rot_rad[2],
+                nmae_pct: rel.map(|_| 95.0),
+                nrmse_pct: rel.map(|r| r.1[0]),
+                dmsd_rad: rel.map(|r| r.1[1]),
+            },
+            lateral: LinearErrors {
+                mae_m: 0.0,
+                rmse_m: 0.0,
+                msd_m: 0.0,
                 nmae_pct: None,
                 nrmse_pct: None,
-                dmsd_deg: None,
+                dmsd_m: None,
             },
-            ..ModuleScores::default()
+            rpe: RpeSummary { params: RpeParams::default(), trans_m: rmse(0.05), rot_rad: rmse(0.002) },
+            ape: ApeSummary { alignment: Alignment::FirstPose, trans_m: rmse(1.23456), rot_rad: rmse(0.0) },
+            kitti: Some(KittiResult { segments: 3, t_err_pct: 0.6039, r_err_deg_per_100m: 0.137, per_length: vec![] }),
         }
     }
 
+    fn rows() -> BTreeMap<Module, Evaluation> {
+        BTreeMap::from([
+            (Module::Slam, evaluation([0.0178, 0.0238, -0.0013], [0.00075, 0.001, -0.00007], None)),
+            (
+                Module::Dsml,
+                evaluation(
+                    [0.0139, 0.0194, -0.00085],
+                    [0.0007, 0.0009, 0.00006],
+                    Some(([78.09, 81.51, -0.00045], [90.36, -0.0001])),
+                ),
+            ),
+        ])
+    }
+
     #[test]
-    fn tables_carry_ours_and_the_papers_numbers() {
+    fn tables_print_cm_and_degrees_with_the_papers_numbers() {
         let mut r = Results { scale: "quick".into(), ..Results::default() };
-        let rows = BTreeMap::from([(Module::Slam, scores(2.0, false)), (Module::Dsml, scores(1.6, true))]);
-        r.tracks.insert("test-01-city".into(), rows.clone());
+        r.tracks.insert("test-01-city".into(), rows());
         r.track_info.insert(
             "test-01-city".into(),
             TrackInfo { split: "test".into(), frames: 11, length_m: 9.0, paper_table: Some("II".into()) },
         );
         let md = render_report(&r);
         assert!(md.contains("### Table II analogue: test-01-city"), "{md}");
-        assert!(md.contains("| SLAM | 1.000 | 2.000 | -0.500 | - | - | - | 1.78 | 2.38 | -0.13 |  |  |  |"), "{md}");
-        assert!(md.contains("| +dSML | 1.000 | 1.600 | -0.500 | 90.0 | 80.2 | -0.100 | 1.39 | 1.94 | -0.085 | 77.84% | 81.8% | -0.045 |"), "{md}");
-        assert!(md.contains("| test-01-city | 80.2 |"), "summary row: {md}");
+        // By hand: 0.0178 m = 1.780 cm, 0.0238 m = 2.380 cm, −0.0013 m = −0.130 cm; beside the
+        // paper's Table II SLAM row (1.78, 2.38, −0.13).
+        assert!(md.contains("| SLAM | 1.780 | 2.380 | -0.130 | - | - | - | 1.78 | 2.38 | -0.13 |  |  |  |"), "{md}");
+        // dMSD −0.00045 m = −0.045 cm; NMAE 78.09 → 78.1, NRMSE 81.51 → 81.5.
+        assert!(md.contains("| +dSML | 1.390 | 1.940 | -0.085 | 78.1 | 81.5 | -0.045 | 1.39 | 1.94 | -0.085 | 77.84% | 81.8% | -0.045 |"), "{md}");
+        // Heading: 0.00075 rad = 0.042972°, 0.001 rad = 0.057296°, −0.00007 rad = −0.004011°.
+        assert!(md.contains("| SLAM | 0.0430 | 0.0573 | -0.0040 | - | - | - |"), "{md}");
+        // +dSML: 0.0007 rad = 0.040107°, 0.0009 rad = 0.051566°, 0.00006 rad = 0.003438°;
+        // dMSD −0.0001 rad = −0.005730°.
+        assert!(md.contains("| +dSML | 0.0401 | 0.0516 | 0.0034 | 95.0 | 90.4 | -0.0057 |"), "{md}");
+        // Trajectory metrics: APE and RPE trans in m, RPE rot 0.002 rad = 0.114592°, KITTI as is.
+        assert!(md.contains("| SLAM | 1.2346 | 0.0500 | 0.1146 | 0.6039 | 0.1370 |"), "{md}");
+        assert!(md.contains("| test-01-city | 81.5 | 90.4 | -0.045 | -0.0057 |"), "summary row: {md}");
         // A section track without a paper table has no paper columns; a skipped section says why.
         r.sections.push(Section {
             title: "KITTI".into(),
-            tracks: BTreeMap::from([("kitti-08".into(), rows)]),
+            tracks: BTreeMap::from([("kitti-08".into(), rows())]),
             ..Section::default()
         });
         r.sections.push(Section {
@@ -286,17 +341,31 @@ mod tests {
         });
         let md = render_report(&r);
         assert!(md.contains("### kitti-08\n"), "{md}");
-        assert!(md.contains("| SLAM | 1.000 | 2.000 | -0.500 | - | - | - |\n"), "{md}");
+        assert!(md.contains("| SLAM | 1.780 | 2.380 | -0.130 | - | - | - |\n"), "{md}");
         assert!(md.contains("## Freiburg\n\nSkipped: data missing: X"), "{md}");
+    }
+
+    #[test]
+    fn a_track_below_100_m_prints_no_kitti_numbers() {
+        let mut e = rows().remove(&Module::Slam).unwrap();
+        e.kitti = None;
+        let md = render_report(&Results {
+            tracks: BTreeMap::from([("t".into(), BTreeMap::from([(Module::Slam, e)]))]),
+            ..Results::default()
+        });
+        assert!(md.contains("| SLAM | 1.2346 | 0.0500 | 0.1146 | - | - |"), "{md}");
     }
 
     #[test]
     fn results_round_trip_through_json_with_the_documented_keys() {
         let mut r = Results::default();
-        r.tracks.insert("t".into(), BTreeMap::from([(Module::Dsml, scores(1.6, true))]));
+        r.tracks.insert("t".into(), rows());
         let v: serde_json::Value = serde_json::to_value(&r).unwrap();
-        assert_eq!(v["tracks"]["t"]["dsml"]["lin"]["nrmse_pct"], 80.25);
-        assert_eq!(v["tracks"]["t"]["dsml"]["lin"]["dmsd_cm"], -0.1);
+        assert_eq!(v["tracks"]["t"]["dsml"]["lin"]["nrmse_pct"], 81.51);
+        assert_eq!(v["tracks"]["t"]["dsml"]["lin"]["dmsd_m"], -0.00045);
+        assert_eq!(v["tracks"]["t"]["dsml"]["rot"]["rmse_rad"], 0.0009);
+        assert_eq!(v["tracks"]["t"]["slam"]["ape"]["trans_m"]["rmse"], 1.23456);
+        assert!(v["tracks"]["t"]["slam"]["lin"].get("nrmse_pct").is_none(), "the SLAM row has no relative fields");
         let back: Results = serde_json::from_value(v).unwrap();
         assert_eq!(back, r);
     }

@@ -1,13 +1,19 @@
 //! The numbers of an experiment (DESIGN §7): what `results.json` holds and `report.md` shows.
 //! Everything is plain serde data so a report can be regenerated from the JSON alone.
 //!
-//! Layout: `tracks.<name>.<module>` with `lin` (cm) and `rot` (degrees) blocks of the paper's
-//! error table (MAE, RMSE, MSD; NMAE %, NRMSE %, dMSD against the raw SLAM) and the
-//! trajectory-level metrics; `track_info.<name>` (split, frames, length); `parameters` (Table VI
-//! analogue); `sections` (KITTI, Freiburg) and `notes`.
+//! Layout: `tracks.<name>.<module>` is the module's [`Evaluation`] on the track (SI units, named
+//! in the fields: `lin.mae_m`, `rot.nrmse_pct`, `rpe.trans_m.rmse`, ...; the relative fields are
+//! against the raw SLAM); `track_info.<name>` (split, frames, length); `parameters` (Table VI
+//! analogue); `sections` (KITTI, Freiburg) and `notes`. The report converts to centimetres and
+//! degrees when it prints.
 
 use serde::{Deserialize, Serialize};
+use slamcorr_metrics::Evaluation;
 use std::collections::BTreeMap;
+
+/// The `format_version` of `results.json` written by this version (2: the metrics'
+/// [`Evaluation`] per module, SI units; 1 had cm / degree blocks).
+pub const RESULTS_FORMAT_VERSION: u32 = 2;
 
 /// The rows of the paper's tables: the raw SLAM, the three correction modules and the baselines.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -53,59 +59,6 @@ impl Module {
     }
 }
 
-/// The along-track block of an error table, centimetres. Relative fields are absent on the SLAM row.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct LinScores {
-    pub mae_cm: f64,
-    pub rmse_cm: f64,
-    pub msd_cm: f64,
-    #[serde(skip_serializing_if = "Option::is_none", default)]
-    pub nmae_pct: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none", default)]
-    pub nrmse_pct: Option<f64>,
-    /// |MSD′| − |MSD| (negative: the correction reduced the bias).
-    #[serde(skip_serializing_if = "Option::is_none", default)]
-    pub dmsd_cm: Option<f64>,
-}
-
-/// The heading block of an error table, degrees.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct RotScores {
-    pub mae_deg: f64,
-    pub rmse_deg: f64,
-    pub msd_deg: f64,
-    #[serde(skip_serializing_if = "Option::is_none", default)]
-    pub nmae_pct: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none", default)]
-    pub nrmse_pct: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none", default)]
-    pub dmsd_deg: Option<f64>,
-}
-
-/// Trajectory-level metrics of one estimate against the ground truth.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct TrajectoryScores {
-    /// APE translation RMSE, no alignment, metres.
-    pub ape_trans_rmse_m: f64,
-    /// RPE over consecutive frames: translation RMSE (m) and rotation RMSE (deg).
-    pub rpe_trans_rmse_m: f64,
-    pub rpe_rot_rmse_deg: f64,
-    /// KITTI segment errors (None below 100 m of ground-truth path).
-    #[serde(skip_serializing_if = "Option::is_none", default)]
-    pub kitti_t_err_pct: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none", default)]
-    pub kitti_r_err_deg_per_100m: Option<f64>,
-}
-
-/// Every number of one module on one track.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ModuleScores {
-    pub frames: usize,
-    pub lin: LinScores,
-    pub rot: RotScores,
-    pub trajectory: TrajectoryScores,
-}
-
 /// What a track is.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrackInfo {
@@ -149,7 +102,7 @@ pub struct Section {
     pub skipped: Option<String>,
     /// What was done (training / test split, models).
     pub description: String,
-    pub tracks: BTreeMap<String, BTreeMap<Module, ModuleScores>>,
+    pub tracks: BTreeMap<String, BTreeMap<Module, Evaluation>>,
     pub track_info: BTreeMap<String, TrackInfo>,
     /// Freiburg-style relation errors per log (the section's SLAM runs).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
@@ -178,7 +131,7 @@ pub struct Results {
     pub seed: u64,
     pub train_tracks: usize,
     pub train_frames: usize,
-    pub tracks: BTreeMap<String, BTreeMap<Module, ModuleScores>>,
+    pub tracks: BTreeMap<String, BTreeMap<Module, Evaluation>>,
     pub track_info: BTreeMap<String, TrackInfo>,
     pub parameters: Vec<Parameters>,
     pub sections: Vec<Section>,
