@@ -58,13 +58,13 @@ fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
             let lin = row(&md, name, "lin (cm)", label);
             let rot = row(&md, name, "rot (°)", label);
             assert_eq!(lin[0], label);
-            assert_eq!(lin[1], format!("{:.3}", num(m, &["lin", "mae_cm"])), "{name} {key} lin MAE");
-            assert_eq!(lin[2], format!("{:.3}", num(m, &["lin", "rmse_cm"])), "{name} {key} lin RMSE");
-            assert_eq!(lin[3], format!("{:.3}", num(m, &["lin", "msd_cm"])), "{name} {key} lin MSD");
-            assert_eq!(rot[1], format!("{:.4}", num(m, &["rot", "mae_deg"])), "{name} {key} rot MAE");
-            assert_eq!(rot[3], format!("{:.4}", num(m, &["rot", "msd_deg"])), "{name} {key} rot MSD");
+            assert_eq!(lin[1], format!("{:.3}", 100.0 * num(m, &["lin", "mae_m"])), "{name} {key} lin MAE");
+            assert_eq!(lin[2], format!("{:.3}", 100.0 * num(m, &["lin", "rmse_m"])), "{name} {key} lin RMSE");
+            assert_eq!(lin[3], format!("{:.3}", 100.0 * num(m, &["lin", "msd_m"])), "{name} {key} lin MSD");
+            assert_eq!(rot[1], format!("{:.4}", num(m, &["rot", "mae_rad"]).to_degrees()), "{name} {key} rot MAE");
+            assert_eq!(rot[3], format!("{:.4}", num(m, &["rot", "msd_rad"]).to_degrees()), "{name} {key} rot MSD");
             assert!(
-                num(m, &["lin", "rmse_cm"]) > 0.0 && num(m, &["rot", "rmse_deg"]) > 0.0,
+                num(m, &["lin", "rmse_m"]) > 0.0 && num(m, &["rot", "rmse_rad"]) > 0.0,
                 "{name} {key}: zero error?"
             );
             if key == "slam" {
@@ -73,10 +73,10 @@ fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
             }
             assert_eq!(lin[5], format!("{:.1}", num(m, &["lin", "nrmse_pct"])), "{name} {key} lin NRMSE");
             assert_eq!(rot[5], format!("{:.1}", num(m, &["rot", "nrmse_pct"])), "{name} {key} rot NRMSE");
-            assert_eq!(lin[6], format!("{:.3}", num(m, &["lin", "dmsd_cm"])), "{name} {key} lin dMSD");
-            assert_eq!(rot[6], format!("{:.4}", num(m, &["rot", "dmsd_deg"])), "{name} {key} rot dMSD");
+            assert_eq!(lin[6], format!("{:.3}", 100.0 * num(m, &["lin", "dmsd_m"])), "{name} {key} lin dMSD");
+            assert_eq!(rot[6], format!("{:.4}", num(m, &["rot", "dmsd_rad"]).to_degrees()), "{name} {key} rot dMSD");
             // NRMSE is corrected / raw RMSE: check the JSON against its own raw row.
-            let expect = 100.0 * num(m, &["lin", "rmse_cm"]) / num(&t["slam"], &["lin", "rmse_cm"]);
+            let expect = 100.0 * num(m, &["lin", "rmse_m"]) / num(&t["slam"], &["lin", "rmse_m"]);
             assert!((num(m, &["lin", "nrmse_pct"]) - expect).abs() < 1e-9 * expect.abs().max(1.0), "{name} {key}");
         }
     }

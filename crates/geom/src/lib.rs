@@ -12,7 +12,8 @@
 //! [`CandidateLayout`] is the candidate set of a likelihood SLAM, shared by the SLAM, the run
 //! directory and the correction models.
 //!
-//! Angles are radians wrapped to (−π, π] ([`wrap_angle`]); positions are metres.
+//! Angles are radians wrapped to (−π, π] ([`wrap_angle`]); positions are metres; [`units`] holds the
+//! centimetre and degree factors of the reports.
 //!
 //! ```
 //! use slamcorr_geom::{Pose2, Trajectory};
@@ -35,6 +36,7 @@ mod candidates;
 mod pose;
 mod scan;
 mod trajectory;
+pub mod units;
 
 pub use candidates::{CandidateLayout, CandidateOrder, Likelihoods, NotSymmetric};
 pub use pose::{wrap_angle, Pose2};

@@ -7,9 +7,12 @@ use std::path::Path;
 use slamcorr_geom::{Pose2, Trajectory};
 use slamcorr_io::{read_slam_run, read_trajectory, SlamRun, TrajectoryFormat};
 
-use crate::{bad_input, Result};
+use slamcorr_metrics::{pair_frames, Pairing, Unmatched};
 
-/// Pairs `gt` with `est` frame by frame: one ground-truth pose per estimate pose. `gt_path` and
+use crate::{Error, Result};
+
+/// Pairs `gt` with `est` frame by frame: one ground-truth pose per estimate pose
+/// (`slamcorr_metrics::pair_frames`, 0.01 s, every frame must have its own). `gt_path` and
 /// `est_name` name the inputs in errors; without stamps on either side they pair by index and
 /// must have the same length.
 pub fn reference_poses(
@@ -20,32 +23,11 @@ pub fn reference_poses(
     est: &Trajectory,
     est_stamped: bool,
 ) -> Result<Vec<Pose2>> {
-    if !gt_stamped || !est_stamped {
-        if gt.len() != est.len() {
-            bad_input!(
-                "{}: {} poses, but the ground truth {} has {}; files without timestamps pair by index",
-                est_name.display(),
-                est.len(),
-                gt_path.display(),
-                gt.len()
-            );
-        }
-        return Ok(gt.poses().to_vec());
-    }
-    let a = slamcorr_metrics::associate(gt, est, 0.01);
-    let mut by_est = vec![usize::MAX; est.len()];
-    for (r, e) in a.reference.iter().zip(&a.estimate) {
-        by_est[*e] = *r;
-    }
-    if let Some(missing) = by_est.iter().position(|r| *r == usize::MAX) {
-        bad_input!(
-            "{}: frame {missing} (t = {}) has no ground-truth pose in {} within 0.01 s",
-            est_name.display(),
-            est.stamps()[missing],
-            gt_path.display()
-        );
-    }
-    Ok(by_est.iter().map(|r| gt.poses()[*r]).collect())
+    let pairing = Pairing::for_inputs(gt_stamped, est_stamped, 0.01, Unmatched::Error);
+    let a = pair_frames(gt, est, pairing).map_err(|e| {
+        Error::BadInput(format!("{}: {e}; the reference is the ground truth {}", est_name.display(), gt_path.display()))
+    })?;
+    Ok(gt.select(&a.reference).poses().to_vec())
 }
 
 /// A SLAM run with the ground truth of its track at its frames.
@@ -64,12 +46,4 @@ pub fn paired_run(track_dir: &Path, slam_dir: &Path, likelihoods: bool) -> Resul
     let est_path = slam_dir.join(slamcorr_io::slam_run::TRAJECTORY);
     let poses = reference_poses(&gt_path, &gt, true, &est_path, &run.trajectory, true)?;
     Ok(Paired { reference: Trajectory::new(run.trajectory.stamps().to_vec(), poses), run })
-}
-
-/// `est` moved rigidly so that it starts at the first pose of `gt` (the SLAM starts at the
-/// identity, the ground truth in its world frame); frame errors do not change.
-pub fn anchored(gt: &Trajectory, est: &Trajectory) -> Trajectory {
-    let (Some(g0), Some(e0)) = (gt.poses().first(), est.poses().first()) else { return est.clone() };
-    let gt_from_est = g0.compose(&e0.inverse());
-    Trajectory::new(est.stamps().to_vec(), est.poses().iter().map(|p| gt_from_est.compose(p)).collect())
 }

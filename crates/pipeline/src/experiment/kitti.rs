@@ -113,19 +113,19 @@ No likelihoods exist for these estimates, so there are no +ML / +dSML rows. The 
                 gt.len()
             );
         }
-        let (raw, raw_table) = score(&gt, &est, None)?;
+        let raw = score(&gt, &est, None)?;
         let mut rows = BTreeMap::new();
-        rows.insert(Module::Slam, raw);
         let mut ds_path = None;
         for (&m, model) in &models {
             let c = corrected(model, seq, &est, None)?;
-            rows.insert(m, score(&gt, &c, Some(&raw_table))?.0);
+            rows.insert(m, score(&gt, &c, Some(&raw))?);
             if m == Module::Ds {
                 let p = out.join("kitti").join("corrected").join(format!("{seq}-ds.txt"));
                 write_trajectory(&p, TrajectoryFormat::Kitti, &c)?;
                 ds_path = Some(c);
             }
         }
+        rows.insert(Module::Slam, raw);
         let name = format!("kitti-{seq}");
         if let Some(c) = ds_path {
             let pts = |t: &Trajectory| t.poses().iter().map(|p| (p.x, p.y)).collect::<Vec<_>>();

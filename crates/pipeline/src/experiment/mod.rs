@@ -93,7 +93,7 @@ pub fn run(cfg: &ExperimentConfig, progress: &dyn Progress) -> Result<Outcome> {
 
     let t = Instant::now();
     let mut results = Results {
-        format_version: 1,
+        format_version: slamcorr_report::RESULTS_FORMAT_VERSION,
         scale: cfg.scale.name().into(),
         seed: cfg.seed,
         train_tracks: trained.train_tracks,

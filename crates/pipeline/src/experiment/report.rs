@@ -4,20 +4,18 @@
 
 use std::path::Path;
 
+use slamcorr_geom::units::DEG_PER_RAD;
 use slamcorr_geom::Trajectory;
 use slamcorr_io::{read_slam_run, read_trajectory, write_bytes_atomic, TrajectoryFormat};
 use slamcorr_metrics as metrics;
+use slamcorr_metrics::Alignment;
 use slamcorr_report::{
-    histogram_figure, likelihood_figure, path_figure, render_report, HistogramPanel, HistogramSeries, LikelihoodPanel,
-    Module, PathSeries, Results,
+    frame_error_figure, likelihood_figure, path_figure, render_report, LikelihoodPanel, Module, PathSeries, Results,
 };
 
 use super::paths::Paths;
-use crate::pairs::{anchored, reference_poses};
-use crate::{bad_input, Context, Error, Result};
-
-const CM: f64 = 100.0;
-const DEG: f64 = 180.0 / std::f64::consts::PI;
+use crate::pairs::reference_poses;
+use crate::{bad_input, Error, Result};
 
 pub fn write_results(paths: &Paths, r: &Results) -> Result<()> {
     let text = serde_json::to_string_pretty(r).map_err(|e| Error::Failed(e.to_string()))? + "\n";
@@ -60,41 +58,25 @@ pub fn write_figures(paths: &Paths, r: &mut Results) -> Result<()> {
         let reference = Trajectory::new(raw.stamps().to_vec(), poses);
         let series = vec![
             PathSeries { name: "ground truth".into(), points: points(&reference) },
-            PathSeries { name: "SLAM".into(), points: points(&anchored(&reference, &raw)) },
-            PathSeries { name: "SLAM+dSML".into(), points: points(&anchored(&reference, &fixed)) },
+            PathSeries {
+                name: "SLAM".into(),
+                points: points(&metrics::aligned(&reference, &raw, Alignment::FirstPose)?),
+            },
+            PathSeries {
+                name: "SLAM+dSML".into(),
+                points: points(&metrics::aligned(&reference, &fixed, Alignment::FirstPose)?),
+            },
         ];
         let png = path_figure(&format!("{name}: paths (x, y in m)"), &series)?;
         let f = format!("figures/{name}-paths.png");
         write_bytes_atomic(&paths.root.join(&f), &png)?;
         r.figures.push(f);
-        let e_raw = metrics::frame_errors(&reference, &raw).context(|| "frame errors")?;
-        let e_fix = metrics::frame_errors(&reference, &fixed).context(|| "frame errors")?;
-        let panel = |title: &str, unit: &str, pick: fn(&metrics::FrameErrors) -> Vec<f64>, scale: f64| HistogramPanel {
-            title: title.into(),
-            x_label: unit.into(),
-            series: [("SLAM", &e_raw), ("SLAM+dSML", &e_fix)]
-                .iter()
-                .map(|(n, e)| HistogramSeries {
-                    name: n.to_string(),
-                    values: pick(e).iter().map(|v| v * scale).collect(),
-                })
-                .collect(),
-        };
-        let panels = [
-            panel(
-                "along-track error",
-                "error (cm); 1 % tails folded into the end bins",
-                metrics::FrameErrors::lin_m,
-                CM,
-            ),
-            panel(
-                "heading error",
-                "error (deg); 1 % tails folded into the end bins",
-                metrics::FrameErrors::rot_rad,
-                DEG,
-            ),
-        ];
-        let png = histogram_figure(&format!("{name}: per-frame errors, SLAM vs SLAM+dSML"), &panels)?;
+        let e_raw = metrics::frame_errors(&reference, &raw)?;
+        let e_fix = metrics::frame_errors(&reference, &fixed)?;
+        let png = frame_error_figure(
+            &format!("{name}: per-frame errors, SLAM vs SLAM+dSML"),
+            &[("SLAM", &e_raw), ("SLAM+dSML", &e_fix)],
+        )?;
         let f = format!("figures/{name}-errors.png");
         write_bytes_atomic(&paths.root.join(&f), &png)?;
         r.figures.push(f);
@@ -143,7 +125,7 @@ fn likelihood_png(name: &str, slam_dir: &Path) -> Result<Option<Vec<u8>>> {
                 )
             })
             .collect();
-        let heading_deg = layout.heading_offset_rad(h) * DEG;
+        let heading_deg = layout.heading_offset_rad(h) * DEG_PER_RAD;
         LikelihoodPanel {
             title: format!("frame {t} ({what}): peak {p:.3}, heading {heading_deg:+.1}°"),
             cells,
