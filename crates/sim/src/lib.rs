@@ -42,7 +42,7 @@ pub mod vehicle;
 pub mod world;
 
 pub use error::{Error, Result};
-pub use protocol::{paper_protocol, ProtocolTrack, Scale, Split};
+pub use protocol::{paper_protocol, scaled_protocol, Factors, ProtocolTrack, Scale, Split};
 pub use render::{render_png, render_scan_png};
 pub use sensor::{SensorConfig, SensorPreset};
 pub use track::{simulate, Simulation, Track, TrackMeta, TrackSpec};

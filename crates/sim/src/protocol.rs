@@ -3,7 +3,9 @@
 //! residential, residential, road; ≈ 2.24 km, 2 673 frames — the frame counts of KITTI drives
 //! 0117, 0064, 09_30 0020 and 09_29 0004), and the validation circuit (≈ 9 km, 23 677 frames,
 //! `ibeo-lux-x5`). Each track's length and frame count are fixed here; the simulator picks the
-//! cruise speed that drives it in that time. `quick` scales every length and frame count by 0.1.
+//! cruise speed that drives it in that time. `quick` keeps the test tracks whole (the paper's
+//! tracks, the same drives as at paper scale: their figures are comparable), scales the training
+//! tracks by 0.35 and the validation circuit by 0.25 ([`Factors`]).
 
 use crate::error::{Error, Result};
 use crate::rng::Rng;
@@ -17,11 +19,26 @@ pub enum Scale {
     Paper,
 }
 
+/// How much of the paper's length and frames each split gets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Factors {
+    pub train: f64,
+    pub test: f64,
+    pub validation: f64,
+}
+
+impl Factors {
+    /// The same factor for every split.
+    pub fn uniform(f: f64) -> Factors {
+        Factors { train: f, test: f, validation: f }
+    }
+}
+
 impl Scale {
-    pub fn factor(self) -> f64 {
+    pub fn factors(self) -> Factors {
         match self {
-            Scale::Quick => 0.1,
-            Scale::Paper => 1.0,
+            Scale::Quick => Factors { train: 0.35, test: 1.0, validation: 0.25 },
+            Scale::Paper => Factors::uniform(1.0),
         }
     }
 }
@@ -75,9 +92,14 @@ pub const TEST_TRACKS: [(WorldKind, f64, usize); 4] = [
 pub const VALIDATION_LENGTH_M: f64 = 9_000.0;
 pub const VALIDATION_FRAMES: usize = 23_677;
 
-/// The 51 tracks of the protocol, training first, for a master seed.
+/// The 51 tracks of the protocol at `scale`, training first, for a master seed.
 pub fn paper_protocol(scale: Scale, seed: u64) -> Result<Vec<ProtocolTrack>> {
-    let f = scale.factor();
+    scaled_protocol(scale.factors(), seed)
+}
+
+/// The 51 tracks of the protocol with each split's lengths and frames scaled by `factors`.
+pub fn scaled_protocol(factors: Factors, seed: u64) -> Result<Vec<ProtocolTrack>> {
+    let f = factors.train;
     let mut rng = Rng::new(seed).fork("protocol");
     let mut out = Vec::new();
     // Training: 18 city, 18 residential, 10 road, shuffled; log-normal lengths normalised to
@@ -112,10 +134,12 @@ pub fn paper_protocol(scale: Scale, seed: u64) -> Result<Vec<ProtocolTrack>> {
             seed,
         )?);
     }
+    let f = factors.test;
     for (i, &(kind, len, frames)) in TEST_TRACKS.iter().enumerate() {
         let frames = (frames as f64 * f).round() as usize;
         out.push(track(Split::Test, i, kind, SensorPreset::Hdl64Cut, len * f, frames, 10.0, seed)?);
     }
+    let f = factors.validation;
     let frames = (VALIDATION_FRAMES as f64 * f).round() as usize;
     out.push(track(
         Split::Validation,
@@ -169,5 +193,16 @@ mod tests {
             "huge".parse::<Scale>().unwrap_err().to_string(),
             "unknown scale `huge` (expected one of: quick, paper)"
         );
+    }
+
+    #[test]
+    fn quick_scale_keeps_the_paper_test_tracks() {
+        let (quick, paper) = (paper_protocol(Scale::Quick, 1).unwrap(), paper_protocol(Scale::Paper, 1).unwrap());
+        let test = |p: &[ProtocolTrack]| p.iter().filter(|t| t.split == Split::Test).cloned().collect::<Vec<_>>();
+        assert_eq!(test(&quick), test(&paper));
+        let frames =
+            |p: &[ProtocolTrack], s: Split| p.iter().filter(|t| t.split == s).map(|t| t.target_frames).sum::<usize>();
+        assert!((frames(&quick, Split::Train) as f64 - 0.35 * 17_372.0).abs() < 60.0);
+        assert_eq!(frames(&quick, Split::Validation), 5919);
     }
 }

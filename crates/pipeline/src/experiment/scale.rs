@@ -1,8 +1,10 @@
 //! The protocol of the study at a scale: `quick` and `paper` (the simulator's protocol,
-//! `slamcorr_sim::paper_protocol`), and `tiny`, the test suite's (4 training tracks, 2 test
-//! tracks and a 120 m circuit).
+//! `slamcorr_sim::paper_protocol`), and `tiny`, the test suite's (4 training tracks and 2 test
+//! tracks of the protocol at a tenth of their lengths, and a 120 m circuit).
 
-use slamcorr_sim::{paper_protocol, ProtocolTrack, SensorPreset, Split, TrackSpec, WorldKind};
+use slamcorr_sim::{
+    paper_protocol, scaled_protocol, Factors, ProtocolTrack, SensorPreset, Split, TrackSpec, WorldKind,
+};
 
 use crate::{bad_input, Result};
 
@@ -42,7 +44,7 @@ pub fn protocol(scale: Scale, seed: u64) -> Result<Vec<ProtocolTrack>> {
         Scale::Quick => Ok(paper_protocol(slamcorr_sim::Scale::Quick, seed)?),
         Scale::Paper => Ok(paper_protocol(slamcorr_sim::Scale::Paper, seed)?),
         Scale::Tiny => {
-            let all = paper_protocol(slamcorr_sim::Scale::Quick, seed)?;
+            let all = scaled_protocol(Factors::uniform(0.1), seed)?;
             let mut out: Vec<ProtocolTrack> = all.iter().filter(|t| t.split == Split::Train).take(4).cloned().collect();
             out.extend(all.iter().filter(|t| t.split == Split::Test).take(2).cloned());
             let spec = TrackSpec::new(
