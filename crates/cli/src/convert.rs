@@ -3,9 +3,9 @@
 //! given `--in-format`, else detected (a bag by its magic, CARMEN by `.log`/`.clf`/`.gz`, a
 //! KITTI raw drive directory; anything else is a trajectory, its format from the extension).
 
-use crate::common::{load, resolve_format};
 use crate::convert_log::{self, LogTarget};
 use crate::info::LogInputArgs;
+use crate::input::{load, resolve_format};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use slamcorr_io::{write_times, write_trajectory, TrajectoryFormat};

@@ -3,7 +3,7 @@
 //! frames, before the model's inputs exist, are passed through uncorrected).
 
 use crate::bail_input;
-use crate::common::{load, resolve_format, BadInput};
+use crate::input::{load, resolve_format, BadInput};
 use anyhow::Result;
 use clap::Args;
 use slamcorr_geom::Trajectory;

@@ -9,7 +9,7 @@
 //! left out). A corrected estimate has one pose per estimated pose, paired the same way.
 
 use crate::bail_input;
-use crate::common::{load, resolve_format, BadInput, Loaded};
+use crate::input::{load, resolve_format, BadInput, Loaded};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use serde_json::{json, Value};

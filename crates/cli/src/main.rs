@@ -7,13 +7,13 @@
 mod bench_correct;
 mod bench_sim;
 mod bench_slam;
-mod common;
 mod convert;
 mod convert_log;
 mod correct;
 mod eval;
 mod experiment;
 mod info;
+mod input;
 mod progress;
 mod report_cmd;
 mod simulate;
@@ -87,7 +87,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             eprintln!("error: {err:#}");
-            ExitCode::from(common::exit_code(&err))
+            ExitCode::from(input::exit_code(&err))
         }
     }
 }

@@ -9,8 +9,6 @@
 //! per track: split, name, world, sensor, seed, frames, length, duration).
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -172,44 +170,8 @@ fn run_protocol(args: &SimulateArgs) -> Result<()> {
     }
     let total: usize = sims.iter().map(|s| s.0).sum();
     let bar = progress_bar(total as u64);
-    let next = AtomicUsize::new(0);
-    let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-    std::thread::scope(|scope| {
-        for _ in 0..args.jobs.min(tracks.len()) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::SeqCst);
-                if i >= tracks.len() || failure.lock().map(|f| f.is_some()).unwrap_or(true) {
-                    break;
-                }
-                let t = &tracks[i];
-                let dir = args.out.join(t.split.name()).join(&t.spec.name);
-                if let Err(e) = simulate_one(&t.spec, Some(t.split), &dir, &bar) {
-                    if let Ok(mut f) = failure.lock() {
-                        *f = Some(e.context(format!("track {}", t.spec.name)));
-                    }
-                }
-            });
-        }
-    });
+    slamcorr_pipeline::simulation::simulate_protocol(&tracks, &args.out, args.jobs, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    if let Some(e) = failure.into_inner().ok().flatten() {
-        return Err(e);
-    }
-    let mut csv = String::from("split,name,world,sensor,seed,frames,length_m,duration_s\n");
-    for (t, s) in tracks.iter().zip(&sims) {
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{:.3},{:.3}\n",
-            t.split.name(),
-            t.spec.name,
-            t.spec.world,
-            t.spec.sensor,
-            t.spec.seed,
-            s.0,
-            s.1,
-            s.2
-        ));
-    }
-    slamcorr_io::write_bytes_atomic(&args.out.join("protocol.csv"), csv.as_bytes())?;
     println!("simulated the paper protocol ({}) into {}", args.scale, args.out.display());
     for l in &lines {
         println!("  {l}");

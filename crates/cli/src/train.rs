@@ -6,7 +6,7 @@
 //! [`slamcorr_pipeline::training`]'s.
 
 use crate::bail_input;
-use crate::common::{resolve_format, BadInput};
+use crate::input::{resolve_format, BadInput};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};

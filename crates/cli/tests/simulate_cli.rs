@@ -108,7 +108,7 @@ fn bad_arguments_exit_2_with_a_clear_message() {
 }
 
 #[test]
-fn dry_run_of_the_quick_protocol_lists_51_tracks_at_a_tenth_of_the_paper() {
+fn dry_run_of_the_quick_protocol_lists_51_tracks_with_the_paper_test_tracks() {
     let out = slamcorr(&["simulate", "--protocol", "paper", "--scale", "quick", "--dry-run", "--out", "/tmp/never"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
@@ -118,8 +118,12 @@ fn dry_run_of_the_quick_protocol_lists_51_tracks_at_a_tenth_of_the_paper() {
         let w: Vec<&str> = line.split_whitespace().collect();
         (w[3].parse().unwrap(), w[5].parse().unwrap())
     };
+    // Quick: training at 0.35 of the paper's 17 372 frames / 13.8 km, the test tracks whole
+    // (2 673 frames, 2.24 km), the circuit at 0.25 (23 677 frames, 9 km); planned frames within 2 %.
     let (f, km) = summary("train");
-    assert!((f as f64 - 1737.0).abs() < 174.0 && (km - 1.38).abs() < 0.14, "{f} {km}");
+    assert!((f as f64 - 6080.0).abs() < 122.0 && (km - 4.83).abs() < 0.1, "{f} {km}");
+    let (f, km) = summary("test");
+    assert!((f as f64 - 2673.0).abs() < 54.0 && (km - 2.24).abs() < 0.05, "{f} {km}");
     let (f, km) = summary("validation");
-    assert!((f as f64 - 2368.0).abs() < 237.0 && (km - 0.9).abs() < 0.09, "{f} {km}");
+    assert!((f as f64 - 5919.0).abs() < 118.0 && (km - 2.25).abs() < 0.05, "{f} {km}");
 }

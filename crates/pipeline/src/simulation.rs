@@ -8,7 +8,7 @@ use std::path::Path;
 use slamcorr_geom::Trajectory;
 use slamcorr_sim::{render_png, Simulation, Split, TrackMeta, TrackSpec};
 
-use crate::Result;
+use crate::{Context, Result};
 
 /// Simulates `spec` (tagged with its protocol `split`, if any) into `dir`; `on_scan` is called
 /// after every scan. Returns the track's metadata.
@@ -57,4 +57,45 @@ pub fn simulate_track(
     slamcorr_io::write_bytes_atomic(&dir.join("world.png"), &png)?;
     slamcorr_io::write_track(dir, &io_track)?;
     Ok(track.meta)
+}
+
+/// Every track of a protocol into `out/<split>/<name>` on `jobs` threads (`on_scan` after every
+/// scan of any track), then `out/protocol.csv`: one line per track (split, name, world, sensor,
+/// seed, frames, length, duration).
+pub fn simulate_protocol(
+    tracks: &[slamcorr_sim::ProtocolTrack],
+    out: &Path,
+    jobs: usize,
+    on_scan: &(dyn Fn() + Sync),
+) -> Result<()> {
+    let metas: Vec<std::sync::Mutex<Option<TrackMeta>>> = tracks.iter().map(|_| Default::default()).collect();
+    crate::experiment::jobs::parallel(tracks.len(), jobs, &|i| {
+        let t = &tracks[i];
+        let dir = out.join(t.split.name()).join(&t.spec.name);
+        let meta = simulate_track(&t.spec, Some(t.split), &dir, &mut || on_scan())
+            .context(|| format!("track {}", t.spec.name))?;
+        *metas[i].lock().map_err(|_| crate::Error::Failed("a simulation thread panicked".into()))? = Some(meta);
+        Ok(())
+    })?;
+    let mut csv = String::from("split,name,world,sensor,seed,frames,length_m,duration_s\n");
+    for (t, m) in tracks.iter().zip(metas) {
+        let m = m
+            .into_inner()
+            .ok()
+            .flatten()
+            .ok_or_else(|| crate::Error::Failed(format!("{}: not simulated", t.spec.name)))?;
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{:.3},{:.3}\n",
+            t.split.name(),
+            t.spec.name,
+            t.spec.world,
+            t.spec.sensor,
+            t.spec.seed,
+            m.frames,
+            m.length_m,
+            m.duration_s
+        ));
+    }
+    slamcorr_io::write_bytes_atomic(&out.join("protocol.csv"), csv.as_bytes())?;
+    Ok(())
 }

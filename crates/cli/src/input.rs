@@ -1,5 +1,5 @@
-//! Pieces every subcommand shares: input errors and their exit code, format resolution, loading
-//! trajectories.
+//! The user's input as every subcommand meets it: input errors and their exit code, the format of
+//! a trajectory file, loading trajectories.
 
 use anyhow::Result;
 use slamcorr_geom::Trajectory;
@@ -14,7 +14,7 @@ pub struct BadInput(pub String);
 /// Shorthand: `bail_input!("{}: ...", path.display())` returns a [`BadInput`].
 #[macro_export]
 macro_rules! bail_input {
-    ($($arg:tt)*) => { return Err($crate::common::BadInput(format!($($arg)*)).into()) };
+    ($($arg:tt)*) => { return Err($crate::input::BadInput(format!($($arg)*)).into()) };
 }
 
 /// 2 for bad input anywhere in the chain, 1 otherwise.
