@@ -4,7 +4,7 @@
 use serde::Serialize;
 use slamcorr_geom::{CandidateLayout, CandidateOrder, Pose2};
 use slamcorr_io::{read_slam_run, SlamRunWriter};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("slamcorr-run-{name}-{}", std::process::id()));
@@ -19,7 +19,7 @@ struct Config {
 }
 
 /// Three frames over a 3-position × 3-heading layout, distributions 1/9 ... with a peak.
-fn write_run(dir: &PathBuf, stamps: [f64; 3]) -> (CandidateLayout, Vec<Vec<f32>>) {
+fn write_run(dir: &Path, stamps: [f64; 3]) -> (CandidateLayout, Vec<Vec<f32>>) {
     let layout = CandidateLayout {
         positions: vec![[0, -1], [0, 0], [0, 1]],
         headings: vec![-1, 0, 1],

@@ -211,7 +211,7 @@ pub fn run_slam(
             let frame = slam.process(&scan, odom.as_ref()).context(|| format!("{}: scan {i}", input.source))?;
             run.push(frame.stamp_s, frame.world_from_robot, odom, frame.likelihoods)?;
             let k = pass * n + i;
-            if k % 100 == 0 || k + 1 == frames {
+            if k.is_multiple_of(100) || k + 1 == frames {
                 run.memory_sample(k, rss_kb().unwrap_or(0), slam.grid().bytes_in_memory());
             }
             progress.advance(1);

@@ -216,6 +216,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)] // indices mirror the speed profile's and the curvature's
     fn profile_respects_curves_stops_and_accelerations() {
         let r = Route::new(&[[0.0, 0.0], [100.0, 0.0], [100.0, 100.0]], 10.0);
         let lim = DriverLimits::default();

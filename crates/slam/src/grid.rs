@@ -511,7 +511,7 @@ impl Grid {
                         let p = (1.0 - 1.0 / (1.0 + l.exp())) as f32;
                         let o = &mut occupancy[out_row + (bx + c) / every];
                         // NaN (unobserved) loses against any observed value.
-                        if !(*o >= p) {
+                        if o.is_nan() || *o < p {
                             *o = p;
                         }
                     }

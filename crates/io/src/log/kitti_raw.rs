@@ -147,7 +147,7 @@ pub fn cut_velodyne(points: &[[f32; 4]], sweep_start_s: f64, cfg: &CutConfig) ->
 
 /// Decodes a KITTI Velodyne `.bin`: little-endian f32 `x y z reflectance`, 16 bytes a point.
 pub fn decode_velodyne(bytes: &[u8], path: &Path) -> Result<Vec<[f32; 4]>> {
-    if bytes.len() % 16 != 0 {
+    if !bytes.len().is_multiple_of(16) {
         return Err(Error::offset(
             path,
             (bytes.len() - bytes.len() % 16) as u64,
