@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Streaming read of the Freiburg logs by `slamcorr info` (issue 3): wall time (median of N runs),
+# Streaming read of the Freiburg logs by `slamcorr info`: wall time (median of N runs),
 # throughput over the file size, and peak resident memory (`/usr/bin/time -v`).
 # Usage: bench/laser_logs.sh [N]   (after `cargo build --release -p slamcorr-cli`)
 set -euo pipefail

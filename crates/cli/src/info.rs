@@ -1,4 +1,4 @@
-//! `slamcorr info LOG [--json OUT]`: what a laser log holds, like `rosbag info` (issue 3).
+//! `slamcorr info LOG [--json OUT]`: what a laser log holds, like `rosbag info`.
 
 use anyhow::Result;
 use slamcorr_io::log::bag::BagTopics;

@@ -1,4 +1,4 @@
-//! End-to-end tests of `slamcorr train` and `slamcorr correct` (issue 6): a real KITTI run, the
+//! End-to-end tests of `slamcorr train` and `slamcorr correct`: a real KITTI run, the
 //! determinism of the model file, and exit code 2 with a clear message for each bad input.
 
 use std::path::{Path, PathBuf};

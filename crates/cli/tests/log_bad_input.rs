@@ -1,5 +1,5 @@
 //! `slamcorr info` on broken logs: exit code 2 and a message naming the file and the line or the
-//! byte offset, with the reason (issue 3). The broken files are made from the real mit-csail bag
+//! byte offset, with the reason. The broken files are made from the real mit-csail bag
 //! and from hand-written CARMEN lines, in a temporary directory.
 
 use std::path::{Path, PathBuf};

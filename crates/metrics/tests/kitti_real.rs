@@ -1,6 +1,6 @@
 //! Golden numbers on real data: SiMpLE on KITTI 08 against the ground truth, KITTI projection of
-//! the io reader, compared with the values of an independent implementation of DESIGN §3
-//! (issue 2), to 1e-4 relative.
+//! the io reader, compared with the values of an independent implementation of DESIGN §3,
+//! to 1e-4 relative.
 
 use slamcorr_io::{read_trajectory, TrajectoryFormat};
 use slamcorr_metrics::{error_table, frame_errors, kitti_segments};

@@ -1,4 +1,4 @@
-//! Realism check of simulated tracks (issue 5): runs the project's SLAM (`slamcorr-slam`, with
+//! Realism check of simulated tracks: runs the project's SLAM (`slamcorr-slam`, with
 //! odometry prediction, default configuration) on track directories written by
 //! `slamcorr simulate`, and prints the per-frame errors of the paper (lin MAE / MSD in cm, rot
 //! MAE / MSD in degrees, via `slamcorr-metrics`) and their correlation with speed and yaw rate.
