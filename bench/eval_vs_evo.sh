@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmark of DESIGN §9 "Evaluation": slamcorr eval vs evo_rpe + evo_ape on KITTI 00 (ORB-SLAM2).
+# Benchmark of docs/design.md §9 "Evaluation": slamcorr eval vs evo_rpe + evo_ape on KITTI 00 (ORB-SLAM2).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --locked --bin slamcorr

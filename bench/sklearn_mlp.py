@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""scikit-learn peer of `slamcorr bench correct` (DESIGN §9, BENCHMARKS.md "learn"): trains the
+"""scikit-learn peer of `slamcorr bench correct` (docs/design.md §9, BENCHMARKS.md "learn"): trains the
 paper's ensemble, 5 x MLPRegressor [30 x 25 x 2] (tanh, Adam; each member its own seed and
 bootstrap sample), on the standardised design matrices `slamcorr bench correct --dump DIR`
 wrote, and reports the training wall time and the held-out RMSE of the ensemble mean

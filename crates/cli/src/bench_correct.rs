@@ -1,4 +1,4 @@
-//! `slamcorr bench correct`: the correction figures of DESIGN §9 on synthetic likelihood-like
+//! `slamcorr bench correct`: the correction figures of docs/design.md §9 on synthetic likelihood-like
 //! data (built in, so that the figure does not depend on a simulation): µs per frame of the
 //! online `Corrector` for dS and dSML (PCA of 845 likelihoods included), and the training time
 //! of 5 × [30 × 25 × 2] on 17k frames with its held-out RMSE. The synthetic distributions have
@@ -59,7 +59,7 @@ fn synthetic(seed: u64, frames: usize) -> TrainTrack {
         let delta = Pose2::new(v, 0.0, w);
         gt.push(gt[t - 1].compose(&delta));
         est.push(est[t - 1].compose(&delta.compose(&Pose2::new(e_x, 0.0, e_th).inverse())));
-        // The SLAM's candidate offsets are along the map axes (DESIGN §4.2): the along-track
+        // The SLAM's candidate offsets are along the map axes (docs/design.md §4.2): the along-track
         // error `e_x` shows at its map-axes offset for the pose's heading.
         let th = est[t].theta;
         let (cx, cy, ch) = (

@@ -1,4 +1,4 @@
-//! `slamcorr bench sim`: scans per second of the simulator, one thread (DESIGN §9).
+//! `slamcorr bench sim`: scans per second of the simulator, one thread (docs/design.md §9).
 //!
 //! Plans a track (world, route, drive: not timed), then times the scanning of `--frames`
 //! consecutive scans, `--repeats` times, and prints the median rate, in wall-clock time and in

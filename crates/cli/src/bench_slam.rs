@@ -1,4 +1,4 @@
-//! `slamcorr bench slam`: scans per second of the SLAM (DESIGN §9), one thread, 845 candidates ×
+//! `slamcorr bench slam`: scans per second of the SLAM (docs/design.md §9), one thread, 845 candidates ×
 //! 1080 beams and × 4000 beams, on the fixed built-in scene (`slamcorr_slam::scene::Scene::hall`).
 //!
 //! Each figure is the median of 5 runs; a run drives a fixed 240-frame path through the hall

@@ -1,5 +1,5 @@
 //! `slamcorr convert`: trajectories between TUM, KITTI and the 2D CSV, and laser logs (ROS1 bag,
-//! CARMEN, KITTI raw) to CARMEN or to the track directory of DESIGN §8. The input kind is the
+//! CARMEN, KITTI raw) to CARMEN or to the track directory of docs/design.md §8. The input kind is the
 //! given `--in-format`, else detected (a bag by its magic, CARMEN by `.log`/`.clf`/`.gz`, a
 //! KITTI raw drive directory; anything else is a trajectory, its format from the extension).
 

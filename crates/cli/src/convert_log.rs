@@ -1,6 +1,6 @@
 //! `slamcorr convert` for laser logs: a ROS1 bag or a CARMEN log to CARMEN (FLASER /
 //! ROBOTLASER1, ODOM, TRUEPOS; gzip when the output ends in `.gz`), or to the track directory of
-//! DESIGN §8. `convert` dispatches here when [`is_log`] says the input is a log.
+//! docs/design.md §8. `convert` dispatches here when [`is_log`] says the input is a log.
 
 use crate::info::LogInputArgs;
 use anyhow::{bail, Result};

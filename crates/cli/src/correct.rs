@@ -1,4 +1,4 @@
-//! `slamcorr correct`: applies a trained model to a raw SLAM output (paper eq. 3, DESIGN §3) and
+//! `slamcorr correct`: applies a trained model to a raw SLAM output (paper eq. 3, docs/design.md §3) and
 //! writes the corrected trajectory in the input's format, one pose per input pose (the first
 //! frames, before the model's inputs exist, are passed through uncorrected).
 

@@ -1,4 +1,4 @@
-//! `slamcorr eval`: the paper's frame-level error table (DESIGN §3, paper eq. 1–2, Tables II–V)
+//! `slamcorr eval`: the paper's frame-level error table (docs/design.md §3, paper eq. 1–2, Tables II–V)
 //! beside the standard trajectory metrics (evo RPE / APE, KITTI segments, Freiburg relations),
 //! all from `slamcorr_metrics::evaluate`; `--json` writes its `Evaluation` (SI units) of the
 //! estimate and of the corrected estimate, with the association and the relations.

@@ -48,11 +48,11 @@ enum Command {
     Train(train::TrainArgs),
     /// Apply a correction model to a raw SLAM output.
     Correct(correct::CorrectArgs),
-    /// The paper's study end to end: simulate, SLAM, train, correct, evaluate, report (DESIGN §7).
+    /// The paper's study end to end: simulate, SLAM, train, correct, evaluate, report (docs/design.md §7).
     Experiment(experiment::ExperimentArgs),
     /// Regenerate report.md and the figures of an experiment directory from its cached results.
     Report(report_cmd::ReportArgs),
-    /// Performance figures (DESIGN §9).
+    /// Performance figures (docs/design.md §9).
     #[command(subcommand)]
     Bench(Bench),
 }

@@ -1,5 +1,5 @@
 //! `slamcorr simulate`: one simulated track, or the paper's whole protocol, written as track
-//! directories (DESIGN §5, §8) with a picture of each world and route.
+//! directories (docs/design.md §5, §8) with a picture of each world and route.
 //!
 //! ```text
 //! slamcorr simulate --world city --sensor hdl64-cut --length-m 500 --seed 7 --out DIR

@@ -1,5 +1,5 @@
 //! `slamcorr slam --log FILE | --track DIR --out DIR [--config FILE] [--threads N]`: runs the
-//! PML-style SLAM (`slamcorr-slam`, DESIGN §4) on a laser log or a track directory into a run
+//! PML-style SLAM (`slamcorr-slam`, docs/design.md §4) on a laser log or a track directory into a run
 //! directory (`slamcorr_io::slam_run`: `trajectory.tum`, `likelihoods.npy`, `slam.toml`,
 //! `map.png`, `memory.csv`, `odometry.tum`, and `frame_stamps.txt` when the log's stamps are not
 //! increasing), through [`slamcorr_pipeline::slam_run::run_slam`].

@@ -1,4 +1,4 @@
-//! `slamcorr train`: fits a correction model (DESIGN §6, paper section IV) on pairs of ground
+//! `slamcorr train`: fits a correction model (docs/design.md §6, paper section IV) on pairs of ground
 //! truth and raw SLAM output, and writes the model file (safetensors + JSON header).
 //!
 //! Pairs are taken in order: the i-th `--gt` goes with the i-th `--est` (a trajectory; dS only)
@@ -150,7 +150,7 @@ pub struct TrainArgs {
     /// Choose n, k, λ, ξ by cross-validation grouped by track (training pairs only).
     #[arg(long)]
     select: bool,
-    /// Add the mirror image of every training track (turn balance, DESIGN §6).
+    /// Add the mirror image of every training track (turn balance, docs/design.md §6).
     #[arg(long)]
     mirror: bool,
     /// Apply the predictions in full instead of scaling them by their out-of-fold least-squares

@@ -36,7 +36,7 @@ fn assert_rel(actual: f64, expected: f64, tol: f64, what: &str) {
     assert!(rel <= tol, "{what}: {actual} vs {expected} (relative difference {rel:e})");
 }
 
-/// Acceptance: values from an independent implementation of DESIGN §3 (printed in cm and
+/// Acceptance: values from an independent implementation of docs/design.md §3 (printed in cm and
 /// degrees; the JSON is in metres and radians).
 #[test]
 fn kitti_08_simple_matches_the_independent_implementation() {

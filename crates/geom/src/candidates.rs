@@ -1,4 +1,4 @@
-//! The candidate layout of a likelihood SLAM (DESIGN §4.2): which pose offset from the predicted
+//! The candidate layout of a likelihood SLAM (docs/design.md §4.2): which pose offset from the predicted
 //! pose each value of a frame's likelihood distribution belongs to. One type for the SLAM that
 //! scores the candidates (`slamcorr-slam`), the run directory that stores their distributions
 //! (`slamcorr-io`, `slam.toml`) and the models that learn from them (`slamcorr-learn`: a model is
@@ -124,7 +124,7 @@ impl CandidateLayout {
         (f64::from(dx) * self.position_step_m, f64::from(dy) * self.position_step_m, self.heading_offset_rad(h))
     }
 
-    /// For mirror augmentation (DESIGN §6, y → −y, θ → −θ): `perm[k]` is the index of the
+    /// For mirror augmentation (docs/design.md §6, y → −y, θ → −θ): `perm[k]` is the index of the
     /// candidate that `k` becomes in the mirrored world. Fails when the layout is not symmetric.
     pub fn mirror_permutation(&self) -> Result<Vec<usize>, NotSymmetric> {
         let mut perm = vec![0usize; self.len()];

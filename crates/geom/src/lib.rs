@@ -1,4 +1,4 @@
-//! SE(2) geometry for slamcorr: the pose algebra of DESIGN §3 and timestamped trajectories.
+//! SE(2) geometry for slamcorr: the pose algebra of docs/design.md §3 and timestamped trajectories.
 //!
 //! Everything in the project that composes poses goes through [`Pose2`], so the sign conventions
 //! of the paper's equations 1–3 live in one place:

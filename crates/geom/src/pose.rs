@@ -1,4 +1,4 @@
-//! `Pose2`: an element of SE(2) with the composition operators of DESIGN §3 (the seed paper's
+//! `Pose2`: an element of SE(2) with the composition operators of docs/design.md §3 (the seed paper's
 //! `⊕` / `⊖`, section III, used by its equations 1–3).
 
 use std::f64::consts::{PI, TAU};
@@ -74,7 +74,7 @@ impl Pose2 {
         [self.x + c * point[0] - s * point[1], self.y + s * point[0] + c * point[1]]
     }
 
-    /// Signed travelled distance of a displacement: `sign(x) · hypot(x, y)` (DESIGN §3).
+    /// Signed travelled distance of a displacement: `sign(x) · hypot(x, y)` (docs/design.md §3).
     /// A displacement with `x = 0` counts as forward.
     #[inline]
     pub fn lin(&self) -> f64 {

@@ -74,7 +74,7 @@ impl Trajectory {
         }
     }
 
-    /// Displacements `δ_t = x_t ⊖ x_{t−1}` for t = 1..len (DESIGN §3); `len − 1` of them.
+    /// Displacements `δ_t = x_t ⊖ x_{t−1}` for t = 1..len (docs/design.md §3); `len − 1` of them.
     pub fn displacements(&self) -> Vec<Pose2> {
         self.poses.windows(2).map(|w| w[1].relative_to(&w[0])).collect()
     }

@@ -1,4 +1,4 @@
-//! The two unit factors of the reports (DESIGN §3: SI inside, centimetres and degrees only in
+//! The two unit factors of the reports (docs/design.md §3: SI inside, centimetres and degrees only in
 //! tables and figures). Everything that shows a metre as centimetres or a radian as degrees
 //! multiplies by these, so a printed number is the same wherever it appears.
 //!

@@ -1,5 +1,5 @@
 //! Atomic output: every file is written to a temporary sibling and renamed into place, so an
-//! interrupted run never leaves a half-written result (DESIGN §8).
+//! interrupted run never leaves a half-written result (docs/design.md §8).
 
 use crate::{Error, Result};
 use std::fs;

@@ -1,4 +1,4 @@
-//! File formats of slamcorr (DESIGN §8). This crate and the CLI are the only places that touch
+//! File formats of slamcorr (docs/design.md §8). This crate and the CLI are the only places that touch
 //! files; everything else works on the in-memory types of `slamcorr-geom`.
 //!
 //! - [`trajectory`]: TUM, KITTI (with an optional times file) and the 2D CSV, readers and writers

@@ -1,4 +1,4 @@
-//! The SLAM run directory (DESIGN §8), written by `slamcorr slam` and read by `train`, `correct`,
+//! The SLAM run directory (docs/design.md §8), written by `slamcorr slam` and read by `train`, `correct`,
 //! `eval` and the experiment: one reader ([`read_slam_run`]) and one writer ([`SlamRunWriter`]).
 //!
 //! | file | content |

@@ -1,4 +1,4 @@
-//! The track directory (DESIGN §8) that `slamcorr simulate` and `slamcorr convert` write and the
+//! The track directory (docs/design.md §8) that `slamcorr simulate` and `slamcorr convert` write and the
 //! SLAM reads:
 //!
 //! ```text

@@ -1,4 +1,4 @@
-//! Trajectory files (DESIGN §8): TUM, KITTI (optional times file) and the plain 2D CSV, readers
+//! Trajectory files (docs/design.md §8): TUM, KITTI (optional times file) and the plain 2D CSV, readers
 //! and writers in pairs.
 //!
 //! Projection of 3D inputs to the plane:

@@ -1,4 +1,4 @@
-//! Absolute pose error with optional SE(2) alignment, evo-compatible (DESIGN §3; evo 1.38.1
+//! Absolute pose error with optional SE(2) alignment, evo-compatible (docs/design.md §3; evo 1.38.1
 //! `evo/core/metrics.py` `APE`, `evo/core/geometry.py` `umeyama_alignment` without scale).
 //!
 //! - Alignment (Umeyama 1991, eq. 34–41, scale fixed to 1): the rigid motion `reference_from_estimate`

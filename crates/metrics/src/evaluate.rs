@@ -1,4 +1,4 @@
-//! Every metric of one estimate against its reference in one serde type (DESIGN §3): the seed
+//! Every metric of one estimate against its reference in one serde type (docs/design.md §3): the seed
 //! paper's frame table (eq. 1–2, Tables II–V) per component, relative to a raw estimate when one
 //! is given, next to the trajectory-level RPE, APE and KITTI segments. `slamcorr eval --json`
 //! writes it and `results.json` holds one per track and module.
@@ -183,7 +183,7 @@ mod tests {
     }
 
     /// Steps 0.9 m, 1.2 m, then 1 m with a 0.1 rad turn: frame errors ε = (0.1, 0, 0),
-    /// (−0.2, 0, 0), (0, 0, −0.1) (DESIGN §3: ε = δ ⊖ δ̂, δ = (1, 0, 0)).
+    /// (−0.2, 0, 0), (0, 0, −0.1) (docs/design.md §3: ε = δ ⊖ δ̂, δ = (1, 0, 0)).
     fn raw() -> Trajectory {
         estimate(&[Pose2::new(0.9, 0.0, 0.0), Pose2::new(1.2, 0.0, 0.0), Pose2::new(1.0, 0.0, 0.1)])
     }

@@ -1,4 +1,4 @@
-//! Per-frame errors of the seed paper (section III, eq. 1–2; DESIGN §3).
+//! Per-frame errors of the seed paper (section III, eq. 1–2; docs/design.md §3).
 //!
 //! With `δ_t = x_t ⊖ x_{t−1}` the ground-truth displacement and `δ̂_t` the estimated one, the frame
 //! error is `ε_t = δ_t ⊖ δ̂_t` (eq. 1–2): the true motion seen from the estimated motion, so that
@@ -16,7 +16,7 @@ pub struct FrameErrors {
 }
 
 impl FrameErrors {
-    /// Along-track errors `ε_d = ε.x`, metres (DESIGN §3).
+    /// Along-track errors `ε_d = ε.x`, metres (docs/design.md §3).
     pub fn lin_m(&self) -> Vec<f64> {
         self.errors.iter().map(|e| e.x).collect()
     }

@@ -1,5 +1,5 @@
 //! The KITTI odometry segment metric (Geiger et al. 2012; devkit `evaluate_odometry.cpp`,
-//! `calcSequenceErrors`), on SE(2) poses (DESIGN §3).
+//! `calcSequenceErrors`), on SE(2) poses (docs/design.md §3).
 //!
 //! Devkit rules, followed exactly: path lengths are accumulated on the **ground truth**
 //! (`trajectoryDistances`); a segment starts at every 10th frame (`step_size = 10`) for each length

@@ -1,4 +1,4 @@
-//! Error metrics of slamcorr (DESIGN §3): pure functions from trajectories to numbers, no I/O.
+//! Error metrics of slamcorr (docs/design.md §3): pure functions from trajectories to numbers, no I/O.
 //!
 //! - [`evaluate`]: everything below for one estimate in one serde type, [`Evaluation`] (what
 //!   `slamcorr eval --json` writes and `results.json` holds), with [`EvalParams`]; relative to a

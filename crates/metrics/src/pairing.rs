@@ -1,4 +1,4 @@
-//! The reference pose of each estimate frame (DESIGN §3, §8): the one pairing that every caller
+//! The reference pose of each estimate frame (docs/design.md §3, §8): the one pairing that every caller
 //! of the metrics uses before computing them (`eval`, `train`, the experiment, the report).
 //!
 //! - [`Pairing::Index`]: pose `i` with pose `i`, for inputs without timestamps of their own

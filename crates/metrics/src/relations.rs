@@ -1,5 +1,5 @@
 //! The relations metric of the Freiburg SLAM benchmark (Kümmerle et al. 2009, "On measuring the
-//! accuracy of SLAM algorithms"; DESIGN §3).
+//! accuracy of SLAM algorithms"; docs/design.md §3).
 //!
 //! Each ground-truth relation gives the motion `δ_gt = x(t2) ⊖ x(t1)`. The trajectory's poses at
 //! `t1` and `t2` are the ones with the nearest timestamp within `max_diff_s` (the rule of

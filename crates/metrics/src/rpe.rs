@@ -1,4 +1,4 @@
-//! Relative pose error, evo-compatible (DESIGN §3): the pair selection of
+//! Relative pose error, evo-compatible (docs/design.md §3): the pair selection of
 //! `evo/core/filters.py` (`filter_pairs_by_index`, `filter_pairs_by_path`) and the error of
 //! `evo/core/metrics.py` (`RPE.rpe_base`), evo 1.38.1, on SE(2) poses.
 //!

@@ -1,4 +1,4 @@
-//! The seed paper's error table (Tables II–V, VII; DESIGN §3): per component MAE, RMSE and the
+//! The seed paper's error table (Tables II–V, VII; docs/design.md §3): per component MAE, RMSE and the
 //! signed mean MSD, and, for a corrected estimate against the raw one on the same track,
 //! NMAE = MAE′/MAE, NRMSE = RMSE′/RMSE (in %) and dMSD = |MSD′| − |MSD|.
 
@@ -97,7 +97,7 @@ mod tests {
 
     #[test]
     fn compare_reproduces_table_ii_dmsd() {
-        // DESIGN §3: SLAM MSD −0.13, +dS MSD 0.021 gives dMSD −0.109.
+        // docs/design.md §3: SLAM MSD −0.13, +dS MSD 0.021 gives dMSD −0.109.
         let raw = ComponentStats { n: 1, mae: 2.0, rmse: 4.0, msd: -0.13 };
         let corrected = ComponentStats { n: 1, mae: 1.0, rmse: 3.0, msd: 0.021 };
         let r = compare(&raw, &corrected);

@@ -1,5 +1,5 @@
 //! Golden numbers on real data: SiMpLE on KITTI 08 against the ground truth, KITTI projection of
-//! the io reader, compared with the values of an independent implementation of DESIGN §3,
+//! the io reader, compared with the values of an independent implementation of docs/design.md §3,
 //! to 1e-4 relative.
 
 use slamcorr_io::{read_trajectory, TrajectoryFormat};

@@ -1,5 +1,5 @@
 //! The stages of slamcorr's pipeline as library functions, and the paper's study built from
-//! them (DESIGN §2, §7). The `slamcorr` program parses its arguments and calls these; a program
+//! them (docs/design.md §2, §7). The `slamcorr` program parses its arguments and calls these; a program
 //! of one's own can call them the same way.
 //!
 //! - [`slam_run`]: the SLAM over a laser log or a simulated track into a run directory

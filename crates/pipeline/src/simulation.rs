@@ -1,4 +1,4 @@
-//! A simulated track into a track directory (DESIGN §5, §8): what `slamcorr simulate` does for
+//! A simulated track into a track directory (docs/design.md §5, §8): what `slamcorr simulate` does for
 //! each track and the study's simulation stage calls. Writes `world.png` (the world and the
 //! route) beside the track files.
 

@@ -1,4 +1,4 @@
-//! The SLAM over a laser log or a simulated track, into a run directory (DESIGN §4, §8): what
+//! The SLAM over a laser log or a simulated track, into a run directory (docs/design.md §4, §8): what
 //! `slamcorr slam` does and the study's SLAM stage calls.
 //!
 //! Odometry is paired with each scan by file order: the odometry records just before and just

@@ -1,4 +1,4 @@
-//! Training data from files (DESIGN §6): pairs of a ground truth and a raw estimate (a trajectory
+//! Training data from files (docs/design.md §6): pairs of a ground truth and a raw estimate (a trajectory
 //! file, or a `slamcorr slam` run directory with its likelihoods), as `slamcorr train` takes them.
 //!
 //! Pairs are taken in order. Inputs without timestamps (KITTI) pair with the ground truth by

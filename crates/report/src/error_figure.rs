@@ -1,4 +1,4 @@
-//! The paper's Figure 7 analogue: histograms of the per-frame errors (DESIGN §3, eq. 1–2) of one
+//! The paper's Figure 7 analogue: histograms of the per-frame errors (docs/design.md §3, eq. 1–2) of one
 //! or more estimates of the same track (the raw SLAM beside its corrections), along-track in
 //! centimetres and heading in degrees. `slamcorr eval --plot` and the experiment both draw it here.
 

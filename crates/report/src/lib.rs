@@ -1,4 +1,4 @@
-//! Figures, tables and the report of a slamcorr experiment (DESIGN §7): the trajectory overlays
+//! Figures, tables and the report of a slamcorr experiment (docs/design.md §7): the trajectory overlays
 //! of the paper's Figures 5/6 ([`path_figure`]), the frame-error histograms of its Figure 7
 //! ([`frame_error_figure`]), the likelihood panels of its Figure 3, the error tables of its
 //! Tables II–V and VII with the paper's own numbers beside ours ([`paper`]), and `report.md`

@@ -1,5 +1,5 @@
 //! `report.md`: the paper's error tables (Tables II–V, VII) with the paper's own numbers beside
-//! ours, the Table VI analogue, the trajectory-level metrics and the figures (DESIGN §7).
+//! ours, the Table VI analogue, the trajectory-level metrics and the figures (docs/design.md §7).
 //!
 //! Number formats are fixed (the test suite reads them back): lin 3 decimals (cm), rot 4
 //! decimals (deg), percentages 1 decimal, trajectory metrics 4 decimals. The results are SI

@@ -1,4 +1,4 @@
-//! The numbers of an experiment (DESIGN §7): what `results.json` holds and `report.md` shows.
+//! The numbers of an experiment (docs/design.md §7): what `results.json` holds and `report.md` shows.
 //! Everything is plain serde data so a report can be regenerated from the JSON alone.
 //!
 //! Layout: `tracks.<name>.<module>` is the module's [`Evaluation`] on the track (SI units, named

@@ -1,4 +1,4 @@
-//! Urban 2D LiDAR simulator for slamcorr (DESIGN §5): it stands in for the paper's data
+//! Urban 2D LiDAR simulator for slamcorr (docs/design.md §5): it stands in for the paper's data
 //! (KITTI raw Velodyne cut to 2D, and a 9 km circuit driven with five IBEO Lux), with honest
 //! physics, so that the SLAM's errors emerge from running it on these scans.
 //!

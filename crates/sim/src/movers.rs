@@ -1,4 +1,4 @@
-//! Moving objects (DESIGN §5): cars driving up and down a street and pedestrians walking on the
+//! Moving objects (docs/design.md §5): cars driving up and down a street and pedestrians walking on the
 //! pavement. The SLAM wrongly maps them, as a real one does.
 //!
 //! Each mover goes back and forth along a polyline at constant speed (cars keep to the right,

@@ -1,4 +1,4 @@
-//! Wheel/gyro odometry with realistic errors (DESIGN §5): the rear-wheel encoders measure the
+//! Wheel/gyro odometry with realistic errors (docs/design.md §5): the rear-wheel encoders measure the
 //! distance travelled with a per-track scale error (tyre radius, load) and tick quantisation;
 //! a MEMS gyro measures the yaw rate with a scale error, a turn-on bias that random-walks, and
 //! white noise. Dead reckoning integrates both at the vehicle's step; one sample per scan.

@@ -1,4 +1,4 @@
-//! The paper's track protocol (seed paper §V, Table I; DESIGN §7.1), simulated: 46 training
+//! The paper's track protocol (seed paper §V, Table I; docs/design.md §7.1), simulated: 46 training
 //! tracks (city, residential, road; ≈ 13.8 km, 17 372 frames, `hdl64-cut`), 4 test tracks (city,
 //! residential, residential, road; ≈ 2.24 km, 2 673 frames — the frame counts of KITTI drives
 //! 0117, 0064, 09_30 0020 and 09_29 0004), and the validation circuit (≈ 9 km, 23 677 frames,

@@ -1,4 +1,4 @@
-//! Ray casting against the static world (DESIGN §5, §11: `parry2d`, a BVH over segments).
+//! Ray casting against the static world (docs/design.md §5, §11: `parry2d`, a BVH over segments).
 //!
 //! The scan plane of a tilted sensor is not horizontal: a beam leaving at height `h` with
 //! elevation `e` is at `z(d) = h + d·tan e` after a horizontal distance `d`. An obstacle of

@@ -1,5 +1,5 @@
 //! A small seeded PRNG (xoshiro256** seeded through SplitMix64) for every random choice of the
-//! simulator (DESIGN §5, determinism rule of CONVENTIONS.md 9).
+//! simulator (docs/design.md §5, determinism rule of CONVENTIONS.md 9).
 //!
 //! Hand-written rather than taken from `rand`: the simulator needs a handful of draws (uniform,
 //! normal, chance) whose exact sequence is part of the output format's determinism, and pinning a

@@ -1,4 +1,4 @@
-//! The route the vehicle drives (DESIGN §5): the lane centreline with its corners rounded to
+//! The route the vehicle drives (docs/design.md §5): the lane centreline with its corners rounded to
 //! circular arcs, resampled every 0.5 m with heading and curvature, and the speed profile a
 //! driver keeps along it: a cruise speed that drifts with traffic, the curve limit
 //! `v ≤ √(a_lat / |κ|)`, stops at intersections, and forward/backward passes that bound

@@ -1,4 +1,4 @@
-//! Scanning (DESIGN §5): every beam is cast from where the sensor really is at that beam's own
+//! Scanning (docs/design.md §5): every beam is cast from where the sensor really is at that beam's own
 //! time (motion distortion; the head's calibrated mounting ⊕ its residual mounting error), at
 //! its reported bearing give or take half an encoder tick, in the scan plane tilted by the car's
 //! pitch and roll (elevation of a beam at robot bearing α: `e = e₀ − pitch·cos α + roll·sin α`),

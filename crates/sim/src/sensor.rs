@@ -1,4 +1,4 @@
-//! Sensor presets (DESIGN §5): `hdl64-cut`, the horizontal cut of KITTI's spinning Velodyne
+//! Sensor presets (docs/design.md §5): `hdl64-cut`, the horizontal cut of KITTI's spinning Velodyne
 //! HDL-64E (360°, 0.09° = 4000 beams, 10 Hz, 1.73 m above the ground, every beam at its own
 //! time), and `ibeo-lux-x5`, five IBEO Lux around the car at bumper height (110° each at 12.5 Hz,
 //! 0.125° / 0.25° / 0.5° by sector, synchronised, each unit with its own residual mounting

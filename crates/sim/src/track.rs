@@ -1,4 +1,4 @@
-//! One simulated track (DESIGN §5, §8): world → route → drive → scans, ground truth and
+//! One simulated track (docs/design.md §5, §8): world → route → drive → scans, ground truth and
 //! odometry, in memory. `slamcorr_io` writes it as a track directory.
 //!
 //! The frame stamps are `t_k = k / rate` (the start of each sweep); the ground truth is the

@@ -1,4 +1,4 @@
-//! The vehicle (DESIGN §5): kinematic bicycle model steered by pure pursuit along the route,
+//! The vehicle (docs/design.md §5): kinematic bicycle model steered by pure pursuit along the route,
 //! the speed following the route's profile through a first-order lag with bounded
 //! acceleration, stops with a dwell, and the body's pitch and roll as second-order suspension
 //! responses to the longitudinal and lateral accelerations, plus the slope of the road ahead.

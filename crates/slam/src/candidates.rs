@@ -1,4 +1,4 @@
-//! The candidate set and its order (DESIGN §4.2): a layout of positions around the prediction
+//! The candidate set and its order (docs/design.md §4.2): a layout of positions around the prediction
 //! times a fan of headings; by default a diamond of Manhattan radius 2 (13 positions, 0.05 m
 //! apart) × 65 headings (±32 × 0.1°) = 845 candidates.
 //!

@@ -1,4 +1,4 @@
-//! Configuration of the SLAM (DESIGN §4): one struct per component, each with `Default`, nested
+//! Configuration of the SLAM (docs/design.md §4): one struct per component, each with `Default`, nested
 //! one-to-one like the `[grid]`, `[field]`, `[candidates]`, `[coarse]` and `[motion]` tables of
 //! `slam.toml`, validated once by [`SlamConfig::validate`] (called by `Slam::new`).
 
@@ -170,7 +170,7 @@ impl Default for CoarseConfig {
     }
 }
 
-/// Where the prediction around which the candidates are laid comes from (DESIGN §4.1).
+/// Where the prediction around which the candidates are laid comes from (docs/design.md §4.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MotionModel {

@@ -1,4 +1,4 @@
-//! The log-likelihood field the candidates are scored on (DESIGN §4.3; the "likelihood field"
+//! The log-likelihood field the candidates are scored on (docs/design.md §4.3; the "likelihood field"
 //! beam model of Thrun, Burgard and Fox, Probabilistic Robotics §6.4, on an occupancy grid).
 //!
 //! For a cell `c`: `G(c) = max_n occ(n) · exp(−|n − c|² / 2σ²)` over the cells `n` within

@@ -1,4 +1,4 @@
-//! The tiled log-odds occupancy grid with its map manager and likelihood field (DESIGN §4.4–4.5;
+//! The tiled log-odds occupancy grid with its map manager and likelihood field (docs/design.md §4.4–4.5;
 //! PML-SLAM, Alsayed et al. 2015).
 //!
 //! The world is cut into square tiles of `T × T` cells. Only a window of `(2N+1) × (2N+1)` tiles

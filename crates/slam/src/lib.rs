@@ -1,5 +1,5 @@
 //! PML-style 2D maximum-likelihood grid SLAM that exposes its likelihood distribution
-//! (DESIGN §4; PML-SLAM, Alsayed et al. 2015, as used by the seed paper).
+//! (docs/design.md §4; PML-SLAM, Alsayed et al. 2015, as used by the seed paper).
 //!
 //! Per scan: predict the pose (odometry or constant velocity, [`motion`]), optionally search a
 //! coarse window ([`config::CoarseConfig`]), score the fine candidate set (default 13 positions ×

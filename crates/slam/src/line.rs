@@ -1,4 +1,4 @@
-//! The cells a beam crosses (DESIGN §4.4, "traced free space"): the 8-connected Bresenham line
+//! The cells a beam crosses (docs/design.md §4.4, "traced free space"): the 8-connected Bresenham line
 //! from a start cell to an end cell of a `w`-wide window, end excluded, as flat cell indices.
 //!
 //! [`bresenham`] is the textbook symmetric form (error term, one step along x and/or y per

@@ -1,4 +1,4 @@
-//! Scoring the candidates against the likelihood field (DESIGN §4.3): the hot loop.
+//! Scoring the candidates against the likelihood field (docs/design.md §4.3): the hot loop.
 //!
 //! `s_k = Σ_b F(T_k · r_b)`, the sum over the beam endpoints `r_b` (robot frame) of the bilinearly
 //! interpolated field at the endpoint moved by candidate `k`. A point outside the window scores

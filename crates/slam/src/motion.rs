@@ -1,4 +1,4 @@
-//! Motion models for the prediction around which the candidates are laid (DESIGN §4.1), and
+//! Motion models for the prediction around which the candidates are laid (docs/design.md §4.1), and
 //! odometry interpolation at scan stamps.
 
 use slamcorr_geom::{Odometry, Pose2};

@@ -1,4 +1,4 @@
-//! The incremental maximum-likelihood SLAM loop (DESIGN §4; PML-SLAM, Alsayed et al. 2015):
+//! The incremental maximum-likelihood SLAM loop (docs/design.md §4; PML-SLAM, Alsayed et al. 2015):
 //! predict (motion model), optional coarse search, score the fine candidate set, keep the arg-max
 //! (paper §IV-C: "the simple choice of the candidate that has the maximum score"), expose the
 //! distribution, update the map at the estimate once it has moved `grid.update_min_travel_m` or

@@ -1,4 +1,4 @@
-//! Storage of the map tiles outside the in-memory window (DESIGN §4.5, PML-SLAM's map manager).
+//! Storage of the map tiles outside the in-memory window (docs/design.md §4.5, PML-SLAM's map manager).
 //!
 //! A tile leaving the window is encoded ([`encode_tile`]: its log-odds, little-endian `i16`,
 //! LZ4-compressed with `lz4_flex`, which packs the long runs of unknown / saturated cells of an

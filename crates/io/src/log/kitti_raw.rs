@@ -10,7 +10,7 @@
 //! and KITTI's sweep starts and ends behind the car (`velodyne_points/timestamps_start.txt`,
 //! `timestamps_end.txt`; the forward-facing time is `timestamps.txt`), so the beam at azimuth `a`
 //! is taken `(π − a) / 2π · period` after the sweep start: `stamp_s` is the sweep start and
-//! `time_offsets_s` holds that per-bin offset (motion distortion, DESIGN §5).
+//! `time_offsets_s` holds that per-bin offset (motion distortion, docs/design.md §5).
 //!
 //! **OXTS** ([`oxts_poses`]): Mercator projection with the scale `cos(lat₀)` of the first
 //! latitude, `x = s·r·lon·π/180`, `y = s·r·ln tan((90 + lat)·π/360)`, `r = 6378137 m`, and the

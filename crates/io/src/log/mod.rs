@@ -1,4 +1,4 @@
-//! Laser logs (DESIGN §8): CARMEN text (plain or gzip), ROS1 bags (format 2.0) and KITTI raw
+//! Laser logs (docs/design.md §8): CARMEN text (plain or gzip), ROS1 bags (format 2.0) and KITTI raw
 //! drives (Velodyne cut, OXTS), read as one stream of [`LogRecord`]s: scans, odometry and ground truth, in file
 //! order.
 //!

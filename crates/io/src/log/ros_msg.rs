@@ -129,7 +129,10 @@ pub fn decode_laser_scan_in_frame(data: &[u8]) -> Result<(Scan, String), MsgErro
     let _intensities = c.f32_array("intensities")?;
     c.finish(MsgKind::LaserScan)?;
     if ranges.is_empty() {
-        return Err(MsgError { offset: 0, msg: "LaserScan with no beams (DESIGN §8: a scan needs beams)".into() });
+        return Err(MsgError {
+            offset: 0,
+            msg: "LaserScan with no beams (docs/design.md §8: a scan needs beams)".into(),
+        });
     }
     for (name, v) in [("angle_min", angle_min), ("angle_increment", angle_increment), ("range_max", range_max)] {
         if !v.is_finite() {

@@ -1,6 +1,6 @@
 //! Stage 4: every module corrects the test tracks and the validation circuit (paper eq. 3), the
 //! corrected paths go to `corrected/<track>/<module>.tum`, and every estimate is scored against
-//! the ground truth (DESIGN §3). Redone on every run (seconds).
+//! the ground truth (docs/design.md §3). Redone on every run (seconds).
 
 use std::collections::BTreeMap;
 

@@ -1,4 +1,4 @@
-//! The Freiburg section (DESIGN §7): the SLAM (default configuration, odometry from the bags) on
+//! The Freiburg section (docs/design.md §7): the SLAM (default configuration, odometry from the bags) on
 //! the four benchmark logs, scored on their ground-truth relations (Kümmerle et al. 2009) beside
 //! the published scan-matching, GMapping and graph-mapping figures. Runs cached like the tracks'.
 

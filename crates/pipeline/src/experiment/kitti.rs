@@ -1,4 +1,4 @@
-//! The KITTI section (DESIGN §7): the SiMpLE LiDAR odometry's published estimates of sequences
+//! The KITTI section (docs/design.md §7): the SiMpLE LiDAR odometry's published estimates of sequences
 //! 00–10 (`data/kitti/simple_online`); +dS and the baselines trained on 00–07, tested on 08–10,
 //! frame-level tables plus the KITTI segment metric before / after. Missing data gives a
 //! skipped section with the path it looked for.

@@ -1,4 +1,4 @@
-//! The paper's study end to end (DESIGN §7): simulate the protocol → SLAM on every track → train
+//! The paper's study end to end (docs/design.md §7): simulate the protocol → SLAM on every track → train
 //! +dS, +ML, +dSML and the baselines on the training tracks only (model selection by CV) →
 //! correct and score the test tracks and the validation circuit → the real-data sections (KITTI,
 //! Freiburg) → `report.md`, `results.json`, `figures/`. No test or validation frame is seen

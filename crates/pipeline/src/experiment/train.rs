@@ -1,4 +1,4 @@
-//! Stage 3: the correction models on the training tracks only (DESIGN §6), into
+//! Stage 3: the correction models on the training tracks only (docs/design.md §6), into
 //! `models/<module>/{model.safetensors,selection.json}`, cached per module.
 //!
 //! +dS, +ML and +dSML choose n, k, m (distributions: the current frame's, or also the previous

@@ -6,7 +6,7 @@ use super::shapes::{Band, Material, Segment};
 use crate::error::{Error, Result};
 use crate::movers::Mover;
 
-/// The kinds of world of DESIGN §5.
+/// The kinds of world of docs/design.md §5.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum WorldKind {
     /// Dense blocks, facades with recesses, narrow streets, many turns.

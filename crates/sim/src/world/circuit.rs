@@ -1,4 +1,4 @@
-//! The `circuit` world (DESIGN §5, the paper's 9 km Bordeaux-lake validation loop): one closed
+//! The `circuit` world (docs/design.md §5, the paper's 9 km Bordeaux-lake validation loop): one closed
 //! peri-urban loop whose perimeter is the requested length, driven once, counter-clockwise, with
 //! the lake inside. Its sections alternate city, residential, road and open roadsides, so one
 //! drive meets every kind of structure, with traffic lights (stops) along it.

@@ -1,4 +1,4 @@
-//! The street graph of a world (DESIGN §5): intersections, streets as polylines, and the random
+//! The street graph of a world (docs/design.md §5): intersections, streets as polylines, and the random
 //! drive through them that becomes a track's route.
 
 use crate::rng::Rng;

@@ -1,4 +1,4 @@
-//! Worlds of the simulator (DESIGN §5): 2D obstacle geometry with a height class per obstacle,
+//! Worlds of the simulator (docs/design.md §5): 2D obstacle geometry with a height class per obstacle,
 //! a street graph, moving objects, and the route the vehicle drives.
 //!
 //! A world is made from a seed by one of the generators (`city`, `residential`, `road`,

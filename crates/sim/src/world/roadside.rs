@@ -1,4 +1,4 @@
-//! What stands beside a street, per style (DESIGN §5), and the grid worlds built from it:
+//! What stands beside a street, per style (docs/design.md §5), and the grid worlds built from it:
 //! `city` (continuous facades with recesses, shop windows, poles, parked cars), `residential`
 //! (detached houses set back behind hedges and trees, gaps between them) and `road` (long bent
 //! streets lined by stretches of trees, guard rails, a few far buildings, or nothing at all).

@@ -1,4 +1,4 @@
-"""Independent implementation (numpy, 3x3 homogeneous matrices) of the frame metrics of DESIGN §3
+"""Independent implementation (numpy, 3x3 homogeneous matrices) of the frame metrics of docs/design.md §3
 and of the KITTI devkit's segment metric, on the 2D projection of ../shared/data/README.md, for
 SiMpLE (simple_online) against the ground truth of KITTI sequences 00-10.
 
