@@ -15,6 +15,7 @@
 //! Files are read and written only through `slamcorr-io`'s readers and writers (one owner per
 //! format); progress goes to a [`Progress`] the caller chooses.
 
+pub mod bench;
 mod error;
 pub mod experiment;
 pub mod model_files;

@@ -1,0 +1,8 @@
+//! The performance figures of `docs/design.md` §9 that `slamcorr bench` prints: the SLAM's and
+//! the simulator's scans per second. BENCHMARKS.md records them with their machines.
+
+mod clock;
+pub mod sim;
+pub mod slam;
+
+pub use clock::thread_cpu_s;
