@@ -33,14 +33,10 @@ pub enum KindArg {
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum OptArg {
+    /// Minibatch Adam.
     Adam,
+    /// Full-batch L-BFGS.
     Lbfgs,
-    /// Levenberg–Marquardt.
-    Lm,
-    /// L-BFGS preconditioned by a subsampled Gauss–Newton matrix.
-    LbfgsGn,
-    /// L-BFGS on the hidden layer, the output layer solved exactly (variable projection).
-    Varpro,
     /// Adam for --epochs, then L-BFGS for --polish iterations from its result.
     AdamLbfgs,
 }
@@ -71,35 +67,28 @@ pub struct OptimArgs {
     /// Adam minibatch size.
     #[arg(long, default_value_t = defaults().batch_size)]
     batch: usize,
-    /// Epochs (Adam) or iterations (the others) at most.
+    /// Epochs (Adam) or iterations (L-BFGS) at most.
     #[arg(long, default_value_t = defaults().max_epochs)]
     epochs: usize,
     /// Early-stopping tolerance on the validation loss (standardised units).
     #[arg(long, default_value_t = defaults().tol)]
     tol: f64,
-    /// Rows of each Levenberg–Marquardt iteration's Gauss–Newton curvature.
-    #[arg(long, default_value_t = defaults().lm_rows)]
-    lm_rows: usize,
     /// L-BFGS history length.
     #[arg(long, default_value_t = defaults().lbfgs_memory)]
     lbfgs_memory: usize,
-    /// Levenberg–Marquardt iterations of lbfgs-gn, and its L-BFGS iterations between two
-    /// Gauss–Newton preconditioners.
-    #[arg(long, default_value_t = defaults().gn_every)]
-    gn_every: usize,
     /// L-BFGS iterations after Adam's epochs (adam-lbfgs).
     #[arg(long, value_name = "N", default_value_t = defaults().polish_iterations)]
     polish: usize,
 }
 
 /// The library's defaults, which the options' defaults are.
-fn defaults() -> learn::optim::OptimConfig {
-    learn::optim::OptimConfig::default()
+fn defaults() -> learn::OptimConfig {
+    learn::OptimConfig::default()
 }
 
 impl OptimArgs {
     /// Writes the settings into `o`.
-    pub fn apply(&self, o: &mut learn::optim::OptimConfig) -> Result<()> {
+    pub fn apply(&self, o: &mut learn::OptimConfig) -> Result<()> {
         if !(self.lr.is_finite() && self.lr > 0.0) {
             bail_input!("--lr {}: expected a positive step size", self.lr);
         }
@@ -109,9 +98,6 @@ impl OptimArgs {
         o.optimizer = match self.optimizer {
             OptArg::Adam => Optimizer::Adam,
             OptArg::Lbfgs => Optimizer::Lbfgs,
-            OptArg::Lm => Optimizer::Lm,
-            OptArg::LbfgsGn => Optimizer::LbfgsGn,
-            OptArg::Varpro => Optimizer::Varpro,
             OptArg::AdamLbfgs => Optimizer::AdamLbfgs,
         };
         o.learning_rate = self.lr;
@@ -122,9 +108,7 @@ impl OptimArgs {
         o.batch_size = self.batch;
         o.max_epochs = self.epochs;
         o.tol = self.tol;
-        o.lm_rows = self.lm_rows;
         o.lbfgs_memory = self.lbfgs_memory;
-        o.gn_every = self.gn_every;
         o.polish_iterations = self.polish;
         Ok(())
     }

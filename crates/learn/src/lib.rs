@@ -7,9 +7,7 @@
 //!   the candidate offsets turned into the vehicle's axes by default: `ml_axes`),
 //!   `dSML` (both), standardised with training statistics ([`Scaler`]).
 //! - Predictors: the Ensemble MLP ([`ensemble`], base learner [`mlp`], optimisers [`optim`]: Adam,
-//!   L-BFGS, Levenberg–Marquardt [`lm`], L-BFGS on its Gauss–Newton curvature and L-BFGS on the
-//!   hidden layer with the output layer solved exactly, [`varpro`]) and
-//!   the baselines ([`baselines`]: constant bias, ridge).
+//!   L-BFGS, Adam then L-BFGS) and the baselines ([`baselines`]: constant bias, ridge).
 //! - [`Trainer`] (`Trainer::new(cfg)?.fit(&tracks)? -> Model`), model selection ([`select()`]),
 //!   the model file (safetensors + JSON metadata).
 //! - Correction: offline [`correct`] and the online [`Corrector`], equal bit for bit; the
@@ -60,7 +58,6 @@ pub mod features;
 pub mod file;
 pub mod guard;
 pub mod layout;
-pub mod lm;
 pub mod mlp;
 mod model;
 pub mod optim;
@@ -74,7 +71,6 @@ pub mod rng;
 pub mod select;
 pub mod shrink;
 mod trainer;
-pub mod varpro;
 
 pub use correct::{correct, CorrectedPose, Corrector, Frame};
 pub use ensemble::{Ensemble, EnsembleConfig};

@@ -1,24 +1,16 @@
 //! Training of one perceptron with early stopping on a validation set (DESIGN §6): Adam
-//! (Kingma & Ba 2015, minibatches), L-BFGS (Nocedal 1980, full batch, Armijo backtracking; its
-//! loss and gradient in one pass over the distinct rows of a bootstrap sample, each weighted by
-//! its count, [`CountedRows`]),
-//! Levenberg–Marquardt ([`crate::lm`]) or L-BFGS started by Levenberg–Marquardt and
-//! preconditioned by its subsampled Gauss–Newton matrix (the initial inverse Hessian of the
-//! two-loop recursion is `(H + μ diag H)⁻¹`, refreshed every `gn_every` iterations, instead of
-//! `γI`), or L-BFGS on the hidden layer over the variable-projection objective
-//! ([`crate::varpro`]: the output layer solved by ridge least squares at every evaluation), or
-//! Adam followed by L-BFGS from its result ([`Optimizer::AdamLbfgs`]).
-//! Which one the ensemble uses is chosen by measurement (BENCHMARKS.md, "learn" and "Training 5
-//! × [30 × 25 × 2] on 17k frames": the second-order methods need 5–12× fewer iterations than
-//! L-BFGS, but each costs 8–230 gradient passes, so none is faster to the same held-out RMSE on
-//! one thread; variable projection costs about one gradient pass an iteration but needs more
-//! iterations than plain L-BFGS, not fewer). Adam with a cosine step size (`lr 2e-2`, 100–120
-//! epochs) reaches scikit-learn's 400-iteration L-BFGS error 11–13× faster on one thread;
-//! below Adam's minibatch noise floor (~0.0385 there) the L-BFGS polish (250 iterations at
-//! memory 80) reaches its 800-iteration error 11× faster. The default stays
-//! scikit-learn's Adam (lr 1e-3, constant, early stopping), on which the experiment's models
-//! were selected.
-
+//! (Kingma & Ba 2015, minibatches, a constant or cosine step size), L-BFGS (Nocedal 1980, full
+//! batch, Armijo backtracking; its loss and gradient in one pass over the distinct rows of a
+//! bootstrap sample, each weighted by its count, [`CountedRows`]), or Adam followed by L-BFGS
+//! from its result ([`Optimizer::AdamLbfgs`]).
+//!
+//! Which one the ensemble uses is chosen by measurement (BENCHMARKS.md, "Training 5 × [30 × 25
+//! × 2] on 17k frames"): Adam with a cosine step size (`lr 2e-2`, 100–120 epochs) reaches
+//! scikit-learn's 400-iteration L-BFGS error 11–13× faster on one thread; below Adam's minibatch
+//! noise floor the L-BFGS polish (250 iterations at memory 80) reaches its 800-iteration error
+//! 11× faster. Second-order methods (Levenberg–Marquardt, L-BFGS preconditioned by its
+//! Gauss–Newton matrix, variable projection) were measured and lost: they need fewer iterations
+//! but each costs many gradient passes.
 use crate::mlp::{loss, Mlp};
 use crate::packed::Packing;
 use crate::rng::SplitMix64;
@@ -31,17 +23,6 @@ pub enum Optimizer {
     Adam,
     /// Full-batch L-BFGS; one epoch = one iteration.
     Lbfgs,
-    /// Levenberg–Marquardt ([`crate::lm`]): full-batch gradient, Gauss–Newton curvature on
-    /// `lm_rows` rows; one epoch = one iteration.
-    Lm,
-    /// `gn_every` Levenberg–Marquardt iterations, then L-BFGS whose initial inverse Hessian is
-    /// the Gauss–Newton matrix of `lm_rows` rows at the last damping (module doc), refreshed
-    /// every `gn_every` iterations; one epoch = one iteration of either.
-    LbfgsGn,
-    /// Full-batch L-BFGS on the hidden layer only, the output layer solved exactly by ridge
-    /// least squares at every evaluation (variable projection, [`crate::varpro`]); one epoch =
-    /// one iteration.
-    Varpro,
     /// Adam for `max_epochs` epochs, then full-batch L-BFGS for `polish_iterations` iterations
     /// from Adam's result: the minibatch steps make the early progress cheaply (an epoch costs
     /// one pass, as an L-BFGS iteration does, and moves much further), the quasi-Newton steps
@@ -97,13 +78,6 @@ pub struct OptimConfig {
     /// A validation loss counts as a new best when it improves by more than this (absolute,
     /// standardised units; scikit-learn's `tol` is 1e-4 on its score).
     pub tol: f64,
-    /// Rows of the Gauss–Newton curvature of each Levenberg–Marquardt iteration ([`crate::lm`]).
-    #[serde(default = "default_lm_rows")]
-    pub lm_rows: usize,
-    /// Levenberg–Marquardt iterations of [`Optimizer::LbfgsGn`], and its L-BFGS iterations
-    /// between two Gauss–Newton preconditioners.
-    #[serde(default = "default_gn_every")]
-    pub gn_every: usize,
     /// L-BFGS iterations after Adam's epochs ([`Optimizer::AdamLbfgs`]).
     #[serde(default = "default_polish")]
     pub polish_iterations: usize,
@@ -111,18 +85,6 @@ pub struct OptimConfig {
 
 fn default_polish() -> usize {
     250
-}
-
-fn default_gn_every() -> usize {
-    10
-}
-
-/// The default curvature subsample of Levenberg–Marquardt (BENCHMARKS.md, "Training 5 × [30 ×
-/// 25 × 2]").
-pub const DEFAULT_LM_ROWS: usize = 2048;
-
-fn default_lm_rows() -> usize {
-    DEFAULT_LM_ROWS
 }
 
 impl Default for OptimConfig {
@@ -137,8 +99,6 @@ impl Default for OptimConfig {
             l2: 1e-4,
             lbfgs_memory: 80,
             tol: 1e-6,
-            lm_rows: DEFAULT_LM_ROWS,
-            gn_every: default_gn_every(),
             polish_iterations: default_polish(),
         }
     }
@@ -165,54 +125,35 @@ pub fn train(
 ) -> (Mlp, MemberReport) {
     match cfg.optimizer {
         Optimizer::Adam => adam(init, x, y, fit_rows, val_rows, cfg, rng),
-        Optimizer::Lbfgs => lbfgs(init, x, y, fit_rows, val_rows, cfg, None, None),
+        Optimizer::Lbfgs => lbfgs(init, x, y, fit_rows, val_rows, cfg),
         Optimizer::AdamLbfgs => {
             let (mlp, adam_rep) = adam(init, x, y, fit_rows, val_rows, cfg, rng);
             if cfg.polish_iterations == 0 {
                 return (mlp, adam_rep);
             }
             let polish = OptimConfig { max_epochs: cfg.polish_iterations, ..cfg.clone() };
-            let (mlp, mut rep) = lbfgs(mlp, x, y, fit_rows, val_rows, &polish, None, None);
+            let (mlp, mut rep) = lbfgs(mlp, x, y, fit_rows, val_rows, &polish);
             rep.epochs += adam_rep.epochs;
             rep.best_epoch += adam_rep.epochs;
             (mlp, rep)
         }
-        Optimizer::Varpro => {
-            let mut vp = crate::varpro::OutputSolve::new(init.packing(), x, y, fit_rows, cfg.l2);
-            lbfgs(init, x, y, fit_rows, val_rows, cfg, None, Some(&mut vp))
-        }
-        Optimizer::LbfgsGn => {
-            // Levenberg–Marquardt for the first `gn_every` iterations, then L-BFGS on its
-            // curvature at its last damping
-            let first = OptimConfig { max_epochs: cfg.gn_every.min(cfg.max_epochs), ..cfg.clone() };
-            let (mlp, lm_rep, mu) = crate::lm::lm_phase(init, x, y, fit_rows, &[], &first, rng);
-            if cfg.max_epochs <= first.max_epochs {
-                return (mlp, lm_rep);
-            }
-            let mut curv = crate::lm::Curvature::new(&mlp, fit_rows.len(), cfg.lm_rows, cfg.l2);
-            let rest = OptimConfig { max_epochs: cfg.max_epochs - first.max_epochs, ..cfg.clone() };
-            let (mlp, mut rep) = lbfgs(mlp, x, y, fit_rows, val_rows, &rest, Some((&mut curv, rng, mu)), None);
-            rep.epochs += lm_rep.epochs;
-            rep.best_epoch += lm_rep.epochs;
-            (mlp, rep)
-        }
-        Optimizer::Lm => crate::lm::levenberg_marquardt(init, x, y, fit_rows, val_rows, cfg, rng),
     }
 }
 
-pub(crate) struct Stopper {
-    pub(crate) best: Vec<f32>,
-    pub(crate) best_loss: f64,
-    pub(crate) best_epoch: usize,
+/// Early stopping: the parameters of the lowest validation loss so far.
+struct Stopper {
+    best: Vec<f32>,
+    best_loss: f64,
+    best_epoch: usize,
     since: usize,
 }
 
 impl Stopper {
-    pub(crate) fn new(params: &[f32]) -> Self {
+    fn new(params: &[f32]) -> Self {
         Stopper { best: params.to_vec(), best_loss: f64::INFINITY, best_epoch: 0, since: 0 }
     }
     /// Returns true when training should stop.
-    pub(crate) fn check(
+    fn check(
         &mut self,
         shape: &Packing,
         params: &[f32],
@@ -245,7 +186,7 @@ impl Stopper {
     }
 
     /// Without validation rows, reports the fitting loss of the result.
-    pub(crate) fn finish(&mut self, shape: &Packing, x: &[f32], y: &[f32], val: &[u32], fit: &[u32]) {
+    fn finish(&mut self, shape: &Packing, x: &[f32], y: &[f32], val: &[u32], fit: &[u32]) {
         if val.is_empty() {
             self.best_loss = loss(shape, &self.best, x, y, fit);
         }
@@ -298,8 +239,8 @@ fn adam(
 
 /// The fitting rows of a bootstrap sample grouped by how often each occurs: the full-batch
 /// loss and gradient in one pass over the distinct rows (about 63 % of a bootstrap sample's),
-/// each group's sum weighted by its count. The same function as [`loss_grad`] on the rows with
-/// their repetitions, summed in another order.
+/// each group's sum weighted by its count: the same function as the loss and gradient of the
+/// rows with their repetitions, summed in another order.
 struct CountedRows {
     /// (count, the rows that occur `count` times, ascending).
     groups: Vec<(u32, Vec<u32>)>,
@@ -322,7 +263,8 @@ impl CountedRows {
         CountedRows { groups, n: rows.len() }
     }
 
-    /// [`loss_grad`] on the rows with their repetitions; `scratch` is a gradient-sized buffer.
+    /// The loss and gradient of the rows with their repetitions; `scratch` is a gradient-sized
+    /// buffer.
     #[allow(clippy::too_many_arguments)]
     fn loss_grad(
         &self,
@@ -367,15 +309,11 @@ fn dot64(a: &[f64], b: &[f64]) -> f64 {
     acc.iter().sum::<f64>() + tail
 }
 
-/// `s · y` of the step `s = new − old` (zero from `fixed` on) and the gradient change
-/// `y = g_new − g`, in f64.
-fn dot64_with(new: &[f32], old: &[f32], g_new: &[f32], g: &[f32], fixed: usize) -> f64 {
-    (0..fixed).map(|i| (new[i] as f64 - old[i] as f64) * (g_new[i] as f64 - g[i] as f64)).sum()
+/// `s · y` of the step `s = new − old` and the gradient change `y = g_new − g`, in f64.
+fn dot64_with(new: &[f32], old: &[f32], g_new: &[f32], g: &[f32]) -> f64 {
+    (0..new.len()).map(|i| (new[i] as f64 - old[i] as f64) * (g_new[i] as f64 - g[i] as f64)).sum()
 }
 
-/// `varpro`: the output layer is solved at every evaluation and L-BFGS moves the hidden layer
-/// only (its gradient and steps are zero on the output layer).
-#[allow(clippy::too_many_arguments)]
 fn lbfgs(
     init: Mlp,
     x: &[f32],
@@ -383,25 +321,15 @@ fn lbfgs(
     fit_rows: &[u32],
     val_rows: &[u32],
     cfg: &OptimConfig,
-    mut precond: Option<(&mut crate::lm::Curvature, &mut SplitMix64, f64)>,
-    mut varpro: Option<&mut crate::varpro::OutputSolve>,
 ) -> (Mlp, MemberReport) {
     let shape = init.packing();
     let mut p = init.packed().to_vec();
     let np = p.len();
-    let fixed = varpro.as_ref().map_or(np, |vp| vp.output_start());
     let mut g = vec![0f32; np];
     let counted = CountedRows::new(fit_rows);
     let mut scratch = vec![0f32; np];
-    let mut eval = |p: &mut [f32], g: &mut [f32]| {
-        if let Some(vp) = varpro.as_mut() {
-            vp.solve(p);
-        }
-        let f = counted.loss_grad(&shape, p, x, y, cfg.l2, g, &mut scratch);
-        g[fixed..].fill(0.0);
-        f
-    };
-    let mut f = eval(&mut p, &mut g);
+    let mut eval = |p: &[f32], g: &mut [f32]| counted.loss_grad(&shape, p, x, y, cfg.l2, g, &mut scratch);
+    let mut f = eval(&p, &mut g);
     // curvature pairs in f64: the two-loop recursion reads them 2 × memory times an iteration
     let mut s_hist: Vec<Vec<f64>> = Vec::new();
     let mut y_hist: Vec<Vec<f64>> = Vec::new();
@@ -409,7 +337,7 @@ fn lbfgs(
     let mut stop = Stopper::new(&p);
     let (mut trial, mut g_new, mut dir) = (vec![0f32; np], vec![0f32; np], vec![0f32; np]);
     let mut epochs = 0;
-    'iters: for iter in 1..=cfg.max_epochs {
+    for iter in 1..=cfg.max_epochs {
         epochs = iter;
         // Two-loop recursion: dir = −H g.
         let mut q: Vec<f64> = g.iter().map(|&v| v as f64).collect();
@@ -420,28 +348,12 @@ fn lbfgs(
                 *qi -= alpha[k] * yi;
             }
         }
-        if let Some((curv, rng, mu)) = precond.as_mut() {
-            if (iter - 1) % cfg.gn_every.max(1) == 0 {
-                curv.compute(&shape.unpack(&p), x, fit_rows, rng);
-                let mut tries = 0;
-                while !curv.factor(*mu) {
-                    *mu = (*mu * 10.0).max(1e-6);
-                    tries += 1;
-                    if tries == 30 {
-                        // not positive definite at any damping (non-finite values): stop
-                        break 'iters;
-                    }
-                }
-            }
-            curv.solve(&mut q, true);
-        } else {
-            let gamma = match (s_hist.last(), y_hist.last()) {
-                (Some(s), Some(yv)) => dot64(s, yv) / dot64(yv, yv).max(1e-300),
-                _ => 1.0 / dot(&g, &g).sqrt().max(1e-12),
-            };
-            for qi in q.iter_mut() {
-                *qi *= gamma;
-            }
+        let gamma = match (s_hist.last(), y_hist.last()) {
+            (Some(s), Some(yv)) => dot64(s, yv) / dot64(yv, yv).max(1e-300),
+            _ => 1.0 / dot(&g, &g).sqrt().max(1e-12),
+        };
+        for qi in q.iter_mut() {
+            *qi *= gamma;
         }
         for k in 0..s_hist.len() {
             let beta = rho[k] * dot64(&y_hist[k], &q);
@@ -471,7 +383,7 @@ fn lbfgs(
             for i in 0..np {
                 trial[i] = p[i] + step * dir[i];
             }
-            let f_new = eval(&mut trial, &mut g_new);
+            let f_new = eval(&trial, &mut g_new);
             if f_new.is_finite() && f_new <= f + 1e-4 * step as f64 * slope {
                 accepted = Some(f_new);
                 break;
@@ -479,7 +391,7 @@ fn lbfgs(
             step *= 0.5;
         }
         let Some(f_new) = accepted else { break };
-        let sy = dot64_with(&trial, &p, &g_new, &g, fixed);
+        let sy = dot64_with(&trial, &p, &g_new, &g);
         if sy > 1e-12 {
             let (mut s, mut yv) = if s_hist.len() == cfg.lbfgs_memory.max(1) {
                 rho.remove(0);
@@ -488,7 +400,7 @@ fn lbfgs(
                 (vec![0f64; np], vec![0f64; np])
             };
             for i in 0..np {
-                s[i] = if i < fixed { trial[i] as f64 - p[i] as f64 } else { 0.0 };
+                s[i] = trial[i] as f64 - p[i] as f64;
                 yv[i] = g_new[i] as f64 - g[i] as f64;
             }
             s_hist.push(s);
@@ -542,16 +454,9 @@ mod tests {
     }
 
     #[test]
-    fn both_optimisers_fit_a_smooth_function() {
-        // The target variance is ~0.15 (half of it 0.075): both must do far better than the mean.
-        for opt in [
-            Optimizer::Adam,
-            Optimizer::Lbfgs,
-            Optimizer::Lm,
-            Optimizer::LbfgsGn,
-            Optimizer::Varpro,
-            Optimizer::AdamLbfgs,
-        ] {
+    fn every_optimiser_fits_a_smooth_function() {
+        // The target variance is ~0.15 (half of it 0.075): each must do far better than the mean.
+        for opt in [Optimizer::Adam, Optimizer::Lbfgs, Optimizer::AdamLbfgs] {
             let l = fit(opt);
             assert!(l < 0.005, "{opt:?} val loss {l}");
         }
@@ -604,9 +509,8 @@ mod tests {
         let (x, y) = problem(300);
         let rows: Vec<u32> = (0..250).collect();
         let val: Vec<u32> = (250..300).collect();
-        for optimizer in [Optimizer::Adam, Optimizer::LbfgsGn, Optimizer::Varpro, Optimizer::AdamLbfgs] {
-            // a curvature subsample smaller than the rows, so that the generator draws it
-            let cfg = OptimConfig { optimizer, max_epochs: 20, gn_every: 5, lm_rows: 100, ..Default::default() };
+        for optimizer in [Optimizer::Adam, Optimizer::Lbfgs, Optimizer::AdamLbfgs] {
+            let cfg = OptimConfig { optimizer, max_epochs: 20, ..Default::default() };
             let run = || {
                 let mut rng = SplitMix64::new(5);
                 let init = Mlp::init(shape, &mut rng);
