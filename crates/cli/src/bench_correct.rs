@@ -13,8 +13,10 @@ use anyhow::Result;
 use clap::Args;
 use slamcorr_geom::Pose2;
 use slamcorr_io::write_bytes_atomic;
-use slamcorr_learn::rng::SplitMix64;
-use slamcorr_learn::{CandidateLayout, Corrector, Features, Frame, Likelihoods, TrainConfig, TrainTrack, Trainer};
+use slamcorr_learn::{
+    frame_error, CandidateLayout, Corrector, Features, Frame, Likelihoods, Model, Predictor, TrainConfig, TrainTrack,
+    Trainer, Workspace,
+};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -40,6 +42,20 @@ pub struct BenchCorrectArgs {
     dump: Option<PathBuf>,
 }
 
+/// SplitMix64 (Steele et al. 2014): the seeded noise of the synthetic tracks.
+struct Rng(u64);
+
+impl Rng {
+    /// Uniform in [0, 1).
+    fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 /// A synthetic SLAM track: displacement errors that oscillate and depend on the motion, and
 /// likelihoods `∝ exp(−d²/2 + noise)`, `d` the distance of a candidate to the frame's error (its
 /// position part turned into the map axes by the heading, as the SLAM's offsets are) in
@@ -47,7 +63,7 @@ pub struct BenchCorrectArgs {
 /// tracks' SLAM runs).
 fn synthetic(seed: u64, frames: usize) -> TrainTrack {
     let layout = CandidateLayout::paper();
-    let mut r = SplitMix64::new(seed);
+    let mut r = Rng(seed);
     let (mut gt, mut est) = (vec![Pose2::identity()], vec![Pose2::identity()]);
     let mut values = vec![0f32; frames * layout.len()];
     for t in 1..frames {
@@ -125,8 +141,8 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
     let test = synthetic(99, 3000);
     let threads = std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "all cores".into());
     eprintln!(
-        "bench correct: training threads (RAYON_NUM_THREADS) {threads}, kernels {:?}",
-        slamcorr_learn::packed::simd_level()
+        "bench correct: training threads (RAYON_NUM_THREADS) {threads}, kernels {}",
+        slamcorr_learn::simd_level()
     );
     let runs: &[(Features, usize)] =
         if args.train_only { &[(Features::DSML, 25)] } else { &[(Features::DSML, 25), (Features::DS, 4)] };
@@ -150,8 +166,7 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
             for t in m.spec.first_frame()..test.estimate.len() {
                 m.x_scaler.apply(&design_raw(m, &test, t, &mut ws), &mut row);
                 xt.extend_from_slice(&row);
-                m.outputs
-                    .target(&slamcorr_learn::features::frame_error(&test.reference, &test.estimate, t), &mut target);
+                m.outputs.target(&frame_error(&test.reference, &test.estimate, t), &mut target);
                 m.y_scaler.apply(&target, &mut yrow);
                 yt.extend_from_slice(&yrow);
             }
@@ -166,7 +181,7 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
         let model = trainer.fit_design(design)?;
         let train_s = start.elapsed().as_secs_f64();
         let train_cpu = process_cpu_s() - cpu;
-        if let slamcorr_learn::Predictor::Ensemble(e) = &model.predictor {
+        if let Predictor::Ensemble(e) = &model.predictor {
             let epochs: Vec<usize> = e.reports.iter().map(|r| r.epochs).collect();
             eprintln!("  {features}: epochs per member {epochs:?}");
         }
@@ -180,9 +195,7 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
         for t in model.spec.first_frame()..test.estimate.len() {
             model.raw_inputs(&test.estimate, t, Some(l), &mut ws);
             model.predict(&mut ws, &mut mean, &mut spread);
-            model
-                .outputs
-                .target(&slamcorr_learn::features::frame_error(&test.reference, &test.estimate, t), &mut target);
+            model.outputs.target(&frame_error(&test.reference, &test.estimate, t), &mut target);
             for o in 0..no {
                 sq += ((mean[o] - target[o]) / model.y_scaler.std[o]).powi(2);
                 count += 1;
@@ -245,7 +258,7 @@ pub fn run(args: &BenchCorrectArgs) -> Result<()> {
     Ok(())
 }
 
-fn design_raw(m: &slamcorr_learn::Model, test: &TrainTrack, t: usize, ws: &mut slamcorr_learn::Workspace) -> Vec<f64> {
+fn design_raw(m: &Model, test: &TrainTrack, t: usize, ws: &mut Workspace) -> Vec<f64> {
     let l = test.likelihoods.as_ref().expect("synthetic likelihoods");
     m.raw_inputs(&test.estimate, t, Some(l), ws);
     ws.raw().to_vec()

@@ -1,10 +1,23 @@
-//! Micro-timings of the prediction parts of a dSML frame: the PCA projection (845 → 24) and the
-//! five forward passes of 5 × [30 × 25 × 2] (`cargo run --release -p slamcorr-learn --example
-//! micro`). Prints the median and the minimum over 15 repetitions of 2000 frames.
-use slamcorr_learn::mlp::{Mlp, MlpShape};
-use slamcorr_learn::pca::Pca;
-use slamcorr_learn::rng::SplitMix64;
+//! Micro-timings of the prediction parts of a dSML frame through the public API: the PCA
+//! projection (845 → 24, dense and floored) and the forward passes of 5 × [30 × 25 × 2], one
+//! member at a time and batched (`cargo run --release -p slamcorr-learn --example micro`).
+//! Prints the median and the minimum over 15 repetitions of 2000 frames, and which copy of the
+//! kernels ran (`SLAMCORR_SIMD=avx2` or `portable` caps it).
+use slamcorr_learn::{simd_level, Ensemble, Mlp, MlpShape, Pca};
 use std::time::Instant;
+
+/// SplitMix64, for the synthetic numbers.
+struct Rng(u64);
+
+impl Rng {
+    fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
 
 fn time(label: &str, mut f: impl FnMut(usize) -> f32) {
     let mut times = Vec::new();
@@ -22,7 +35,8 @@ fn time(label: &str, mut f: impl FnMut(usize) -> f32) {
 }
 
 fn main() {
-    let mut r = SplitMix64::new(1);
+    println!("kernels: {}", simd_level());
+    let mut r = Rng(1);
     let (dim, k) = (845, 24);
     let basis: Vec<f32> = (0..k * dim).map(|_| r.next_f64() as f32 - 0.5).collect();
     let pca = Pca::from_parts(dim, k, vec![0.001; dim], basis.clone(), vec![1.0; k], 1.0, 0.0);
@@ -31,10 +45,6 @@ fn main() {
     let mut z = vec![0f32; k];
     time("pca project", |i| {
         pca.project(&rows[i], &mut z);
-        z[0]
-    });
-    time("pca project, alternating halves", |i| {
-        pca.project_flip(&rows[i], &mut z, i % 2 == 1);
         z[0]
     });
     // SLAM-like rows: a softmax over the candidates whose mass sits on about a tenth of them.
@@ -76,7 +86,9 @@ fn main() {
         z[0]
     });
     let shape = MlpShape { inputs: 30, hidden: 25, outputs: 2 };
-    let members: Vec<Mlp> = (0..5).map(|_| Mlp::init(shape, &mut r)).collect();
+    let members: Vec<Mlp> = (0..5)
+        .map(|_| Mlp::new(shape, (0..shape.n_params()).map(|_| (r.next_f64() - 0.5) as f32 * 0.6).collect()))
+        .collect();
     let xs: Vec<Vec<f32>> = (0..2000).map(|_| (0..30).map(|_| r.next_f64() as f32 - 0.5).collect()).collect();
     let mut out = [0f32; 2];
     time("5 forward passes", |i| {
@@ -87,27 +99,10 @@ fn main() {
         }
         s
     });
-    let ensemble = slamcorr_learn::Ensemble::new(members.clone(), vec![]);
+    let ensemble = Ensemble::new(members, vec![]);
     let mut outs = [0f32; 10];
     time("ensemble forward (5 members, batched tanh)", |i| {
         ensemble.predict_members(&xs[i], &mut outs);
         outs[0]
     });
-    // the training kernel: gradients of one member over 17k rows (minibatches of 200)
-    let n = 17_000;
-    let x: Vec<f32> = (0..n * 30).map(|_| r.next_f64() as f32 - 0.5).collect();
-    let y: Vec<f32> = (0..n * 2).map(|_| r.next_f64() as f32 - 0.5).collect();
-    let rows: Vec<u32> = (0..n as u32).collect();
-    let pk = members[0].packing();
-    let mut g = vec![0f32; pk.len()];
-    let mut times = Vec::new();
-    for _ in 0..9 {
-        let t = Instant::now();
-        for b in rows.chunks(200) {
-            slamcorr_learn::mlp::loss_grad(&pk, members[0].packed(), &x, &y, b, 1e-4, &mut g);
-        }
-        times.push(t.elapsed().as_secs_f64() * 1e9 / n as f64);
-    }
-    times.sort_by(f64::total_cmp);
-    println!("gradient (forward + backward), one thread: median {:.0} ns/row, min {:.0} ns/row", times[4], times[0]);
 }

@@ -6,7 +6,7 @@ use crate::{Error, Result};
 
 /// Ridge regression `min ‖X w − y‖² + λ ‖w‖²` (intercept not penalised) for each output column,
 /// on row-major `x` (N × I) and `y` (N × O). Returns `O × (I + 1)` weights, intercept last.
-pub fn fit_ridge(x: &[f32], y: &[f32], inputs: usize, outputs: usize, lambda: f64) -> Result<Vec<f64>> {
+pub(crate) fn fit_ridge(x: &[f32], y: &[f32], inputs: usize, outputs: usize, lambda: f64) -> Result<Vec<f64>> {
     let n = x.len() / inputs;
     let d = inputs + 1;
     // Normal equations A = [X 1]ᵀ[X 1] + λ diag(1..1, 0), B = [X 1]ᵀ Y, accumulated in f64.

@@ -6,9 +6,9 @@
 //! trajectory (feature rows first, then the sequential guard and integration) and the online
 //! [`Corrector`], which keeps its own short history of raw poses.
 
+use crate::dataset::{check_frames, check_likelihoods, Likelihoods};
 use crate::guard::GuardState;
 use crate::model::{Model, Workspace};
-use crate::trainer::{check_frames, check_likelihoods, Likelihoods};
 use crate::{Error, Result};
 use slamcorr_geom::Pose2;
 
@@ -91,7 +91,7 @@ pub fn correct(
     let mut rows = vec![0f64; estimate.len() * ni];
     for t in first..estimate.len() {
         model.raw_inputs(estimate, t, likelihoods, &mut step.ws);
-        rows[t * ni..(t + 1) * ni].copy_from_slice(step.ws.raw_slice());
+        rows[t * ni..(t + 1) * ni].copy_from_slice(step.ws.raw());
     }
     // … then the sequential part: guard state and integration.
     let mut out = Vec::with_capacity(estimate.len());
@@ -105,7 +105,7 @@ pub fn correct(
             out.push(uncorrected(pose));
             continue;
         }
-        step.ws.raw_slice_mut().copy_from_slice(&rows[t * ni..(t + 1) * ni]);
+        step.ws.raw_mut().copy_from_slice(&rows[t * ni..(t + 1) * ni]);
         let delta_hat = estimate[t].relative_to(&estimate[t - 1]);
         out.push(step.corrected(model, out_pose(&out, t - 1), delta_hat));
     }
@@ -123,7 +123,7 @@ pub struct Corrector {
     /// The last raw pose.
     last_raw: Pose2,
     /// dS inputs of the last `n` displacements, current first (`lin`, `rot` each, exactly as
-    /// [`crate::features::ds_inputs`] computes them from the raw poses).
+    /// the offline path's dS inputs are computed from the raw poses).
     ds: Vec<f64>,
     frames: usize,
     last_corrected: Pose2,

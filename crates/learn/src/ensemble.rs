@@ -42,7 +42,7 @@ pub struct Ensemble {
 
 /// Picks whole groups for validation until `fraction` of the rows is reached (at least one
 /// group, never all of them). Returns `(fit, val)` row lists, each sorted.
-pub fn split_by_group(groups: &[u32], fraction: f64, rng: &mut SplitMix64) -> (Vec<u32>, Vec<u32>) {
+fn split_by_group(groups: &[u32], fraction: f64, rng: &mut SplitMix64) -> (Vec<u32>, Vec<u32>) {
     let n_groups = groups.iter().map(|g| *g as usize + 1).max().unwrap_or(0);
     let mut sizes = vec![0usize; n_groups];
     for g in groups {
@@ -74,7 +74,7 @@ pub fn split_by_group(groups: &[u32], fraction: f64, rng: &mut SplitMix64) -> (V
 impl Ensemble {
     /// Trains on standardised inputs `x` (N × I) and targets `y` (N × O); `groups` gives each
     /// row's track (or block) for the validation split.
-    pub fn fit(
+    pub(crate) fn fit(
         cfg: &EnsembleConfig,
         inputs: usize,
         outputs: usize,

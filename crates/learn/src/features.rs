@@ -3,7 +3,7 @@
 //! - `dS` (IV-B): the last `n` displacements `δ̂_t, δ̂_{t−1}, …, δ̂_{t−n+1}` of the estimate
 //!   (current one first), each as `(lin, rot)`: `I = 2n`.
 //! - `ML` (IV-C): the frame's likelihood distribution over the candidates, projected on the first
-//!   `k` principal components ([`crate::pca`]): `I = k`. With `ml_frames = 2` (an extension of
+//!   `k` principal components ([`crate::Pca`]): `I = k`. With `ml_frames = 2` (an extension of
 //!   the paper, chosen by model selection) the previous frame's distribution is projected too,
 //!   current first: `I = 2k`. Why: the target is the error of the displacement `δ̂_t` between
 //!   two matched poses, and each pose carries its own matching residual (the best candidate is
@@ -24,7 +24,7 @@
 //! NRMSE 103 %), although the along-track offset of the best candidate correlates with the
 //! along-track error as strongly there (r = −0.47) as on the training tracks (−0.52).
 //! [`MlAxes::Vehicle`] (the default) turns each frame's distribution by the quarter turn nearest
-//! to the frame's raw heading ([`crate::layout::QuarterTurns`]; an exact permutation of the
+//! to the frame's raw heading ([`crate::QuarterTurns`]; an exact permutation of the
 //! diamond), so that `+dx` is within ±45° of the direction of travel whatever the heading.
 //!
 //! Targets (paper eq. 1–2): `ε_t = δ_t ⊖ δ̂_t`, as `(ε.x, ε.θ)` or, for the 3-output model,
@@ -184,7 +184,7 @@ impl FeatureSpec {
 }
 
 /// Writes the dS inputs of pose index `t` (`t ≥ n`): `lin, rot` of `δ̂_t … δ̂_{t−n+1}`.
-pub fn ds_inputs(estimate: &[Pose2], t: usize, n: usize, out: &mut [f64]) {
+pub(crate) fn ds_inputs(estimate: &[Pose2], t: usize, n: usize, out: &mut [f64]) {
     assert!(t >= n && t < estimate.len(), "dS inputs of frame {t} need {n} earlier poses");
     for i in 0..n {
         let d = estimate[t - i].relative_to(&estimate[t - i - 1]);
@@ -212,7 +212,7 @@ impl Scaler {
     /// standard deviation `constant_std`: 1 for inputs (a test value off the constant stays
     /// O(1)), tiny for targets (an untrained output then adds nothing to the constant).
     pub fn fit(data: &[f64], cols: usize, constant_std: f64) -> Scaler {
-        assert!(cols > 0 && data.len() % cols == 0 && !data.is_empty(), "scaler on an empty matrix");
+        assert!(cols > 0 && data.len().is_multiple_of(cols) && !data.is_empty(), "scaler on an empty matrix");
         let rows = data.len() / cols;
         let mut mean = vec![0f64; cols];
         for r in data.chunks_exact(cols) {

@@ -80,19 +80,19 @@ impl DriftGuard {
 
 /// Running state of the guard: one low-pass value per output.
 #[derive(Clone, Debug, PartialEq)]
-pub struct GuardState {
+pub(crate) struct GuardState {
     low: Vec<f64>,
 }
 
 impl GuardState {
     /// Starts at the training-set mean prediction.
-    pub fn new(train_mean_prediction: &[f64]) -> Self {
+    pub(crate) fn new(train_mean_prediction: &[f64]) -> Self {
         GuardState { low: train_mean_prediction.to_vec() }
     }
 
     /// Turns the prediction `pred` into the applied correction, in place.
     #[inline]
-    pub fn apply(&mut self, guard: &DriftGuard, train_mean: &[f64], pred: &mut [f64]) {
+    pub(crate) fn apply(&mut self, guard: &DriftGuard, train_mean: &[f64], pred: &mut [f64]) {
         let n = pred.len();
         for i in 0..n {
             match guard.filter(i, n) {

@@ -1,20 +1,31 @@
 //! Correction models of the seed paper's section IV (DESIGN §6): predict the per-frame error of
 //! a 2D SLAM from its own raw output, and apply the correction a posteriori (eq. 3).
 //!
-//! - Features ([`features`]): `dS` (last n displacements), `ML` (likelihoods on k principal
-//!   components, [`pca`]; of the current frame as in the paper, or of the current and the
-//!   previous frame, the two ends of the displacement whose error is predicted: `ml_frames`;
-//!   the candidate offsets turned into the vehicle's axes by default: `ml_axes`),
-//!   `dSML` (both), standardised with training statistics ([`Scaler`]).
-//! - Predictors: the Ensemble MLP ([`ensemble`], base learner [`mlp`], optimisers [`optim`]: Adam,
-//!   L-BFGS, Adam then L-BFGS) and the baselines ([`baselines`]: constant bias, ridge).
-//! - [`Trainer`] (`Trainer::new(cfg)?.fit(&tracks)? -> Model`), model selection ([`select()`]),
-//!   the model file (safetensors + JSON metadata).
-//! - Correction: offline [`correct`] and the online [`Corrector`], equal bit for bit; the
-//!   [`DriftGuard`] keeps the correction's low frequencies from turning into drift ([`guard`]);
-//!   the out-of-fold gain ([`shrink`], on by default) scales every prediction by how much of it
-//!   carried over to held-out training tracks, so that a model no better than none is applied
-//!   at (close to) zero strength.
+//! What goes in: [`TrainTrack`]s, the raw SLAM poses of a run with its ground truth (same
+//! frames) and, for likelihood features, the SLAM's distribution over its candidate poses
+//! ([`Likelihoods`], laid out as a [`CandidateLayout`] says). What comes out: a [`Model`], saved
+//! and loaded as one file ([`Model::to_bytes`], [`Model::from_bytes`]; numpy reads it too), and
+//! the corrected poses of any run of the same SLAM.
+//!
+//! - Inputs ([`FeatureSpec`], [`Features`]): `dS`, the last `n` displacements of the raw
+//!   estimate; `ML`, the likelihoods projected on `k` principal components ([`Pca`]) of the
+//!   current frame (as in the paper) or of the current and the previous frame (`ml_frames`),
+//!   turned into the vehicle's axes by default ([`MlAxes`]); `dSML`, both. Standardised with
+//!   training statistics ([`Scaler`]). Targets ([`Outputs`]): the frame error
+//!   `ε_t = δ_t ⊖ δ̂_t` ([`frame_error`], eq. 1–2).
+//! - Training: [`Trainer::new`] validates a [`TrainConfig`] once, [`Trainer::fit`] is pure and
+//!   deterministic for its seed. The predictor is the paper's Ensemble MLP ([`Ensemble`] of
+//!   [`Mlp`]s, trained by Adam, L-BFGS or Adam then L-BFGS: [`OptimConfig`]) or a baseline
+//!   ([`ModelKind`]: the training mean error, ridge regression). The out-of-fold gain
+//!   ([`Shrink`], on by default) scales every prediction by how much of it carried over to
+//!   held-out training tracks, so that a model no better than none is applied at (close to) zero
+//!   strength. Model selection ([`select()`], [`SelectConfig`]) chooses the sizes and the drift
+//!   guard by cross-validation grouped by track.
+//! - Correction: offline [`correct()`] and the online [`Corrector`], equal bit for bit; the
+//!   [`DriftGuard`] keeps the correction's low frequencies from turning into drift.
+//!
+//! The numeric kernels run in AVX-512 or AVX2 + FMA where the CPU has them, with the same bits as
+//! the portable code ([`simd_level`]).
 //!
 //! ```
 //! use slamcorr_geom::Pose2;
@@ -50,38 +61,37 @@
 // equations' subscripts in the numeric kernels.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop, clippy::too_many_arguments)]
 
-pub mod baselines;
+mod baselines;
 mod correct;
-pub mod ensemble;
+mod dataset;
+mod ensemble;
 mod error;
-pub mod features;
-pub mod file;
-pub mod guard;
-pub mod layout;
-pub mod mlp;
+mod features;
+mod guard;
+mod kernels;
+mod layout;
+mod mlp;
 mod model;
-pub mod optim;
-pub mod packed;
-#[cfg(target_arch = "x86_64")]
-mod packed512;
-pub mod pca;
-#[cfg(target_arch = "x86_64")]
-mod pca512;
-pub mod rng;
-pub mod select;
-pub mod shrink;
+mod model_file;
+mod model_selection;
+mod optim;
+mod out_of_fold_gain;
+mod pca;
+mod rng;
 mod trainer;
 
 pub use correct::{correct, CorrectedPose, Corrector, Frame};
+pub use dataset::{check_track, Likelihoods, TrainTrack};
 pub use ensemble::{Ensemble, EnsembleConfig};
 pub use error::{Error, Result};
-pub use features::{FeatureSpec, Features, MlAxes, Outputs, Scaler};
+pub use features::{frame_error, FeatureSpec, Features, MlAxes, Outputs, Scaler};
 pub use guard::{DriftGuard, Filter};
+pub use kernels::simd_level;
 pub use layout::{CandidateLayout, CandidateOrder, QuarterTurns};
+pub use mlp::{Mlp, MlpShape};
 pub use model::{Model, ModelKind, Predictor, TrainInfo, Workspace};
-pub use optim::{LrSchedule, OptimConfig, Optimizer};
-pub use select::{guard_ladder, select, Scored, SelectConfig};
-pub use shrink::Shrink;
-pub use trainer::{
-    check_frames, check_likelihoods, check_track, Design, Likelihoods, TrainConfig, TrainTrack, Trainer,
-};
+pub use model_selection::{guard_ladder, select, Scored, SelectConfig, DRIFT_TOLERANCE};
+pub use optim::{LrSchedule, MemberReport, OptimConfig, Optimizer};
+pub use out_of_fold_gain::Shrink;
+pub use pca::Pca;
+pub use trainer::{Design, TrainConfig, Trainer};

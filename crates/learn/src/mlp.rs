@@ -2,21 +2,21 @@
 //! tanh hidden layer and linear outputs, on flat `f32` arrays.
 //!
 //! Hand-written (DESIGN §11): frameworks lose on nets this small. The hot loops (forward pass,
-//! fused forward + backward) are in [`crate::packed`], on a lane-padded copy of the parameters
-//! with fused multiply-adds (AVX2 + FMA or AVX-512 chosen at run time, same bits on every machine).
-//! Gradients are checked against central finite differences in the tests.
+//! fused forward + backward) are in the crate's kernels (`kernels/`), on a lane-padded copy of
+//! the parameters with fused multiply-adds (AVX2 + FMA or AVX-512 chosen at run time, same bits
+//! on every machine). Gradients are checked against central finite differences in the tests.
 //!
 //! Parameter layout (also the layout of the model file, numpy style `h = tanh(x @ W1 + b1)`,
 //! `y = h @ W2 + b2`): `W1` (I × λ, row-major), `b1` (λ), `W2` (λ × O, row-major), `b2` (O).
 //!
-//! `tanh` is Eigen's rational approximation ([`tanh_fast`], max error ~1e-7 on f32), used in
+//! `tanh` is Eigen's rational approximation (max error ~1e-7 on f32), used in
 //! training and prediction alike: libm's `tanhf` cost 20–40 ns a call, more than the rest of a
 //! [30 × 25 × 2] forward pass.
 //!
 //! Loss on rows `R` (standardised targets `y`): `L = 1/(2|R|) Σ_r ‖f(x_r) − y_r‖² +
 //! l2/(2|R|) (‖W1‖² + ‖W2‖²)`, the scikit-learn `MLPRegressor` loss (up to the constant factor O).
 
-use crate::packed::Packing;
+use crate::kernels::{self, Packing};
 use crate::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
 
@@ -53,22 +53,23 @@ pub struct Mlp {
 
 impl Mlp {
     /// A perceptron from parameters in numpy layout. Panics unless `params` has
-    /// `shape.n_params()` values and `1 ≤ λ ≤` [`crate::packed::MAX_HIDDEN`] (callers validate user data).
+    /// `shape.n_params()` values, `1 ≤ λ ≤ 64` and `1 ≤ O ≤ 8` (callers validate user data).
     pub fn new(shape: MlpShape, params: Vec<f32>) -> Mlp {
-        let packing = Packing::new(shape);
+        let packing = Packing::new(shape.inputs, shape.hidden, shape.outputs);
         let packed = packing.pack(&params);
         Mlp { shape, params, packed, packing }
     }
 
     /// From parameters in the kernels' layout.
-    pub fn from_packed(packing: Packing, packed: Vec<f32>) -> Mlp {
+    pub(crate) fn from_packed(packing: Packing, packed: Vec<f32>) -> Mlp {
         let params = packing.unpack(&packed);
-        Mlp { shape: packing.shape, params, packed, packing }
+        let shape = MlpShape { inputs: packing.inputs, hidden: packing.hidden, outputs: packing.outputs };
+        Mlp { shape, params, packed, packing }
     }
 
     /// Glorot-uniform weights (bound `sqrt(6 / (fan_in + fan_out))`, as scikit-learn for tanh),
     /// biases drawn the same way.
-    pub fn init(shape: MlpShape, rng: &mut SplitMix64) -> Mlp {
+    pub(crate) fn init(shape: MlpShape, rng: &mut SplitMix64) -> Mlp {
         let mut params = vec![0f32; shape.n_params()];
         let (_, w2, _) = shape.offsets();
         let bound1 = (6.0 / (shape.inputs + shape.hidden) as f64).sqrt();
@@ -85,12 +86,12 @@ impl Mlp {
         &self.params
     }
 
-    /// Parameters in the kernels' layout ([`crate::packed`]).
-    pub fn packed(&self) -> &[f32] {
+    /// Parameters in the kernels' layout.
+    pub(crate) fn packed(&self) -> &[f32] {
         &self.packed
     }
 
-    pub fn packing(&self) -> Packing {
+    pub(crate) fn packing(&self) -> Packing {
         self.packing
     }
 
@@ -101,45 +102,27 @@ impl Mlp {
     }
 }
 
-/// Eigen's `generic_fast_tanh_float`: a [13/6] rational approximation of tanh on [−7.9, 7.9],
-/// clamped outside (where tanh is ±1 in f32). Branch-free, so loops over it vectorise; the
-/// polynomials are evaluated (Horner) in fused multiply-adds, which halves the instructions and
-/// gives the same bits on every machine ([`crate::packed`]).
-#[inline(always)]
-pub fn tanh_fast(x: f32) -> f32 {
-    let x = x.clamp(-TANH_CLAMP, TANH_CLAMP);
-    let x2 = x * x;
-    let mut p = x2.mul_add(TANH_P[0], TANH_P[1]);
-    for c in &TANH_P[2..] {
-        p = x2.mul_add(p, *c);
-    }
-    p *= x;
-    let mut q = x2.mul_add(TANH_Q[0], TANH_Q[1]);
-    for c in &TANH_Q[2..] {
-        q = x2.mul_add(q, *c);
-    }
-    p / q
-}
-
-/// [`tanh_fast`]'s clamp (tanh is ±1 in f32 beyond it) and its numerator (odd, `x ·` a
-/// polynomial in `x²`) and denominator coefficients, highest degree first (Horner). Shared with
-/// the AVX-512 copy (`packed512.rs`).
-pub(crate) const TANH_CLAMP: f32 = 7.905_311;
-pub(crate) const TANH_P: [f32; 7] =
-    [-2.760_768_5e-16, 2.000_188e-13, -8.604_672e-11, 5.122_297e-8, 1.485_722_4e-5, 6.372_619_3e-4, 4.893_524_6e-3];
-pub(crate) const TANH_Q: [f32; 4] = [1.198_258_4e-6, 1.185_347_1e-4, 2.268_434_7e-3, 4.893_525e-3];
-
 /// Loss `L` (module doc) and its gradient (overwritten into `grad`), both in the packed layout of
-/// `pk`, on `rows` of the row-major matrices `x` (N × I) and `y` (N × O).
-pub fn loss_grad(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32], l2: f32, grad: &mut [f32]) -> f64 {
+/// `pk`, on `rows` of the row-major matrices `x` (N × I) and `y` (N × O) (the tests' reference:
+/// training reads the two parts where it needs them).
+#[cfg(test)]
+pub(crate) fn loss_grad(
+    pk: &Packing,
+    params: &[f32],
+    x: &[f32],
+    y: &[f32],
+    rows: &[u32],
+    l2: f32,
+    grad: &mut [f32],
+) -> f64 {
     let sq = self::grad(pk, params, x, y, rows, l2, grad);
     penalised_loss(pk, params, sq, l2, rows.len())
 }
 
-/// The gradient of [`loss_grad`] alone (Adam's minibatches, which never read the loss: the
+/// The gradient of the loss `L` alone (Adam's minibatches, which never read the loss: the
 /// penalty's sum of squares is a chain of dependent `f64` additions over every weight); returns
 /// the rows' sum of squared errors.
-pub fn grad(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32], l2: f32, grad: &mut [f32]) -> f64 {
+pub(crate) fn grad(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32], l2: f32, grad: &mut [f32]) -> f64 {
     assert!(!rows.is_empty(), "loss on no rows");
     let sq = pk.sq_error_grad(params, x, y, rows, grad);
     finish_grad(pk, params, l2, rows.len(), grad);
@@ -165,38 +148,15 @@ pub(crate) fn finish_grad(pk: &Packing, params: &[f32], l2: f32, n: usize, grad:
     let inv_n = 1.0 / n as f32;
     let penalty = if l2 > 0.0 { Some(l2 * inv_n) } else { None };
     for range in pk.weight_ranges() {
-        scale(&mut grad[range.clone()], inv_n, penalty.map(|c| (c, &params[range])));
+        kernels::scale(&mut grad[range.clone()], inv_n, penalty.map(|c| (c, &params[range])));
     }
     for range in pk.bias_ranges() {
-        scale(&mut grad[range], inv_n, None);
+        kernels::scale(&mut grad[range], inv_n, None);
     }
-}
-
-/// `g ← g · s`, then `g ← c · p + g` (one fused multiply-add) with the penalty `(c, p)`; in FMA
-/// instructions when the CPU has them (elsewhere `mul_add` is a library call a value: 4 % of a
-/// minibatch gradient), the same bits.
-fn scale(g: &mut [f32], s: f32, penalty: Option<(f32, &[f32])>) {
-    #[inline(always)]
-    fn imp(g: &mut [f32], s: f32, penalty: Option<(f32, &[f32])>) {
-        match penalty {
-            Some((c, p)) => g.iter_mut().zip(p).for_each(|(g, p)| *g = c.mul_add(*p, *g * s)),
-            None => g.iter_mut().for_each(|g| *g *= s),
-        }
-    }
-    #[cfg(target_arch = "x86_64")]
-    if crate::packed::simd_level() >= crate::packed::Simd::Avx2 {
-        #[target_feature(enable = "avx2,fma")]
-        fn fma(g: &mut [f32], s: f32, penalty: Option<(f32, &[f32])>) {
-            imp(g, s, penalty)
-        }
-        // SAFETY: the CPU has AVX2 and FMA (`simd_level`).
-        return unsafe { fma(g, s, penalty) };
-    }
-    imp(g, s, penalty)
 }
 
 /// Loss without the penalty (validation, line searches), packed parameters.
-pub fn loss(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32]) -> f64 {
+pub(crate) fn loss(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32]) -> f64 {
     0.5 * pk.sq_error(params, x, y, rows) / rows.len().max(1) as f64
 }
 
@@ -250,18 +210,6 @@ mod tests {
             worst = worst.max(err);
         }
         assert!(worst < 2e-3, "worst relative gradient error {worst}");
-    }
-
-    #[test]
-    fn tanh_fast_matches_tanh() {
-        let mut worst = 0f64;
-        for i in -20000..=20000 {
-            let x = i as f32 * 1e-3;
-            worst = worst.max((tanh_fast(x) as f64 - (x as f64).tanh()).abs());
-        }
-        assert!(worst < 5e-7, "max abs error {worst}");
-        assert_eq!(tanh_fast(100.0), tanh_fast(7.905_311));
-        assert!((tanh_fast(100.0) - 1.0).abs() < 1e-6);
     }
 
     #[test]

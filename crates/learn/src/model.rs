@@ -1,14 +1,15 @@
 //! A trained correction model and its per-frame prediction (DESIGN §6): feature extraction from
 //! the raw SLAM output, standardisation, the predictor (Ensemble MLP or a baseline), and the
-//! de-standardised mean and spread. Shared, call for call, by the offline [`crate::correct`] and
+//! de-standardised mean and spread. Shared, call for call, by the offline [`crate::correct()`] and
 //! the online [`crate::Corrector`], which is what makes them agree bit for bit.
 
+use crate::dataset::Likelihoods;
 use crate::ensemble::Ensemble;
 use crate::features::{ds_inputs, FeatureSpec, MlAxes, Outputs, Scaler};
 use crate::guard::DriftGuard;
 use crate::layout::{CandidateLayout, QuarterTurns};
+use crate::optim::MemberReport;
 use crate::pca::Pca;
-use crate::trainer::Likelihoods;
 use serde::{Deserialize, Serialize};
 use slamcorr_geom::Pose2;
 
@@ -50,7 +51,7 @@ pub struct TrainInfo {
     pub frames: usize,
     pub mirror: bool,
     /// Per member: epochs run, best epoch, best validation loss.
-    pub members: Vec<crate::optim::MemberReport>,
+    pub members: Vec<MemberReport>,
 }
 
 /// A trained model.
@@ -69,7 +70,7 @@ pub struct Model {
     /// included.
     pub train_mean_prediction: Vec<f64>,
     /// Per output, the out-of-fold shrinkage gain in `[0, 1]` that multiplies every prediction
-    /// (mean and spread; [`crate::shrink`]); 1 when not shrunk.
+    /// (mean and spread; [`crate::Shrink`]); 1 when not shrunk.
     pub gain: Vec<f64>,
     pub info: TrainInfo,
 }
@@ -268,10 +269,8 @@ impl Workspace {
     pub fn raw(&self) -> &[f64] {
         &self.raw
     }
-    pub(crate) fn raw_slice(&self) -> &[f64] {
-        &self.raw
-    }
-    pub(crate) fn raw_slice_mut(&mut self) -> &mut [f64] {
+    /// The raw inputs, to be set before [`Model::predict`] (stored rows of the offline path).
+    pub(crate) fn raw_mut(&mut self) -> &mut [f64] {
         &mut self.raw
     }
 }

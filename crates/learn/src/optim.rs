@@ -11,8 +11,8 @@
 //! 11× faster. Second-order methods (Levenberg–Marquardt, L-BFGS preconditioned by its
 //! Gauss–Newton matrix, variable projection) were measured and lost: they need fewer iterations
 //! but each costs many gradient passes.
+use crate::kernels::Packing;
 use crate::mlp::{loss, Mlp};
-use crate::packed::Packing;
 use crate::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
 
@@ -43,7 +43,7 @@ pub enum LrSchedule {
 
 impl LrSchedule {
     /// Step size at `progress` ∈ [0, 1] of the training.
-    pub fn rate(self, lr: f32, progress: f64) -> f32 {
+    pub(crate) fn rate(self, lr: f32, progress: f64) -> f32 {
         match self {
             LrSchedule::Constant => lr,
             LrSchedule::Cosine => {
@@ -114,7 +114,7 @@ pub struct MemberReport {
 
 /// Trains one perceptron from `init` on `fit_rows`, keeping the parameters with the lowest loss
 /// on `val_rows` (or the last ones when `val_rows` is empty).
-pub fn train(
+pub(crate) fn train(
     init: Mlp,
     x: &[f32],
     y: &[f32],

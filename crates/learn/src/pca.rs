@@ -16,9 +16,10 @@
 //! Projection (online, per frame): `z_j = v_j · l − v_j · μ` in `f32`. The hot loop (845 × 24
 //! multiply-adds a frame, the bulk of a dSML prediction) runs across the components with the
 //! basis stored candidate-major, four interleaved partial sums over the candidates, and fused
-//! multiply-adds: `mul_add` is exactly rounded by IEEE 754, so the AVX2+FMA path (selected at run
-//! time) and the portable path give the same bits on every machine.
+//! multiply-adds: `mul_add` is exactly rounded by IEEE 754, so every copy of the kernels
+//! (`kernels/`, selected at run time) gives the same bits on every machine.
 
+use crate::kernels;
 use crate::{Error, Result};
 use faer::{Mat, Side};
 use serde::{Deserialize, Serialize};
@@ -54,7 +55,7 @@ impl Pca {
     /// Fits on `rows` likelihood vectors of length `dim` (row-major), values below `floor` taken
     /// as 0.
     pub fn fit(data: &[f32], dim: usize, k: usize, floor: f32) -> Result<Pca> {
-        if dim == 0 || data.len() % dim != 0 {
+        if dim == 0 || !data.len().is_multiple_of(dim) {
             return Err(Error::Shape(format!(
                 "likelihood matrix of {} values is not a multiple of {dim} candidates",
                 data.len()
@@ -137,19 +138,6 @@ impl Pca {
         pca
     }
 
-    /// `out[j] = Σ_{d : |l_d| ≥ floor} B[d][j] l[d]`, the visited candidates in order, one
-    /// running sum. Requires `floor > 0`.
-    fn project_floored(&self, bt: &[f32], l: &[f32], out: &mut [f32]) {
-        let lanes = bt.len() / self.dim.max(1);
-        match lanes {
-            8 => sparse_dispatch::<1>(bt, l, self.floor, out),
-            16 => sparse_dispatch::<2>(bt, l, self.floor, out),
-            24 => sparse_dispatch::<3>(bt, l, self.floor, out),
-            32 => sparse_dispatch::<4>(bt, l, self.floor, out),
-            _ => sparse_slices(bt, lanes, l, self.floor, out),
-        }
-    }
-
     /// `out[j] = Σ_d B[d][j] l[d]` as the sum of two halves of the candidates (`A + B`, each a
     /// fixed-order sum), computed in the order `flip` says. The result does not depend on
     /// `flip`; the memory traffic does: the half read last stays in L1 for the next frame when
@@ -164,11 +152,11 @@ impl Pca {
         if lanes <= 32 {
             let (a, b) = (&mut a[..lanes], &mut b[..lanes]);
             if flip {
-                project_any(bt_b, lanes, l_b, b);
-                project_any(bt_a, lanes, l_a, a);
+                kernels::project(bt_b, lanes, l_b, b);
+                kernels::project(bt_a, lanes, l_a, a);
             } else {
-                project_any(bt_a, lanes, l_a, a);
-                project_any(bt_b, lanes, l_b, b);
+                kernels::project(bt_a, lanes, l_a, a);
+                kernels::project(bt_b, lanes, l_b, b);
             }
             for j in 0..lanes {
                 out[j] = a[j] + b[j];
@@ -176,8 +164,8 @@ impl Pca {
         } else {
             let mut a = vec![0f32; lanes];
             let mut b = vec![0f32; lanes];
-            project_any(bt_a, lanes, l_a, &mut a);
-            project_any(bt_b, lanes, l_b, &mut b);
+            kernels::project(bt_a, lanes, l_a, &mut a);
+            kernels::project(bt_b, lanes, l_b, &mut b);
             for j in 0..lanes {
                 out[j] = a[j] + b[j];
             }
@@ -193,13 +181,13 @@ impl Pca {
     /// [`Pca::project`] with the memory order of the two halves given (same result bits):
     /// alternate `flip` from frame to frame for speed.
     #[inline]
-    pub fn project_flip(&self, likelihoods: &[f32], out: &mut [f32], flip: bool) {
+    pub(crate) fn project_flip(&self, likelihoods: &[f32], out: &mut [f32], flip: bool) {
         self.project_with(&self.by_candidate, likelihoods, out, flip)
     }
 
     /// The candidate-major basis with the rows permuted for [`Pca::project_rows`]: row `d` is
     /// candidate `perm[d]`'s.
-    pub fn permuted_rows(&self, perm: &[u32]) -> Vec<f32> {
+    pub(crate) fn permuted_rows(&self, perm: &[u32]) -> Vec<f32> {
         assert_eq!(perm.len(), self.dim, "permutation length");
         let lanes = self.by_candidate.len() / self.dim.max(1);
         let mut rows = Vec::with_capacity(self.by_candidate.len());
@@ -210,11 +198,11 @@ impl Pca {
     }
 
     /// The projection of the permuted vector `l'` with `l'[perm[d]] = l[d]` (a frame's
-    /// distribution turned into other axes, [`crate::layout::QuarterTurns`]) without building
+    /// distribution turned into other axes, [`crate::QuarterTurns`]) without building
     /// it: the projection of `l` itself on `rows = permuted_rows(perm)`. (The sum runs in the
     /// order of `l`, so the bits may differ from `project(l')`'s in the last place; the fit's
     /// features and every correction take this path.)
-    pub fn project_rows(&self, likelihoods: &[f32], rows: &[f32], out: &mut [f32], flip: bool) {
+    pub(crate) fn project_rows(&self, likelihoods: &[f32], rows: &[f32], out: &mut [f32], flip: bool) {
         assert_eq!(rows.len(), self.by_candidate.len(), "permuted basis size");
         self.project_with(rows, likelihoods, out, flip)
     }
@@ -230,7 +218,7 @@ impl Pca {
             &mut large
         };
         if self.floor > 0.0 {
-            self.project_floored(bt, likelihoods, lanes);
+            kernels::project_floored(bt, n, likelihoods, self.floor, lanes);
         } else {
             self.project_lanes(bt, likelihoods, lanes, flip);
         }
@@ -238,197 +226,6 @@ impl Pca {
             out[j] = lanes[j] - self.offsets[j];
         }
     }
-}
-
-fn project_any(bt: &[f32], lanes: usize, l: &[f32], out: &mut [f32]) {
-    match lanes {
-        8 => project_dispatch::<8>(bt, l, out),
-        16 => project_dispatch::<16>(bt, l, out),
-        24 => project_dispatch::<24>(bt, l, out),
-        32 => project_dispatch::<32>(bt, l, out),
-        _ => project_slices(bt, lanes, l, out),
-    }
-}
-
-/// `out[j] = Σ_d bt[d][j] l[d]`, four partial sums over `d mod 4`, combined `(s0 + s1) + (s2 + s3)`.
-#[inline(always)]
-fn project_kernel<const L: usize>(bt: &[f32], l: &[f32], out: &mut [f32]) {
-    let (mut a0, mut a1, mut a2, mut a3) = ([0f32; L], [0f32; L], [0f32; L], [0f32; L]);
-    let bt = &bt[..l.len() * L];
-    // Whole chunks of four candidates: the indices are provably in bounds (no checks in the loop).
-    let (rows, ls) = (bt.chunks_exact(4 * L), l.chunks_exact(4));
-    let (rest_rows, rest_l) = (rows.remainder(), ls.remainder());
-    for (r, q) in rows.zip(ls) {
-        let (l0, l1, l2, l3) = (q[0], q[1], q[2], q[3]);
-        for j in 0..L {
-            a0[j] = r[j].mul_add(l0, a0[j]);
-            a1[j] = r[L + j].mul_add(l1, a1[j]);
-            a2[j] = r[2 * L + j].mul_add(l2, a2[j]);
-            a3[j] = r[3 * L + j].mul_add(l3, a3[j]);
-        }
-    }
-    for (d, ld) in rest_l.iter().enumerate() {
-        let a = match d {
-            0 => &mut a0,
-            1 => &mut a1,
-            _ => &mut a2,
-        };
-        for j in 0..L {
-            a[j] = rest_rows[d * L + j].mul_add(*ld, a[j]);
-        }
-    }
-    for j in 0..L {
-        out[j] = (a0[j] + a1[j]) + (a2[j] + a3[j]);
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn project_fma<const L: usize>(bt: &[f32], l: &[f32], out: &mut [f32]) {
-    project_kernel::<L>(bt, l, out)
-}
-
-fn project_dispatch<const L: usize>(bt: &[f32], l: &[f32], out: &mut [f32]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if crate::packed::simd_level() >= crate::packed::Simd::Avx2 {
-            // SAFETY: the CPU supports the features the function is compiled for (`simd_level`).
-            unsafe { project_fma::<L>(bt, l, out) };
-            return;
-        }
-    }
-    project_kernel::<L>(bt, l, out)
-}
-
-/// Candidates the stack index list of [`sparse_kernel`] holds (larger layouts take
-/// [`sparse_slices`], the same arithmetic).
-pub(crate) const SPARSE_MAX: usize = 1024;
-
-/// The floored projection (see [`Pca::project_floored`]): blocks of 32 likelihoods are tested
-/// at once by their largest magnitude (most blocks are wholly below the floor; on the bits, so
-/// that the test vectorises), the indices above it listed, and the listed candidates
-/// accumulated in candidate order into one sum, `G` groups of 8 lanes.
-#[inline(always)]
-fn sparse_kernel<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
-    let lanes = 8 * G;
-    if l.len() > SPARSE_MAX {
-        return sparse_slices(bt, lanes, l, floor, out);
-    }
-    // |v| ≥ floor on the IEEE bits: for non-negative floats the order of the bits is the order of
-    // the values (a NaN counts as above the floor and propagates, as in the dense projection).
-    let fb = floor.to_bits();
-    // Not zeroed (a 2 KB memset a frame, measured at ~5 % of a dSML prediction): only the
-    // first `n` entries are read, and each of them was written by the scan.
-    let mut idx = [std::mem::MaybeUninit::<u16>::uninit(); SPARSE_MAX];
-    let mut n = 0usize;
-    for (c, block) in l.chunks(32).enumerate() {
-        let mut top = 0u32;
-        for v in block {
-            top = top.max(v.to_bits() & 0x7fff_ffff);
-        }
-        if top < fb {
-            continue;
-        }
-        for (i, v) in block.iter().enumerate() {
-            if v.to_bits() & 0x7fff_ffff >= fb {
-                idx[n].write((c * 32 + i) as u16); // n ≤ this index < SPARSE_MAX
-                n += 1;
-            }
-        }
-    }
-    let mut a = [[0f32; 8]; G];
-    for d in &idx[..n] {
-        // SAFETY: entries `0..n` were written by the scan above.
-        let d = unsafe { d.assume_init() } as usize;
-        let (r, v) = (&bt[d * lanes..(d + 1) * lanes], l[d]);
-        for g in 0..G {
-            for j in 0..8 {
-                a[g][j] = r[g * 8 + j].mul_add(v, a[g][j]);
-            }
-        }
-    }
-    for g in 0..G {
-        out[g * 8..g * 8 + 8].copy_from_slice(&a[g]);
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn sparse_fma<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
-    sparse_kernel::<G>(bt, l, floor, out)
-}
-
-/// `G` groups of 8 lanes.
-fn sparse_dispatch<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if crate::packed::simd_level() == crate::packed::Simd::Avx512
-            && l.len() <= SPARSE_MAX
-            && bt.len() >= l.len() * 8 * G
-            && out.len() >= 8 * G
-        {
-            // SAFETY: the CPU has AVX-512F and FMA (`simd_level`); the sizes are checked above.
-            unsafe { crate::pca512::sparse::<G>(bt, l, floor, out) };
-            return;
-        }
-        if crate::packed::simd_level() >= crate::packed::Simd::Avx2 {
-            // SAFETY: the CPU supports the features the function is compiled for (`simd_level`).
-            unsafe { sparse_fma::<G>(bt, l, floor, out) };
-            return;
-        }
-    }
-    sparse_kernel::<G>(bt, l, floor, out)
-}
-
-/// [`sparse_kernel`]'s arithmetic for any lane count (k > 32, or more than [`SPARSE_MAX`]
-/// candidates).
-fn sparse_slices(bt: &[f32], lanes: usize, l: &[f32], floor: f32, out: &mut [f32]) {
-    out[..lanes].fill(0.0);
-    for (d, &v) in l.iter().enumerate() {
-        if v.to_bits() & 0x7fff_ffff >= floor.to_bits() {
-            for j in 0..lanes {
-                out[j] = bt[d * lanes + j].mul_add(v, out[j]);
-            }
-        }
-    }
-}
-
-/// The same arithmetic for any lane count (k > 32).
-fn project_slices(bt: &[f32], lanes: usize, l: &[f32], out: &mut [f32]) {
-    let mut acc = vec![0f32; 4 * lanes];
-    for (d, ld) in l.iter().enumerate() {
-        let a = &mut acc[(d % 4) * lanes..(d % 4 + 1) * lanes];
-        for j in 0..lanes {
-            a[j] = bt[d * lanes + j].mul_add(*ld, a[j]);
-        }
-    }
-    for j in 0..lanes {
-        out[j] = (acc[j] + acc[lanes + j]) + (acc[2 * lanes + j] + acc[3 * lanes + j]);
-    }
-}
-
-/// `a · b` in `f32` with 16 independent accumulators reduced in a fixed order: the compiler can
-/// vectorise it (no reassociation needed) and the result does not depend on the caller.
-#[inline]
-pub fn dot_f32(a: &[f32], b: &[f32]) -> f32 {
-    assert_eq!(a.len(), b.len());
-    let mut acc = [0f32; 16];
-    let (ca, cb) = (a.chunks_exact(16), b.chunks_exact(16));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for l in 0..16 {
-            acc[l] += x[l] * y[l];
-        }
-    }
-    for (l, (x, y)) in ra.iter().zip(rb).enumerate() {
-        acc[l] += x * y;
-    }
-    let mut half = [0f32; 8];
-    for l in 0..8 {
-        half[l] = acc[l] + acc[l + 8];
-    }
-    let q = [half[0] + half[4], half[1] + half[5], half[2] + half[6], half[3] + half[7]];
-    (q[0] + q[2]) + (q[1] + q[3])
 }
 
 #[cfg(test)]
@@ -465,15 +262,6 @@ mod tests {
     }
 
     #[test]
-    fn dot_matches_f64_sum() {
-        let mut r = SplitMix64::new(8);
-        let a: Vec<f32> = (0..845).map(|_| r.next_f64() as f32).collect();
-        let b: Vec<f32> = (0..845).map(|_| r.next_f64() as f32 - 0.5).collect();
-        let exact: f64 = a.iter().zip(&b).map(|(x, y)| *x as f64 * *y as f64).sum();
-        assert!((dot_f32(&a, &b) as f64 - exact).abs() < 1e-4);
-    }
-
-    #[test]
     fn projection_paths_agree_bit_for_bit_and_match_f64() {
         let mut r = SplitMix64::new(5);
         for k in [3usize, 24, 40] {
@@ -488,16 +276,10 @@ mod tests {
                 let exact: f64 = (0..dim).map(|d| basis[j * dim + d] as f64 * (l[d] as f64 - mean[d] as f64)).sum();
                 assert!((z[j] as f64 - exact).abs() < 1e-5, "k {k} j {j}: {} vs {exact}", z[j]);
             }
-            // the portable kernel (software fma) gives the same bits as the dispatched one
+            // (every copy of the kernels gives the same bits: `kernels/tests.rs`)
             let lanes = k.div_ceil(8) * 8;
             let mut a = vec![0f32; lanes];
             pca.project_lanes(&pca.by_candidate, &l, &mut a, false);
-            let split = dim / 2;
-            let (mut ha, mut hb) = (vec![0f32; lanes], vec![0f32; lanes]);
-            project_slices(&pca.by_candidate[..split * lanes], lanes, &l[..split], &mut ha);
-            project_slices(&pca.by_candidate[split * lanes..], lanes, &l[split..], &mut hb);
-            let b: Vec<f32> = ha.iter().zip(&hb).map(|(x, y)| x + y).collect();
-            assert_eq!(a, b, "k {k}");
             let mut c = vec![0f32; lanes];
             pca.project_lanes(&pca.by_candidate, &l, &mut c, true);
             assert_eq!(a, c, "k {k}: the memory order does not change the bits");
@@ -507,7 +289,7 @@ mod tests {
     #[test]
     fn the_floored_projection_is_the_dense_one_of_the_floored_vector() {
         let mut r = SplitMix64::new(6);
-        // 8, 16, 24 and 32 lanes (every AVX-512 register split) and the generic path
+        // 8, 16, 24 and 32 lanes and the generic path
         for k in [3usize, 16, 24, 32, 40] {
             let dim = 845;
             let basis: Vec<f32> = (0..k * dim).map(|_| r.next_f64() as f32 - 0.5).collect();
@@ -535,18 +317,11 @@ mod tests {
                 let exact: f64 = (0..dim).map(|d| basis[j * dim + d] as f64 * (cut[d] as f64 - mean[d] as f64)).sum();
                 assert!((a[j] as f64 - exact).abs() < 1e-5, "k {k} j {j}: {} vs {exact}", a[j]);
             }
-            // the dispatched kernel gives the portable one's bits
-            let lanes = k.div_ceil(8) * 8;
-            let (mut p, mut q) = (vec![0f32; lanes], vec![0f32; lanes]);
-            floored.project_floored(&floored.by_candidate, &l, &mut p);
-            sparse_slices(&floored.by_candidate, lanes, &l, 1e-6, &mut q);
-            assert_eq!(p, q, "k {k}");
-            // a NaN counts as above the floor in every copy (it propagates)
+            // a NaN counts as above the floor (it propagates)
             let mut bad = l.clone();
             bad[5] = f32::NAN;
-            floored.project_floored(&floored.by_candidate, &bad, &mut p);
-            sparse_slices(&floored.by_candidate, lanes, &bad, 1e-6, &mut q);
-            assert!(p.iter().zip(&q).all(|(a, b)| a.is_nan() && b.is_nan()), "k {k}");
+            floored.project(&bad, &mut a);
+            assert!(a.iter().all(|v| v.is_nan()), "k {k}: {a:?}");
         }
     }
 

@@ -4,42 +4,17 @@
 //! deterministic for `cfg.seed`.
 
 use crate::baselines::fit_ridge;
+use crate::dataset::{check_track, TrainTrack};
 use crate::ensemble::{Ensemble, EnsembleConfig};
 use crate::features::{frame_error, FeatureSpec, Features, MlAxes, Outputs, Scaler};
 use crate::guard::DriftGuard;
-use crate::layout::CandidateLayout;
+use crate::kernels::MAX_HIDDEN;
+use crate::layout::{CandidateLayout, QuarterTurns};
 use crate::model::{Model, ModelKind, Predictor, TrainInfo};
+use crate::out_of_fold_gain::{out_of_fold_gain, Shrink};
 use crate::pca::Pca;
-use crate::shrink::{out_of_fold_gain, Shrink};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
-use slamcorr_geom::Pose2;
-
-/// Likelihood distributions of a run: `frames × candidates` values, row-major.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Likelihoods {
-    pub candidates: usize,
-    pub values: Vec<f32>,
-}
-
-impl Likelihoods {
-    pub fn frames(&self) -> usize {
-        self.values.len() / self.candidates.max(1)
-    }
-    pub fn row(&self, t: usize) -> &[f32] {
-        &self.values[t * self.candidates..(t + 1) * self.candidates]
-    }
-}
-
-/// One training track: the raw SLAM estimate, its ground truth (same frames) and, for ML models,
-/// the SLAM's likelihoods per frame.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TrainTrack {
-    pub name: String,
-    pub reference: Vec<Pose2>,
-    pub estimate: Vec<Pose2>,
-    pub likelihoods: Option<Likelihoods>,
-}
 
 /// Everything that defines a model before it sees data.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -55,18 +30,18 @@ pub struct TrainConfig {
     /// Candidate layout of the likelihoods (required for ML features).
     pub layout: Option<CandidateLayout>,
     pub guard: DriftGuard,
-    /// Out-of-fold shrinkage of the predictions ([`crate::shrink`]; ensembles only, the
-    /// baselines are fitted as they are).
+    /// Out-of-fold shrinkage of the predictions ([`Shrink`]; ensembles only, the baselines are
+    /// fitted as they are).
     #[serde(default)]
     pub shrink: Shrink,
-    /// Likelihoods below this count as 0 in the ML features ([`crate::pca`]).
+    /// Likelihoods below this count as 0 in the ML features ([`Pca`]).
     #[serde(default = "default_floor")]
     pub pca_floor: f32,
     pub seed: u64,
 }
 
 /// The default likelihood floor: 1e-6 (the candidates below it hold < 0.1 % of the mass).
-pub const DEFAULT_PCA_FLOOR: f32 = 1e-6;
+pub(crate) const DEFAULT_PCA_FLOOR: f32 = 1e-6;
 
 fn default_floor() -> f32 {
     DEFAULT_PCA_FLOOR
@@ -133,17 +108,14 @@ impl Trainer {
                 return bad(format!("ml_frames = {} distributions (expected 1..=8)", s.ml_frames));
             }
             if s.ml_axes == MlAxes::Vehicle {
-                crate::layout::QuarterTurns::new(layout)?;
+                QuarterTurns::new(layout)?;
             }
         }
         let e = &cfg.ensemble;
-        if cfg.kind == ModelKind::Ensemble && (e.hidden == 0 || e.members == 0 || e.hidden > crate::packed::MAX_HIDDEN)
-        {
+        if cfg.kind == ModelKind::Ensemble && (e.hidden == 0 || e.members == 0 || e.hidden > MAX_HIDDEN) {
             return bad(format!(
-                "ensemble of {} × {} hidden units (1 to {} hidden units)",
-                e.members,
-                e.hidden,
-                crate::packed::MAX_HIDDEN
+                "ensemble of {} × {} hidden units (1 to {MAX_HIDDEN} hidden units)",
+                e.members, e.hidden
             ));
         }
         if !(0.0..0.9).contains(&e.val_fraction) {
@@ -170,11 +142,11 @@ impl Trainer {
 
     /// Trains on `tracks` (each with at least `n + 1` frames).
     pub fn fit(&self, tracks: &[TrainTrack]) -> Result<Model> {
-        let d = self.design(tracks)?;
-        let mut model = self.fit_design(d)?;
-        // 6. out-of-fold shrinkage (ensembles only)
+        let mut model = self.fit_unshrunk(tracks)?;
+        // 6. out-of-fold shrinkage (ensembles only); the fold models are unshrunk
         if let (ModelKind::Ensemble, Some(folds)) = (self.cfg.kind, self.cfg.shrink.folds()) {
-            if let Some(gain) = out_of_fold_gain(&self.cfg, tracks, folds)? {
+            let fit = |fold: &[TrainTrack]| self.fit_unshrunk(fold);
+            if let Some(gain) = out_of_fold_gain(self.cfg.outputs, tracks, folds, &fit)? {
                 for (m, g) in model.train_mean_prediction.iter_mut().zip(&gain) {
                     *m *= g;
                 }
@@ -182,6 +154,11 @@ impl Trainer {
             }
         }
         Ok(model)
+    }
+
+    /// Steps 1–5 of [`Trainer::fit`].
+    fn fit_unshrunk(&self, tracks: &[TrainTrack]) -> Result<Model> {
+        self.fit_design(self.design(tracks)?)
     }
 
     /// Steps 1–3 of [`Trainer::fit`]: the standardised design matrix (benchmarks compare
@@ -207,19 +184,14 @@ impl Trainer {
         }
         if cfg.mirror {
             for tr in tracks {
-                all.push(TrainTrack {
-                    name: format!("{} (mirrored)", tr.name),
-                    reference: tr.reference.iter().map(Pose2::mirrored).collect(),
-                    estimate: tr.estimate.iter().map(Pose2::mirrored).collect(),
-                    likelihoods: tr.likelihoods.as_ref().map(|l| mirror_likelihoods(l, perm.as_deref().unwrap_or(&[]))),
-                });
+                all.push(tr.mirrored(perm.as_deref().unwrap_or(&[])));
             }
         }
         // 2. PCA on the training frames' likelihoods
         let pca = if spec.features.uses_likelihoods() {
             let cands = layout.as_ref().map_or(0, |l| l.len());
             let turns = match (spec.ml_axes, &layout) {
-                (MlAxes::Vehicle, Some(l)) => Some(crate::layout::QuarterTurns::new(l)?),
+                (MlAxes::Vehicle, Some(l)) => Some(QuarterTurns::new(l)?),
                 _ => None,
             };
             let mut rows = Vec::new();
@@ -271,7 +243,7 @@ impl Trainer {
             let frames = tr.estimate.len() - first;
             for t in first..tr.estimate.len() {
                 model.raw_inputs(&tr.estimate, t, tr.likelihoods.as_ref(), &mut ws);
-                raw_x.extend_from_slice(ws_raw(&ws));
+                raw_x.extend_from_slice(ws.raw());
                 cfg.outputs.target(&frame_error(&tr.reference, &tr.estimate, t), &mut target);
                 raw_y.extend_from_slice(&target);
                 let g = if blocks { base * 10 + ((t - first) * 10 / frames.max(1)).min(9) } else { base };
@@ -314,7 +286,7 @@ impl Trainer {
         let mut sum = vec![0f64; no];
         let (mut mean, mut spread) = (vec![0f64; no], vec![0f64; no]);
         for r in 0..rows {
-            ws_raw_mut(&mut ws).copy_from_slice(&raw_x[r * ni..(r + 1) * ni]);
+            ws.raw_mut().copy_from_slice(&raw_x[r * ni..(r + 1) * ni]);
             model.predict(&mut ws, &mut mean, &mut spread);
             for o in 0..no {
                 sum[o] += mean[o];
@@ -334,87 +306,4 @@ pub struct Design {
     pub x: Vec<f32>,
     pub y: Vec<f32>,
     pub groups: Vec<u32>,
-}
-
-fn ws_raw(ws: &crate::model::Workspace) -> &[f64] {
-    ws.raw_slice()
-}
-fn ws_raw_mut(ws: &mut crate::model::Workspace) -> &mut [f64] {
-    ws.raw_slice_mut()
-}
-
-fn mirror_likelihoods(l: &Likelihoods, perm: &[usize]) -> Likelihoods {
-    let mut values = vec![0f32; l.values.len()];
-    for (src, dst) in l.values.chunks_exact(l.candidates).zip(values.chunks_exact_mut(l.candidates)) {
-        for (i, &p) in perm.iter().enumerate() {
-            dst[p] = src[i];
-        }
-    }
-    Likelihoods { candidates: l.candidates, values }
-}
-
-/// Checks one track against the feature spec: matching lengths, enough frames, finite values,
-/// likelihoods of the layout's size when needed.
-pub fn check_track(tr: &TrainTrack, spec: &FeatureSpec, layout: Option<&CandidateLayout>) -> Result<()> {
-    if tr.reference.len() != tr.estimate.len() {
-        return Err(Error::Shape(format!(
-            "{}: {} ground-truth poses for {} estimated poses (they must be frame-aligned)",
-            tr.name,
-            tr.reference.len(),
-            tr.estimate.len()
-        )));
-    }
-    check_frames(&tr.name, tr.estimate.len(), spec)?;
-    if let Some(i) = tr.estimate.iter().chain(&tr.reference).position(|p| !p.is_finite()) {
-        return Err(Error::Numeric(format!("{}: non-finite pose at frame {}", tr.name, i % tr.estimate.len())));
-    }
-    check_likelihoods(&tr.name, tr.estimate.len(), tr.likelihoods.as_ref(), spec, layout.map(|l| l.len()))
-}
-
-/// Enough frames for the spec's inputs (`n + 1` poses for dS).
-pub fn check_frames(name: &str, frames: usize, spec: &FeatureSpec) -> Result<()> {
-    if frames <= spec.first_frame() {
-        return Err(Error::TooFew(format!(
-            "{name}: {frames} frames, but {} features with n = {} need at least {}",
-            spec.features,
-            spec.n,
-            spec.first_frame() + 1
-        )));
-    }
-    Ok(())
-}
-
-/// Likelihoods present, of the right size, one row per frame, finite.
-pub fn check_likelihoods(
-    name: &str,
-    frames: usize,
-    l: Option<&Likelihoods>,
-    spec: &FeatureSpec,
-    candidates: Option<usize>,
-) -> Result<()> {
-    if !spec.features.uses_likelihoods() {
-        return Ok(());
-    }
-    let Some(l) = l else {
-        return Err(Error::Shape(format!(
-            "{name}: {} features need the SLAM's likelihoods, and this run has none",
-            spec.features
-        )));
-    };
-    let want = candidates.unwrap_or(l.candidates);
-    if l.candidates != want || l.values.len() != frames * want {
-        return Err(Error::Shape(format!(
-            "{name}: likelihoods of {} frames × {} candidates, expected {frames} × {want}",
-            l.values.len() / l.candidates.max(1),
-            l.candidates
-        )));
-    }
-    if let Some(i) = l.values.iter().position(|v| !v.is_finite()) {
-        return Err(Error::Numeric(format!(
-            "{name}: non-finite likelihood at frame {}, candidate {}",
-            i / want,
-            i % want
-        )));
-    }
-    Ok(())
 }

@@ -2,14 +2,16 @@
 //! bit for bit, the inputs are the raw poses, the model file round-trips exactly, and bad inputs
 //! are refused with a clear message.
 
+mod common;
+
+use common::{nrmse_pct, Rng};
 use slamcorr_geom::Pose2;
-use slamcorr_learn::rng::SplitMix64;
 use slamcorr_learn::*;
 
 /// A synthetic track: a curvy ground truth, an estimate whose displacements carry an oscillating
 /// error, and 845 "likelihoods" peaked at a candidate that depends on the heading error.
 fn track(seed: u64, frames: usize) -> TrainTrack {
-    let mut r = SplitMix64::new(seed);
+    let mut r = Rng::new(seed);
     let layout = CandidateLayout::paper();
     let (mut gt, mut est) = (vec![Pose2::identity()], vec![Pose2::new(1.0, 2.0, 0.3)]);
     let mut values = vec![0f32; frames * layout.len()];
@@ -88,10 +90,10 @@ fn inputs_are_the_raw_poses_never_the_corrected_ones() {
     // … yet each frame's prediction is exactly the model applied to the raw poses.
     let mut ws = model.workspace();
     let (mut mean, mut spread) = ([0f64; 2], [0f64; 2]);
-    for t in model.spec.first_frame()..test.estimate.len() {
+    for (t, c) in out.iter().enumerate().skip(model.spec.first_frame()) {
         model.raw_inputs(&test.estimate, t, None, &mut ws);
         model.predict(&mut ws, &mut mean, &mut spread);
-        assert_eq!(out[t].predicted, model.outputs.correction(&mean), "frame {t}");
+        assert_eq!(c.predicted, model.outputs.correction(&mean), "frame {t}");
     }
     // and predictions from the corrected poses would differ
     let corrected: Vec<Pose2> = out.iter().map(|c| c.pose).collect();
@@ -112,21 +114,21 @@ fn correction_beats_raw_and_the_baselines_on_held_out_data() {
         cfg.guard = DriftGuard::OFF;
         let model = Trainer::new(cfg).unwrap().fit(&tracks).unwrap();
         let cor: Vec<Pose2> = correct(&model, "t", &test.estimate, None).unwrap().iter().map(|c| c.pose).collect();
-        select::nrmse(&test.reference, &test.estimate, &cor, 3)
+        nrmse_pct(&test.reference, &test.estimate, &cor)
     };
     let ens = nrmse(ModelKind::Ensemble);
     let ridge = nrmse(ModelKind::Ridge);
     let bias = nrmse(ModelKind::Bias);
-    assert!(ens[0] < 0.9 && ens[1] < 0.3, "ensemble NRMSE {ens:?}");
-    assert!(bias[0] > 0.99 && bias[1] > 0.99, "a constant cannot predict an oscillation: {bias:?}");
+    assert!(ens[0] < 90.0 && ens[1] < 30.0, "ensemble NRMSE {ens:?} %");
+    assert!(bias[0] > 99.0 && bias[1] > 99.0, "a constant cannot predict an oscillation: {bias:?} %");
     // (this synthetic error is nearly linear in the inputs, so ridge is a strong baseline here)
-    assert!(ridge[0] < 0.9 && ridge[1] < 0.3, "ridge NRMSE {ridge:?}");
+    assert!(ridge[0] < 90.0 && ridge[1] < 30.0, "ridge NRMSE {ridge:?} %");
 }
 
 /// A track whose heading error at frame `t` is announced by the likelihood peak of frame `t − 1`
 /// only (a random sign each frame): the current distribution says nothing about it.
 fn track_with_lagged_peaks(seed: u64, frames: usize) -> TrainTrack {
-    let mut r = SplitMix64::new(seed + 100);
+    let mut r = Rng::new(seed + 100);
     let layout = CandidateLayout::paper();
     let signs: Vec<f64> = (0..frames + 1).map(|_| if r.next_f64() < 0.5 { -1.0 } else { 1.0 }).collect();
     let (mut gt, mut est) = (vec![Pose2::identity()], vec![Pose2::identity()]);
@@ -163,11 +165,11 @@ fn the_previous_distribution_feeds_the_ml_part_with_two_frames() {
         let model = Trainer::new(cfg).unwrap().fit(&tracks).unwrap();
         let cor: Vec<Pose2> =
             correct(&model, "t", &test.estimate, test.likelihoods.as_ref()).unwrap().iter().map(|c| c.pose).collect();
-        select::nrmse(&test.reference, &test.estimate, &cor, 2)[1]
+        nrmse_pct(&test.reference, &test.estimate, &cor)[1]
     };
     let (one, two) = (rot(1), rot(2));
-    assert!(one > 0.9, "the current frame's distribution cannot know the next error: NRMSE rot {one}");
-    assert!(two < 0.3, "the previous frame's distribution announces it: NRMSE rot {two}");
+    assert!(one > 90.0, "the current frame's distribution cannot know the next error: NRMSE rot {one} %");
+    assert!(two < 30.0, "the previous frame's distribution announces it: NRMSE rot {two} %");
 }
 
 #[test]

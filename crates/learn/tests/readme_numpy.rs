@@ -1,8 +1,10 @@
 //! The README's numpy snippet, run as written against a dSML model file over two distributions: it must reproduce the
 //! Rust prediction (before the drift guard) to float rounding.
 
+mod common;
+
+use common::Rng;
 use slamcorr_geom::Pose2;
-use slamcorr_learn::rng::SplitMix64;
 use slamcorr_learn::*;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -28,7 +30,7 @@ fn readme_snippet() -> String {
 }
 
 fn track(seed: u64, frames: usize) -> TrainTrack {
-    let mut r = SplitMix64::new(seed);
+    let mut r = Rng::new(seed);
     let layout = CandidateLayout::paper();
     let (mut gt, mut est) = (vec![Pose2::identity()], vec![Pose2::identity()]);
     let mut values = vec![0f32; frames * layout.len()];

@@ -1,14 +1,15 @@
 //! Model selection (DESIGN §6): the inputs' history `n`, the principal components `k`, the
 //! distributions `m` (`ml_frames`: the current frame's, or the current and the previous one's;
-//! [`crate::features`]), the hidden units λ and the ensemble size ξ, by cross-validation grouped by track: the training tracks are
-//! dealt round-robin into folds, each candidate is trained on all folds but one and scored on the
-//! held-out tracks. Test tracks never enter (the caller only passes training tracks).
+//! [`crate::FeatureSpec`]), the hidden units λ and the ensemble size ξ, by cross-validation
+//! grouped by track: the training tracks are dealt round-robin into folds, each candidate is
+//! trained on all folds but one and scored on the held-out tracks. Test tracks never enter (the
+//! caller only passes training tracks).
 //!
 //! Score: the mean over held-out tracks of `(NRMSE_lin + NRMSE_rot) / 2` of the corrected
 //! trajectory (drift guard included, as it will be applied; out-of-fold shrinkage off, see
-//! [`crate::shrink`]), lower is better; ties keep the earlier candidate of the grid.
+//! [`crate::Shrink`]), lower is better; ties keep the earlier candidate of the grid.
 //!
-//! Drift guards ([`crate::guard`]): the guard acts when corrections are applied, not in training,
+//! Drift guards ([`DriftGuard`]): the guard acts when corrections are applied, not in training,
 //! so every fold model is scored under each guard of `guards` (strongest first) at no extra
 //! training. A (candidate, guard) pair is admissible when the corrected held-out tracks do not
 //! drift more than the raw ones: the geometric means over held-out tracks of the KITTI segment
@@ -17,9 +18,11 @@
 //! default. The best admissible pair wins; with none, the pair of the smallest worse ratio.
 
 use crate::correct::correct;
+use crate::dataset::TrainTrack;
 use crate::features::frame_error;
 use crate::guard::{DriftGuard, Filter};
-use crate::trainer::{TrainConfig, TrainTrack, Trainer};
+use crate::out_of_fold_gain::Shrink;
+use crate::trainer::{TrainConfig, Trainer};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use slamcorr_geom::{Pose2, Trajectory};
@@ -131,7 +134,7 @@ impl RawDrift {
 }
 
 /// NRMSE (corrected / raw, per component x and θ) of one held-out track.
-pub fn nrmse(reference: &[Pose2], raw: &[Pose2], corrected: &[Pose2], from: usize) -> [f64; 2] {
+pub(crate) fn nrmse(reference: &[Pose2], raw: &[Pose2], corrected: &[Pose2], from: usize) -> [f64; 2] {
     let (mut r, mut c) = ([0f64; 2], [0f64; 2]);
     for t in from.max(1)..reference.len() {
         let a = frame_error(reference, raw, t);
@@ -190,7 +193,7 @@ pub fn select(
         cfg.ensemble.members = members;
         // Candidates are scored unshrunk (nested out-of-fold shrinkage would cost folds² fits);
         // the caller's final fit shrinks the chosen one.
-        cfg.shrink = crate::shrink::Shrink::Off;
+        cfg.shrink = Shrink::Off;
         let trainer = Trainer::new(cfg)?;
         // per guard: Σ NRMSE lin, Σ NRMSE rot, tracks; Σ ln t ratio, Σ ln r ratio, tracks with segments
         let mut sums = vec![[0f64; 6]; guards.len()];

@@ -1,5 +1,5 @@
-//! Out-of-fold shrinkage of the correction (DESIGN §6; issue 6, "whatever keeps the corrected
-//! trajectory from drifting more than the raw one").
+//! Out-of-fold shrinkage of the correction (DESIGN §6): whatever keeps the corrected trajectory
+//! from drifting more than the raw one.
 //!
 //! A correction model helps only as far as its predictions carry over to tracks it has not seen.
 //! On a new track (another sensor, another kind of street) an ensemble trained to the noise level
@@ -17,16 +17,17 @@
 //!     g_o = clamp( Σ_t ε_t,o c_t,o / Σ_t c_t,o² , 0, 1 )          (least squares, no intercept)
 //! ```
 //!
-//! The training tracks are dealt round-robin into `folds` folds (the grouping of
-//! [`crate::select()`]); one model per fold is trained on the others. `g = 1` means the
+//! The training tracks are dealt round-robin into `folds` folds (the grouping of model
+//! selection, [`crate::select()`]); one model per fold is trained on the others. `g = 1` means the
 //! predictions carry over in full, `g = 0` that they are no better than none: the corrected
 //! residual `Σ(ε − g c)²` is then never above the raw `Σ ε²` on the held-out folds. The gain never
 //! amplifies (≤ 1) nor flips (≥ 0) the model. Because the drift guard and the correction are
 //! linear in the prediction, scaling the prediction scales the applied correction by the same `g`.
 
 use crate::correct::correct;
-use crate::features::frame_error;
-use crate::trainer::{TrainConfig, TrainTrack, Trainer};
+use crate::dataset::TrainTrack;
+use crate::features::{frame_error, Outputs};
+use crate::model::Model;
 use crate::Result;
 use serde::{Deserialize, Serialize};
 
@@ -57,31 +58,34 @@ impl Shrink {
     }
 }
 
-/// The out-of-fold gain of each output (see the module docs); `None` when there are fewer than
-/// two tracks (nothing to hold out). `cfg.shrink` is ignored (the fold models are unshrunk).
-pub fn out_of_fold_gain(cfg: &TrainConfig, tracks: &[TrainTrack], folds: usize) -> Result<Option<Vec<f64>>> {
+/// The out-of-fold gain of each of the `outputs` (see the module docs); `None` when there are
+/// fewer than two tracks (nothing to hold out). `fit` trains the (unshrunk) model of a fold's
+/// training tracks.
+pub(crate) fn out_of_fold_gain(
+    outputs: Outputs,
+    tracks: &[TrainTrack],
+    folds: usize,
+    fit: &dyn Fn(&[TrainTrack]) -> Result<Model>,
+) -> Result<Option<Vec<f64>>> {
     if tracks.len() < 2 {
         return Ok(None);
     }
     let folds = folds.clamp(2, tracks.len());
-    let mut fold_cfg = cfg.clone();
-    fold_cfg.shrink = Shrink::Off;
-    let trainer = Trainer::new(fold_cfg)?;
-    let no = cfg.outputs.count();
+    let no = outputs.count();
     let (mut ec, mut cc) = (vec![0f64; no], vec![0f64; no]);
     let (mut e, mut c) = (vec![0f64; no], vec![0f64; no]);
     for f in 0..folds {
-        let fit: Vec<TrainTrack> =
+        let train: Vec<TrainTrack> =
             tracks.iter().enumerate().filter(|(i, _)| i % folds != f).map(|(_, t)| t.clone()).collect();
-        let model = trainer.fit(&fit)?;
+        let model = fit(&train)?;
         for tr in tracks.iter().enumerate().filter(|(i, _)| i % folds == f).map(|(_, t)| t) {
             let out = correct(&model, &tr.name, &tr.estimate, tr.likelihoods.as_ref())?;
             for (t, p) in out.iter().enumerate().skip(1) {
                 if !p.corrected {
                     continue;
                 }
-                cfg.outputs.target(&frame_error(&tr.reference, &tr.estimate, t), &mut e);
-                cfg.outputs.target(&p.applied, &mut c);
+                outputs.target(&frame_error(&tr.reference, &tr.estimate, t), &mut e);
+                outputs.target(&p.applied, &mut c);
                 for o in 0..no {
                     ec[o] += e[o] * c[o];
                     cc[o] += c[o] * c[o];

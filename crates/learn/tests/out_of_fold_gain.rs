@@ -1,14 +1,16 @@
 //! The out-of-fold shrinkage gain: ~1 when the error is a function of the inputs that every
 //! track shares, ~0 when the "error" is noise the inputs cannot predict, and never outside [0, 1].
 
+mod common;
+
+use common::Rng;
 use slamcorr_geom::Pose2;
-use slamcorr_learn::rng::SplitMix64;
 use slamcorr_learn::*;
 
 /// A curvy drive whose estimate errs by `e_x` along track per frame: `learnable` makes it a fixed
 /// function of the speed (3 % of the step), otherwise independent noise of the same size.
 fn track(seed: u64, frames: usize, learnable: bool) -> TrainTrack {
-    let mut r = SplitMix64::new(seed);
+    let mut r = Rng::new(seed);
     let (mut gt, mut est) = (vec![Pose2::identity()], vec![Pose2::identity()]);
     for t in 1..frames {
         let v = 1.0 + 0.4 * (t as f64 / 30.0 + seed as f64).sin();
@@ -23,8 +25,7 @@ fn track(seed: u64, frames: usize, learnable: bool) -> TrainTrack {
 
 fn gain(learnable: bool) -> Vec<f64> {
     let tracks: Vec<TrainTrack> = (0..4).map(|s| track(s, 500, learnable)).collect();
-    let mut cfg = TrainConfig::default();
-    cfg.guard = DriftGuard::OFF;
+    let mut cfg = TrainConfig { guard: DriftGuard::OFF, ..Default::default() };
     cfg.ensemble.optim.max_epochs = 40;
     let model = Trainer::new(cfg).unwrap().fit(&tracks).unwrap();
     println!("learnable {learnable}: gain {:?}", model.gain);

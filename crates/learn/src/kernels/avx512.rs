@@ -1,25 +1,31 @@
-//! AVX-512 copies of the perceptron's hot loops ([`crate::packed`], paper section IV-A) for
-//! hidden layers of 16, 32, 48 or 64 lanes (`V` = 1–4 registers of 16 `f32`), written in
-//! intrinsics: the compiler's own AVX-512 vectorisation of the portable lane loops gathers and
-//! scatters and is 3.5× slower than the AVX2 copy (measured with the `micro` example).
+//! The AVX-512 copy of the kernels, in intrinsics: the perceptron's gradient and the ensemble's
+//! forward passes for hidden layers of 16, 32, 48 or 64 lanes (`V` = 1–4 registers of 16 `f32`),
+//! and the floored PCA projection (paper section IV-C: a frame's 845 likelihoods onto k = 24
+//! components, the candidates below the floor skipped). The compiler's own AVX-512
+//! vectorisation of the portable lane loops gathers and scatters and is 3.5× slower than the
+//! AVX2 copy (measured with the `micro` example), hence the intrinsics.
 //!
-//! **Same bits as the portable kernels.** Every lane runs the same sequence of fused
-//! multiply-adds, adds, multiplies and divisions as `packed.rs`, in the same order; the output
+//! **Same bits as the portable kernels** (`portable.rs`). Perceptron: every lane runs the same
+//! sequence of fused multiply-adds, adds, multiplies and divisions, in the same order; the output
 //! dot products keep `dot_lanes`' eight partial sums over blocks of 8 lanes (the halves of the
 //! 16-lane registers, on 8-lane registers) and its reduction tree. The gradient works on blocks
 //! of `R` rows: their forward passes run side by side (each weight register loaded once for
 //! `R` rows) and each gradient register is loaded once, gets the `R` rows' multiply-adds in
 //! row order and is stored once: the same chain of operations on every sum as one row at a
-//! time, with a quarter of the loads and stores.
+//! time, with a quarter of the loads and stores. Projection: the scan compares 16 likelihoods
+//! at a time on their bits into a mask and compresses the indices above the floor into the list
+//! (`vpcompressd`), with no branch per candidate; the listed candidates' basis rows are
+//! accumulated in 16-lane registers (an 8-lane one for an odd group of 8): the same candidates
+//! as `portable::sparse` (the test `|v| ≥ floor` on the IEEE bits, NaN included), visited in
+//! candidate order, one fused multiply-add per lane each.
 use std::arch::x86_64::*;
 
-use crate::mlp::{TANH_CLAMP, TANH_P, TANH_Q};
-use crate::packed::MAX_OUTPUTS;
+use super::shared::{MAX_OUTPUTS, SPARSE_MAX, TANH_CLAMP, TANH_P, TANH_Q};
 
 /// Rows per block of the gradient (register budget: `R · V` pre-activations twice, `V ≤ 2`).
 const ROWS: usize = 4;
 
-/// [`crate::mlp::tanh_fast`] on 16 lanes, the same operations.
+/// `portable::tanh_fast` on 16 lanes, the same operations.
 #[inline]
 #[target_feature(enable = "avx512f")]
 fn tanh16(x: __m512) -> __m512 {
@@ -41,7 +47,7 @@ fn tanh16(x: __m512) -> __m512 {
 }
 
 /// Hidden activations of `R` rows (`xs`, `ni` values each): `tanh(b1 + Σ_even + Σ_odd)` as
-/// `preact_impl` computes them.
+/// `portable::preact` computes them.
 ///
 /// # Safety
 /// AVX-512F; `p` holds at least `(ni + 1) · 16V` values.
@@ -107,7 +113,7 @@ unsafe fn dot<const V: usize>(w: *const f32, a: &[__m512; V]) -> f32 {
     _mm_cvtss_f32(_mm_add_ss(u, _mm_shuffle_ps::<0b01>(u, u)))
 }
 
-/// `out_o = b2_o + W2[o] · a` (`output_impl`).
+/// `out_o = b2_o + W2[o] · a` (`portable::output`).
 ///
 /// # Safety
 /// AVX-512F; `p` holds a packing of `ni` inputs, `16V` lanes and `out.len()` outputs.
@@ -121,7 +127,7 @@ unsafe fn outputs<const V: usize>(p: *const f32, ni: usize, a: &[__m512; V], out
     }
 }
 
-/// `grad_impl` of `packed.rs` on `16V` lanes: the same sums, blocks of [`ROWS`] rows.
+/// `portable::grad` on `16V` lanes: the same sums, blocks of [`ROWS`] rows.
 ///
 /// # Safety
 /// AVX-512F and FMA; `p` and `g` hold a packing of `ni` inputs, `16V` lanes and `no ≤
@@ -233,7 +239,7 @@ unsafe fn grad_block<const V: usize, const R: usize>(
     }
 }
 
-/// `forward_many_impl` of `packed.rs` on `16V` lanes: `members` perceptrons (`stride` values
+/// `portable::forward_many` on `16V` lanes: `members` perceptrons (`stride` values
 /// each) on one row, outputs member-major.
 ///
 /// # Safety
@@ -248,5 +254,55 @@ pub(crate) unsafe fn forward_many<const V: usize>(p: &[f32], stride: usize, x: &
         let pm = p.as_ptr().add(m * stride);
         let [a] = hidden::<V, 1>(pm, ni, [x]);
         outputs::<V>(pm, ni, &a, &mut out[m * no..(m + 1) * no]);
+    }
+}
+
+/// `out[..8G] = Σ_{d : |l_d| ≥ floor} bt[d][..8G] · l_d`, `G` groups of 8 lanes (1–4).
+///
+/// # Safety
+/// AVX-512F and FMA; `l.len() ≤ SPARSE_MAX`, `bt` holds `l.len()` rows of `8G` values, `out` `8G`.
+#[target_feature(enable = "avx512f,fma")]
+pub(crate) unsafe fn sparse<const G: usize>(bt: &[f32], l: &[f32], floor: f32, out: &mut [f32]) {
+    let lanes = 8 * G;
+    let n_all = l.len();
+    debug_assert!(n_all <= SPARSE_MAX && bt.len() >= n_all * lanes && out.len() >= lanes);
+    // 16 spare entries: each chunk stores a whole register of indices, `n` advances by its count.
+    let mut idx = [std::mem::MaybeUninit::<u32>::uninit(); SPARSE_MAX + 16];
+    let ip = idx.as_mut_ptr() as *mut u32;
+    let fb = _mm512_set1_epi32(floor.to_bits() as i32);
+    let abs = _mm512_set1_epi32(0x7fff_ffff);
+    let mut base = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    let step = _mm512_set1_epi32(16);
+    let mut n = 0usize;
+    let lp = l.as_ptr();
+    for c in 0..n_all.div_ceil(16) {
+        let valid: __mmask16 = if 16 * (c + 1) <= n_all { 0xffff } else { (1u32 << (n_all - 16 * c)) as u16 - 1 };
+        let v = _mm512_maskz_loadu_epi32(valid, lp.add(16 * c) as *const i32);
+        let m = _mm512_mask_cmpge_epu32_mask(valid, _mm512_and_si512(v, abs), fb);
+        if m != 0 {
+            _mm512_storeu_si512(ip.add(n) as *mut __m512i, _mm512_maskz_compress_epi32(m, base));
+            n += m.count_ones() as usize;
+        }
+        base = _mm512_add_epi32(base, step);
+    }
+    let (mut a, mut b) = ([_mm512_setzero_ps(); 2], _mm256_setzero_ps());
+    let bp = bt.as_ptr();
+    for t in 0..n {
+        let d = *ip.add(t) as usize; // written by the scan, < n_all
+        let (r, v) = (bp.add(d * lanes), *lp.add(d));
+        let vv = _mm512_set1_ps(v);
+        for (h, acc) in a.iter_mut().enumerate().take(G / 2) {
+            *acc = _mm512_fmadd_ps(_mm512_loadu_ps(r.add(16 * h)), vv, *acc);
+        }
+        if G % 2 == 1 {
+            b = _mm256_fmadd_ps(_mm256_loadu_ps(r.add(16 * (G / 2))), _mm512_castps512_ps256(vv), b);
+        }
+    }
+    let op = out.as_mut_ptr();
+    for (h, acc) in a.iter().enumerate().take(G / 2) {
+        _mm512_storeu_ps(op.add(16 * h), *acc);
+    }
+    if G % 2 == 1 {
+        _mm256_storeu_ps(op.add(16 * (G / 2)), b);
     }
 }

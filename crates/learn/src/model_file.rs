@@ -1,46 +1,32 @@
-//! The model file (DESIGN §6): one self-describing, versioned file, loadable from Python.
-//!
-//! It is a [safetensors](https://github.com/huggingface/safetensors) file: the tensors are the
-//! numbers (f32 weights and PCA basis, f64 scalers), and its `__metadata__` holds a single key,
-//! `slamcorr`, whose value is a JSON document ([`Header`]): format name and version, feature spec,
-//! outputs, predictor kind and sizes, candidate layout, drift guard, and provenance. Tensors:
-//!
-//! | name | dtype | shape |
-//! |---|---|---|
-//! | `x_mean`, `x_std` | F64 | `[I]` |
-//! | `y_mean`, `y_std`, `train_mean_prediction`, `gain` | F64 | `[O]` |
-//! | `pca_mean` / `pca_basis` (ML features) | F32 | `[D]` / `[k, D]` |
-//! | `member{m}_w1`, `_b1`, `_w2`, `_b2` (ensemble) | F32 | `[I, λ]`, `[λ]`, `[λ, O]`, `[O]` |
-//! | `ridge_weights` (ridge) | F64 | `[O, I + 1]` (intercept last) |
-//!
-//! Loading checks the format, the version and the shape of every tensor against the header, and
-//! [`Model::check_compatible`] refuses a model for other features or another candidate layout.
-//! Bytes only: the CLI reads and writes the file (atomically).
+//! The model file (DESIGN §6): one self-describing, versioned file, loadable from Python
+//! ([`Model::to_bytes`] describes it, [`Model::from_bytes`] reads it back). Bytes only: the CLI
+//! reads and writes the file (atomically).
 
 use crate::ensemble::Ensemble;
 use crate::features::{FeatureSpec, Outputs, Scaler};
+use crate::features::{Features, MlAxes};
 use crate::guard::DriftGuard;
-use crate::layout::CandidateLayout;
+use crate::layout::{CandidateLayout, QuarterTurns};
 use crate::mlp::{Mlp, MlpShape};
 use crate::model::{Model, ModelKind, Predictor, TrainInfo};
 use crate::pca::Pca;
-use crate::{Error, Features, Result};
+use crate::{Error, Result};
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 /// Format name in the header.
-pub const FORMAT: &str = "slamcorr-correction-model";
+pub(crate) const FORMAT: &str = "slamcorr-correction-model";
 /// Current format version (2: the out-of-fold `gain` tensor; 3: `spec.ml_frames`; 4:
 /// `spec.ml_axes`). Loading reads 2 to 4 (a version-2 file is a model over one distribution,
 /// files before version 4 have map-axes ML features) and refuses any other.
-pub const VERSION: u32 = 4;
+pub(crate) const VERSION: u32 = 4;
 /// The oldest version loading still reads.
-pub const OLDEST_READ: u32 = 2;
+pub(crate) const OLDEST_READ: u32 = 2;
 
 /// The JSON metadata of a model file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Header {
+pub(crate) struct Header {
     pub format: String,
     pub version: u32,
     pub spec: FeatureSpec,
@@ -55,7 +41,7 @@ pub struct Header {
     pub layout: Option<CandidateLayout>,
     pub pca_variances: Vec<f64>,
     pub pca_explained: f64,
-    /// Likelihoods below this count as 0 in the projection ([`crate::pca`]; absent: 0).
+    /// Likelihoods below this count as 0 in the projection ([`Pca`]; absent: 0).
     #[serde(default)]
     pub pca_floor: f32,
     pub guard: DriftGuard,
@@ -72,6 +58,21 @@ fn f64_bytes(v: &[f64]) -> Vec<u8> {
 impl Model {
     /// Serialises to the bytes of a model file (deterministic: the same model gives the same
     /// bytes).
+    ///
+    /// It is a [safetensors](https://github.com/huggingface/safetensors) file: the tensors are
+    /// the numbers (f32 weights and PCA basis, f64 scalers), and its `__metadata__` holds a single
+    /// key, `slamcorr`, whose value is a JSON document: format name
+    /// (`slamcorr-correction-model`) and version (4), feature spec, outputs, predictor kind and
+    /// sizes, candidate layout, PCA variances and floor, drift guard, and provenance
+    /// ([`TrainInfo`]). Tensors:
+    ///
+    /// | name | dtype | shape |
+    /// |---|---|---|
+    /// | `x_mean`, `x_std` | F64 | `[I]` |
+    /// | `y_mean`, `y_std`, `train_mean_prediction`, `gain` | F64 | `[O]` |
+    /// | `pca_mean` / `pca_basis` (ML features) | F32 | `[D]` / `[k, D]` |
+    /// | `member{m}_w1`, `_b1`, `_w2`, `_b2` (ensemble) | F32 | `[I, λ]`, `[λ]`, `[λ, O]`, `[O]` |
+    /// | `ridge_weights` (ridge) | F64 | `[O, I + 1]` (intercept last) |
     pub fn to_bytes(&self) -> Result<Vec<u8>> {
         let no = self.outputs.count();
         let (members, hidden) = match &self.predictor {
@@ -149,7 +150,10 @@ impl Model {
         safetensors::tensor::serialize(views, Some(meta)).map_err(|e| Error::Model(e.to_string()))
     }
 
-    /// Parses the bytes of a model file, checking the format, the version and every shape.
+    /// Parses the bytes of a model file, checking the format, the version (2 to 4: a version-2
+    /// file is a model over one distribution, files before version 4 have map-axes ML features)
+    /// and the shape of every tensor against the header; [`Model::check_compatible`] then
+    /// refuses a model for other features or another candidate layout.
     pub fn from_bytes(bytes: &[u8]) -> Result<Model> {
         let st = SafeTensors::deserialize(bytes)
             .map_err(|e| Error::Model(format!("not a readable safetensors file ({e}); truncated or not a model?")))?;
@@ -225,8 +229,8 @@ impl Model {
             if !(h.pca_floor.is_finite() && h.pca_floor >= 0.0) {
                 return Err(Error::Model(format!("pca_floor {} (expected a finite value ≥ 0)", h.pca_floor)));
             }
-            if h.spec.ml_axes == crate::MlAxes::Vehicle {
-                crate::QuarterTurns::new(layout).map_err(|e| Error::Model(e.to_string()))?;
+            if h.spec.ml_axes == MlAxes::Vehicle {
+                QuarterTurns::new(layout).map_err(|e| Error::Model(e.to_string()))?;
             }
             let d = h.candidates;
             Some(Pca::from_parts(
@@ -245,7 +249,7 @@ impl Model {
             ModelKind::Bias => Predictor::Bias,
             ModelKind::Ridge => Predictor::Ridge { weights: f64s("ridge_weights", &[no, ni + 1])? },
             ModelKind::Ensemble => {
-                if h.members == 0 || h.hidden == 0 || h.hidden > crate::packed::MAX_HIDDEN {
+                if h.members == 0 || h.hidden == 0 || h.hidden > crate::kernels::MAX_HIDDEN {
                     return Err(Error::Model(format!("ensemble of {} × {} hidden units", h.members, h.hidden)));
                 }
                 let shape = MlpShape { inputs: ni, hidden: h.hidden, outputs: no };
