@@ -1,4 +1,4 @@
-//! Baselines reported beside the Ensemble MLP (DESIGN §6): the constant bias (the training mean
+//! Baselines reported beside the Ensemble MLP (docs/design.md §6): the constant bias (the training mean
 //! error, [`crate::Predictor::Bias`], nothing to fit) and ridge regression on the same
 //! standardised inputs, fitted here in closed form.
 

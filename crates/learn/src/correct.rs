@@ -1,4 +1,4 @@
-//! Applying a model (paper eq. 3, DESIGN §3): `δ'_t = δ̂_t ⊕ ε̂_t`, `x'_0 = x̂_0`,
+//! Applying a model (paper eq. 3, docs/design.md §3): `δ'_t = δ̂_t ⊕ ε̂_t`, `x'_0 = x̂_0`,
 //! `x'_t = x'_{t−1} ⊕ δ'_t`, a posteriori: the inputs are always the raw SLAM poses, never the
 //! corrected ones. Frames before the model's inputs exist (t < n for dS) are not corrected.
 //!
@@ -116,7 +116,7 @@ fn out_pose(out: &[CorrectedPose], t: usize) -> Pose2 {
     out[t].pose
 }
 
-/// The online corrector (DESIGN §6): push raw SLAM frames as they come, get corrected poses.
+/// The online corrector (docs/design.md §6): push raw SLAM frames as they come, get corrected poses.
 pub struct Corrector {
     model: Model,
     step: Step,

@@ -1,7 +1,7 @@
-//! The training data of a correction model (DESIGN §6): tracks of raw SLAM poses with their
+//! The training data of a correction model (docs/design.md §6): tracks of raw SLAM poses with their
 //! ground truth and, for ML models, the SLAM's likelihood distributions; the checks every
 //! entry point runs on them (lengths, enough frames, finite values, likelihoods of the layout's
-//! size), and the mirror image of a track (DESIGN §6, turn balance).
+//! size), and the mirror image of a track (docs/design.md §6, turn balance).
 
 use crate::features::FeatureSpec;
 use crate::layout::CandidateLayout;

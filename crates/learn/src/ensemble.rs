@@ -1,6 +1,6 @@
 //! The paper's Ensemble MLP (section IV-A): ξ perceptrons `[I × λ × O]`, each from its own seed,
 //! its own bootstrap sample of the fitting frames and its own validation tracks for early
-//! stopping (DESIGN §6). The prediction is the members' mean; their spread is the uncertainty.
+//! stopping (docs/design.md §6). The prediction is the members' mean; their spread is the uncertainty.
 //!
 //! Members train in parallel (rayon) but each depends only on its own derived seed, so the
 //! result is identical for any thread count.

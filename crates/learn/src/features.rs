@@ -1,4 +1,4 @@
-//! Model inputs and targets (DESIGN §6, paper section IV-B/C/D), always from the raw SLAM output.
+//! Model inputs and targets (docs/design.md §6, paper section IV-B/C/D), always from the raw SLAM output.
 //!
 //! - `dS` (IV-B): the last `n` displacements `δ̂_t, δ̂_{t−1}, …, δ̂_{t−n+1}` of the estimate
 //!   (current one first), each as `(lin, rot)`: `I = 2n`.
@@ -13,7 +13,7 @@
 //! - `dSML` (IV-D): both, dS first: `I = 2n + m·k`.
 //!
 //! Axes of the distributions ([`MlAxes`]): the SLAM's candidates are offsets along the *map*
-//! axes (DESIGN §4.2, as in PML-SLAM), the targets along the *vehicle's* (`ε.x` along track). A
+//! axes (docs/design.md §4.2, as in PML-SLAM), the targets along the *vehicle's* (`ε.x` along track). A
 //! distribution that says "the scan fits 5 cm further east" means "further ahead" for a car
 //! heading east, "behind" for one heading west and "sideways" for one heading north, so in map
 //! axes the same error has four different ML features and the model can only learn the

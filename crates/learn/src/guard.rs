@@ -1,5 +1,5 @@
 //! Drift guard: keeps the correction's low-frequency content from integrating into drift
-//! (DESIGN §7.2; the paper's own caveat, its Fig. 6(a)).
+//! (docs/design.md §7.2; the paper's own caveat, its Fig. 6(a)).
 //!
 //! Why it is needed: the corrected trajectory integrates `δ'_t = δ̂_t ⊕ ε̂_t` (paper eq. 3), so a
 //! heading correction with a mean `b` rad/frame turns the path by `b · N` after N frames and moves

@@ -1,7 +1,7 @@
-//! The candidate layout of the SLAM's likelihoods as the models see it (DESIGN §4.2): the type
+//! The candidate layout of the SLAM's likelihoods as the models see it (docs/design.md §4.2): the type
 //! itself is [`slamcorr_geom::CandidateLayout`], shared with the SLAM and the run directory; a
 //! model trained on likelihoods is only valid for the layout it was trained with (the model file
-//! stores it and refuses any other), mirror augmentation (DESIGN §6) needs the mirrored candidate
+//! stores it and refuses any other), mirror augmentation (docs/design.md §6) needs the mirrored candidate
 //! order, and ML features in the vehicle's axes ([`crate::features::MlAxes`]) need its quarter
 //! turns ([`QuarterTurns`]).
 

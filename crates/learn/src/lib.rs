@@ -1,4 +1,4 @@
-//! Correction models of the seed paper's section IV (DESIGN §6): predict the per-frame error of
+//! Correction models of the seed paper's section IV (docs/design.md §6): predict the per-frame error of
 //! a 2D SLAM from its own raw output, and apply the correction a posteriori (eq. 3).
 //!
 //! What goes in: [`TrainTrack`]s, the raw SLAM poses of a run with its ground truth (same

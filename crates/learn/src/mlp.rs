@@ -1,7 +1,7 @@
 //! The base learner of the paper's Ensemble MLP (section IV-A): one `[I × λ × O]` perceptron with a
 //! tanh hidden layer and linear outputs, on flat `f32` arrays.
 //!
-//! Hand-written (DESIGN §11): frameworks lose on nets this small. The hot loops (forward pass,
+//! Hand-written (docs/design.md §11): frameworks lose on nets this small. The hot loops (forward pass,
 //! fused forward + backward) are in the crate's kernels (`kernels/`), on a lane-padded copy of
 //! the parameters with fused multiply-adds (AVX2 + FMA or AVX-512 chosen at run time, same bits
 //! on every machine). Gradients are checked against central finite differences in the tests.

@@ -1,4 +1,4 @@
-//! A trained correction model and its per-frame prediction (DESIGN §6): feature extraction from
+//! A trained correction model and its per-frame prediction (docs/design.md §6): feature extraction from
 //! the raw SLAM output, standardisation, the predictor (Ensemble MLP or a baseline), and the
 //! de-standardised mean and spread. Shared, call for call, by the offline [`crate::correct()`] and
 //! the online [`crate::Corrector`], which is what makes them agree bit for bit.

@@ -1,4 +1,4 @@
-//! The model file (DESIGN §6): one self-describing, versioned file, loadable from Python
+//! The model file (docs/design.md §6): one self-describing, versioned file, loadable from Python
 //! ([`Model::to_bytes`] describes it, [`Model::from_bytes`] reads it back). Bytes only: the CLI
 //! reads and writes the file (atomically).
 

@@ -1,4 +1,4 @@
-//! Model selection (DESIGN §6): the inputs' history `n`, the principal components `k`, the
+//! Model selection (docs/design.md §6): the inputs' history `n`, the principal components `k`, the
 //! distributions `m` (`ml_frames`: the current frame's, or the current and the previous one's;
 //! [`crate::FeatureSpec`]), the hidden units λ and the ensemble size ξ, by cross-validation
 //! grouped by track: the training tracks are dealt round-robin into folds, each candidate is

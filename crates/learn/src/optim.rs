@@ -1,4 +1,4 @@
-//! Training of one perceptron with early stopping on a validation set (DESIGN §6): Adam
+//! Training of one perceptron with early stopping on a validation set (docs/design.md §6): Adam
 //! (Kingma & Ba 2015, minibatches, a constant or cosine step size), L-BFGS (Nocedal 1980, full
 //! batch, Armijo backtracking; its loss and gradient in one pass over the distinct rows of a
 //! bootstrap sample, each weighted by its count, [`CountedRows`]), or Adam followed by L-BFGS

@@ -1,4 +1,4 @@
-//! Out-of-fold shrinkage of the correction (DESIGN §6): whatever keeps the corrected trajectory
+//! Out-of-fold shrinkage of the correction (docs/design.md §6): whatever keeps the corrected trajectory
 //! from drifting more than the raw one.
 //!
 //! A correction model helps only as far as its predictions carry over to tracks it has not seen.
@@ -10,7 +10,7 @@
 //!
 //! For each output `o` (lin, rot; or dx, dy, dθ), with `c_t` the applied correction of frame `t`
 //! (drift guard included, as `correct` applies it) of a model that did not see `t`'s track, and
-//! `ε_t` the true frame error (DESIGN §3: `ε = δ ⊖ δ̂`; after correction the residual is
+//! `ε_t` the true frame error (docs/design.md §3: `ε = δ ⊖ δ̂`; after correction the residual is
 //! ≈ `ε_t − g c_t`):
 //!
 //! ```text

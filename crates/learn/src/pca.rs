@@ -1,8 +1,8 @@
 //! PCA of the likelihood distributions (paper section IV-C: 845 candidates → k = 24 components),
-//! fitted on training frames only (DESIGN §6).
+//! fitted on training frames only (docs/design.md §6).
 //!
 //! Fit: covariance `C = Xcᵀ Xc / (N − 1)` of the centred rows, eigen-decomposition with faer's
-//! `self_adjoint_eigen` (DESIGN §11: 20000 × 845 → 24 in 0.56 s), the `k` eigenvectors of the
+//! `self_adjoint_eigen` (docs/design.md §11: 20000 × 845 → 24 in 0.56 s), the `k` eigenvectors of the
 //! largest eigenvalues, each signed so that its largest-magnitude entry is positive (a
 //! deterministic sign, so the same data gives the same model bytes).
 //!

@@ -1,4 +1,4 @@
-//! Training a correction model (DESIGN §6): frames of the training tracks → features → PCA
+//! Training a correction model (docs/design.md §6): frames of the training tracks → features → PCA
 //! (training frames only) → scalers → predictor (Ensemble MLP or a baseline) → drift guard.
 //! `Trainer::new(cfg)` validates the configuration once; `fit(&tracks)` is pure and
 //! deterministic for `cfg.seed`.
@@ -25,7 +25,7 @@ pub struct TrainConfig {
     pub ensemble: EnsembleConfig,
     /// Ridge penalty λ (standardised units) for [`ModelKind::Ridge`].
     pub ridge_lambda: f64,
-    /// Add the mirror image of every track (DESIGN §6 turn balance).
+    /// Add the mirror image of every track (docs/design.md §6 turn balance).
     pub mirror: bool,
     /// Candidate layout of the likelihoods (required for ML features).
     pub layout: Option<CandidateLayout>,

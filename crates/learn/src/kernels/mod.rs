@@ -9,7 +9,7 @@
 //! down into them, choosing the copy at run time ([`Simd`]).
 //!
 //! Hand-written because this is the measured hot loop of both training and online correction
-//! (DESIGN §11: frameworks lose on nets this small): the hidden layer lives in registers as
+//! (docs/design.md §11: frameworks lose on nets this small): the hidden layer lives in registers as
 //! `[f32; L]` (`L` = λ rounded up to 8, at most `MAX_HIDDEN`), every input adds one broadcast
 //! multiply-add per 8 hidden units.
 //!
