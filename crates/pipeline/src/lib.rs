@@ -27,3 +27,8 @@ pub mod training;
 
 pub use error::{Context, Error, Result};
 pub use progress::{Progress, Quiet};
+
+/// The README's Rust examples, compiled as doctests.
+#[doc = include_str!("../../../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
