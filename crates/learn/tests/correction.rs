@@ -119,10 +119,11 @@ fn correction_beats_raw_and_the_baselines_on_held_out_data() {
     let ens = nrmse(ModelKind::Ensemble);
     let ridge = nrmse(ModelKind::Ridge);
     let bias = nrmse(ModelKind::Bias);
-    assert!(ens[0] < 90.0 && ens[1] < 30.0, "ensemble NRMSE {ens:?} %");
+    eprintln!("held-out NRMSE lin / rot %: ensemble {ens:.3?}, ridge {ridge:.3?}, bias {bias:.3?}");
+    assert!(ens[0] < 90.0 && ens[1] < 30.0, "ensemble NRMSE {ens:?} % (raw: 100 %)");
     assert!(bias[0] > 99.0 && bias[1] > 99.0, "a constant cannot predict an oscillation: {bias:?} %");
-    // (this synthetic error is nearly linear in the inputs, so ridge is a strong baseline here)
-    assert!(ridge[0] < 90.0 && ridge[1] < 30.0, "ridge NRMSE {ridge:?} %");
+    assert!(ens[0] < bias[0] && ens[1] < bias[1], "ensemble {ens:?} % vs bias {bias:?} %");
+    assert!(ens[0] < ridge[0] && ens[1] < ridge[1], "ensemble {ens:?} % vs ridge {ridge:?} %");
 }
 
 /// A track whose heading error at frame `t` is announced by the likelihood peak of frame `t − 1`
@@ -232,9 +233,14 @@ fn bad_model_files_and_inputs_are_refused_with_a_message() {
     }
     let err = c.push(Frame { pose: tracks[0].estimate[3], likelihoods: Some(&[0.0; 10]) }).unwrap_err().to_string();
     assert!(err.contains("10 likelihoods") && err.contains("845"), "{err}");
-    // a tampered shape in the header is caught
-    let text = String::from_utf8_lossy(&bytes).replace("\\\"hidden\\\":25", "\\\"hidden\\\":24");
-    assert_ne!(text.as_bytes(), &bytes[..], "the header holds the hidden size");
+    // a tampered shape in the header is caught: the header says 24 hidden units, the tensors
+    // hold 25 (the same length, so the file is still a readable safetensors file)
+    let (from, to) = (br#"\"hidden\":25"#, br#"\"hidden\":24"#);
+    let at = bytes.windows(from.len()).position(|w| w == from).expect("the header holds the hidden size");
+    let mut tampered = bytes.clone();
+    tampered[at..at + to.len()].copy_from_slice(to);
+    let err = Model::from_bytes(&tampered).unwrap_err().to_string();
+    assert!(err.contains("tensor member0_w1: F32 [12, 25], expected F32 [12, 24]"), "{err}");
     // invalid configs
     let mut cfg = config(Features::ML);
     cfg.layout = None;

@@ -1,5 +1,6 @@
-//! The README's numpy snippet, run as written against a dSML model file over two distributions: it must reproduce the
-//! Rust prediction (before the drift guard) to float rounding.
+//! The README's numpy snippet, run as written against a dSML model file over two distributions:
+//! it must reproduce the Rust prediction (before the drift guard) to float rounding. It needs a
+//! python with numpy (`SLAMCORR_PYTHON`, else `python3`) and fails without one.
 
 mod common;
 
@@ -9,13 +10,22 @@ use slamcorr_learn::*;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// A python3 with numpy: `SLAMCORR_PYTHON`, else `python3`.
-fn python_with_numpy() -> Option<PathBuf> {
-    let candidates = [std::env::var_os("SLAMCORR_PYTHON").map(PathBuf::from), Some("python3".into())];
-    candidates
-        .into_iter()
-        .flatten()
-        .find(|p| Command::new(p).args(["-c", "import numpy"]).output().is_ok_and(|o| o.status.success()))
+/// The python to run the snippet with: `SLAMCORR_PYTHON` when set, else `python3`; an error
+/// saying what to do when it has no numpy.
+fn python_with_numpy() -> Result<PathBuf, String> {
+    let (python, from_env) = match std::env::var_os("SLAMCORR_PYTHON") {
+        Some(p) => (PathBuf::from(p), true),
+        None => (PathBuf::from("python3"), false),
+    };
+    if Command::new(&python).args(["-c", "import numpy"]).output().is_ok_and(|o| o.status.success()) {
+        return Ok(python);
+    }
+    Err(format!(
+        "{} ({}) cannot import numpy: set SLAMCORR_PYTHON to a python with numpy (.ci/run does so), e.g. \
+         `python3 -m venv /tmp/venv && /tmp/venv/bin/pip install numpy && SLAMCORR_PYTHON=/tmp/venv/bin/python`",
+        python.display(),
+        if from_env { "SLAMCORR_PYTHON" } else { "SLAMCORR_PYTHON is not set" }
+    ))
 }
 
 /// The ```python block of the README's model-file section.
@@ -56,14 +66,7 @@ fn track(seed: u64, frames: usize) -> TrainTrack {
 
 #[test]
 fn the_readme_numpy_snippet_reproduces_the_prediction() {
-    let Some(python) = python_with_numpy() else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must run the README's numpy snippet: no python3 with numpy (set SLAMCORR_PYTHON)"
-        );
-        eprintln!("the_readme_numpy_snippet_reproduces_the_prediction: no python3 with numpy; not checked");
-        return;
-    };
+    let python = python_with_numpy().unwrap_or_else(|e| panic!("the README's numpy snippet cannot run: {e}"));
     let mut cfg = TrainConfig::paper(Features::DSML);
     cfg.spec.k = 6;
     cfg.spec.ml_frames = 2;
