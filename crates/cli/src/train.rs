@@ -38,28 +38,59 @@ pub enum OptArg {
     AdamLbfgs,
 }
 
+impl OptArg {
+    fn of(o: Optimizer) -> OptArg {
+        match o {
+            Optimizer::Adam => OptArg::Adam,
+            Optimizer::Lbfgs => OptArg::Lbfgs,
+            Optimizer::AdamLbfgs => OptArg::AdamLbfgs,
+        }
+    }
+    fn optimizer(self) -> Optimizer {
+        match self {
+            OptArg::Adam => Optimizer::Adam,
+            OptArg::Lbfgs => Optimizer::Lbfgs,
+            OptArg::AdamLbfgs => Optimizer::AdamLbfgs,
+        }
+    }
+}
+
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ScheduleArg {
     Constant,
     Cosine,
 }
 
-/// The optimiser of each ensemble member (`slamcorr train`, `slamcorr bench correct`); the
-/// defaults are `OptimConfig::default()`'s (scikit-learn's Adam; the optimiser's default is
-/// `OptArg::Adam`, the same). BENCHMARKS.md, "Training", has the measured fast settings
-/// `--lr 2e-2 --schedule cosine --epochs 100` and `--optimizer adam-lbfgs --lr 2e-2 --schedule
-/// cosine --epochs 80`.
+impl ScheduleArg {
+    fn of(s: learn::LrSchedule) -> ScheduleArg {
+        match s {
+            learn::LrSchedule::Constant => ScheduleArg::Constant,
+            learn::LrSchedule::Cosine => ScheduleArg::Cosine,
+        }
+    }
+    fn schedule(self) -> learn::LrSchedule {
+        match self {
+            ScheduleArg::Constant => learn::LrSchedule::Constant,
+            ScheduleArg::Cosine => learn::LrSchedule::Cosine,
+        }
+    }
+}
+
+/// The optimiser of each ensemble member (`slamcorr train`, `slamcorr bench correct`); every
+/// default is `OptimConfig::default()`'s: 80 epochs of Adam at a cosine step size from 2e-2,
+/// then 250 L-BFGS iterations (BENCHMARKS.md, "Training"). scikit-learn's Adam is `--optimizer
+/// adam --lr 1e-3 --schedule constant --epochs 200`.
 #[derive(Args)]
 pub struct OptimArgs {
     /// Optimiser of each member.
-    #[arg(long, value_enum, default_value_t = OptArg::Adam)]
+    #[arg(long, value_enum, default_value_t = OptArg::of(defaults().optimizer))]
     optimizer: OptArg,
     /// Adam step size.
     #[arg(long, default_value_t = defaults().learning_rate)]
     lr: f32,
     /// Adam step-size schedule: constant (scikit-learn's) or cosine decay to lr/100 over
     /// `--epochs`.
-    #[arg(long, value_enum, default_value_t = ScheduleArg::Constant)]
+    #[arg(long, value_enum, default_value_t = ScheduleArg::of(defaults().schedule))]
     schedule: ScheduleArg,
     /// Adam minibatch size.
     #[arg(long, default_value_t = defaults().batch_size)]
@@ -92,16 +123,9 @@ impl OptimArgs {
         if self.batch == 0 || self.epochs == 0 || self.lbfgs_memory == 0 {
             bail_input!("--batch, --epochs and --lbfgs-memory must be at least 1");
         }
-        o.optimizer = match self.optimizer {
-            OptArg::Adam => Optimizer::Adam,
-            OptArg::Lbfgs => Optimizer::Lbfgs,
-            OptArg::AdamLbfgs => Optimizer::AdamLbfgs,
-        };
+        o.optimizer = self.optimizer.optimizer();
         o.learning_rate = self.lr;
-        o.schedule = match self.schedule {
-            ScheduleArg::Constant => learn::LrSchedule::Constant,
-            ScheduleArg::Cosine => learn::LrSchedule::Cosine,
-        };
+        o.schedule = self.schedule.schedule();
         o.batch_size = self.batch;
         o.max_epochs = self.epochs;
         o.tol = self.tol;

@@ -39,7 +39,7 @@
 //!     estimate.push(estimate[i - 1].compose(&Pose2::new(0.98 * step_m(i), 0.0, 0.0)));
 //! }
 //! let track = TrainTrack { name: "toy".into(), reference, estimate: estimate.clone(), likelihoods: None };
-//! let mut cfg = TrainConfig::default(); // +dS, 5 × [6 × 4 × 2]
+//! let mut cfg = TrainConfig::default(); // +dS: n = 7, 5 × [14 × 8 × 2], mirror images added
 //! // The default drift guard high-passes the corrections, which would (by design) drop a constant
 //! // scale error like this toy's; switch it off to see the raw model at work.
 //! cfg.guard = DriftGuard::OFF;

@@ -8,9 +8,9 @@
 //! × 2] on 17k frames"): Adam with a cosine step size (`lr 2e-2`, 100–120 epochs) reaches
 //! scikit-learn's 400-iteration L-BFGS error 11–13× faster on one thread; below Adam's minibatch
 //! noise floor the L-BFGS polish (250 iterations at memory 80) reaches its 800-iteration error
-//! 11× faster. Second-order methods (Levenberg–Marquardt, L-BFGS preconditioned by its
-//! Gauss–Newton matrix, variable projection) were measured and lost: they need fewer iterations
-//! but each costs many gradient passes.
+//! 11× faster; the default ([`OptimConfig::default`]) is that combination. Second-order methods
+//! (Levenberg–Marquardt, L-BFGS preconditioned by its Gauss–Newton matrix, variable projection)
+//! were measured and lost: they need fewer iterations but each costs many gradient passes.
 use crate::kernels::Packing;
 use crate::mlp::{loss, Mlp};
 use crate::rng::SplitMix64;
@@ -88,13 +88,19 @@ fn default_polish() -> usize {
 }
 
 impl Default for OptimConfig {
+    /// The measured default (BENCHMARKS.md, "Training" and "learn"): 80 epochs of minibatch Adam
+    /// at a cosine step size from 2e-2, then 250 L-BFGS iterations at memory 80, both with early
+    /// stopping on the validation tracks. It reaches scikit-learn's 800-iteration L-BFGS error
+    /// ~11× faster than scikit-learn, and gave lower held-out NRMSE than scikit-learn's own
+    /// defaults (Adam, lr 1e-3, constant; `slamcorr train --optimizer adam --lr 1e-3 --schedule
+    /// constant --epochs 200`) on KITTI and on the paper-scale simulated protocol.
     fn default() -> Self {
         OptimConfig {
-            optimizer: Optimizer::Adam,
-            max_epochs: 200,
+            optimizer: Optimizer::AdamLbfgs,
+            max_epochs: 80,
             patience: 10,
-            learning_rate: 1e-3,
-            schedule: LrSchedule::Constant,
+            learning_rate: 2e-2,
+            schedule: LrSchedule::Cosine,
             batch_size: 200,
             l2: 1e-4,
             lbfgs_memory: 80,

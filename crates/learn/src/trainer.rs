@@ -48,15 +48,20 @@ fn default_floor() -> f32 {
 }
 
 impl Default for TrainConfig {
-    /// The paper's +dS module (Table VI: 5 × [6 × 4 × 2]) with the measured drift guard.
+    /// The measured +dS module, 5 × [14 × 8 × 2]: mirror augmentation, n = 7, λ = 8, ξ = 5,
+    /// the drift guard τ 5 / 3 frames, out-of-fold shrinkage, Adam then L-BFGS
+    /// ([`OptimConfig::default`](crate::OptimConfig::default)). Chosen by leave-one-sequence-out
+    /// cross-validation on KITTI 00–07 (BENCHMARKS.md, "learn"), where it meets the acceptance
+    /// targets on 08–10 (`tests/kitti_acceptance.rs`); on the paper-scale simulated protocol its
+    /// held-out NRMSE is no worse than the paper's sizes'.
     fn default() -> Self {
         TrainConfig {
-            spec: FeatureSpec { features: Features::DS, n: 3, k: 24, ml_frames: 1, ml_axes: MlAxes::Vehicle },
+            spec: FeatureSpec { features: Features::DS, n: 7, k: 24, ml_frames: 1, ml_axes: MlAxes::Vehicle },
             outputs: Outputs::Two,
             kind: ModelKind::Ensemble,
-            ensemble: EnsembleConfig::default(),
+            ensemble: EnsembleConfig { hidden: 8, ..EnsembleConfig::default() },
             ridge_lambda: 1.0,
-            mirror: false,
+            mirror: true,
             layout: None,
             guard: DriftGuard::default(),
             shrink: Shrink::default(),
@@ -67,10 +72,23 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
-    /// The paper's Table VI sizes for a feature set (n = 3, k = 24; λ = 4, 9, 25; ξ = 5).
+    /// The defaults of a feature set: [`TrainConfig::default`] for dS (measured on KITTI and
+    /// the simulated protocol), the paper's sizes ([`TrainConfig::paper`]) for ML and dSML, for
+    /// which nothing better has been measured on real data (no real likelihoods exist here).
+    pub fn for_features(features: Features) -> TrainConfig {
+        match features {
+            Features::DS => TrainConfig::default(),
+            Features::ML | Features::DSML => TrainConfig::paper(features),
+        }
+    }
+
+    /// The paper's Table VI sizes for a feature set (n = 3, k = 24; λ = 4, 9, 25; ξ = 5; no
+    /// mirror augmentation), with this crate's drift guard, shrinkage and optimiser.
     pub fn paper(features: Features) -> TrainConfig {
         let mut cfg = TrainConfig::default();
         cfg.spec.features = features;
+        cfg.spec.n = 3;
+        cfg.mirror = false;
         cfg.ensemble.hidden = match features {
             Features::DS => 4,
             Features::ML => 9,

@@ -1,10 +1,12 @@
-//! Issue 6 acceptance on real data: +dS trained on the SiMpLE estimates of KITTI 00–07, applied to
-//! 08, 09, 10. Frame-level NRMSE (metrics crate: `frame_errors`, `error_table`, `compare`) lin ≤
-//! 60 % and rot ≤ 82 %, and the KITTI segment drift (`kitti_segments`) of the corrected path at
-//! most 1.02 × the raw one, on each sequence.
+//! Acceptance on real data, with the defaults (`TrainConfig::default()`, what `slamcorr train
+//! --features ds` trains): +dS trained on the SiMpLE estimates of KITTI 00–07, applied to 08, 09,
+//! 10. Frame-level NRMSE (metrics crate: `frame_errors`, `error_table`, `compare`) lin ≤ 60 % and
+//! rot ≤ 82 %, and the KITTI segment drift (`kitti_segments`) of the corrected path at most
+//! 1.02 × the raw one, on each sequence.
 //!
-//! Settings: mirror augmentation, n = 7, λ = 8, ξ = 5, the default drift guard (τ 5 / 3 frames),
-//! all chosen by leave-one-sequence-out cross-validation on 00–07 (BENCHMARKS.md, "learn").
+//! The defaults are mirror augmentation, n = 7, λ = 8, ξ = 5, the drift guard τ 5 / 3 frames,
+//! out-of-fold shrinkage and Adam then L-BFGS, chosen by leave-one-sequence-out cross-validation
+//! on 00–07 and by the optimiser measurements (BENCHMARKS.md, "learn" and "Training").
 
 use slamcorr_geom::Trajectory;
 use slamcorr_io::{read_trajectory, TrajectoryFormat};
@@ -19,7 +21,7 @@ fn load(kind: &str, seq: &str) -> Trajectory {
 }
 
 #[test]
-fn kitti_ds_lowers_frame_errors_without_adding_drift() {
+fn kitti_ds_with_the_defaults_lowers_frame_errors_without_adding_drift() {
     let tracks: Vec<TrainTrack> = ["00", "01", "02", "03", "04", "05", "06", "07"]
         .iter()
         .map(|s| TrainTrack {
@@ -29,10 +31,10 @@ fn kitti_ds_lowers_frame_errors_without_adding_drift() {
             likelihoods: None,
         })
         .collect();
-    let mut cfg = TrainConfig::paper(Features::DS);
-    cfg.mirror = true;
-    cfg.spec.n = 7;
-    cfg.ensemble.hidden = 8;
+    let cfg = TrainConfig::default();
+    // what the CLI's `--features ds` starts from
+    assert_eq!(TrainConfig::for_features(Features::DS), cfg);
+    assert_eq!((cfg.spec.features, cfg.spec.n, cfg.ensemble.hidden, cfg.mirror), (Features::DS, 7, 8, true));
     let model = Trainer::new(cfg).unwrap().fit(&tracks).unwrap();
     for seq in ["08", "09", "10"] {
         let gt = load("poses", seq);
@@ -48,7 +50,7 @@ fn kitti_ds_lowers_frame_errors_without_adding_drift() {
         let t_ratio = k_cor.t_err_pct / k_raw.t_err_pct;
         let r_ratio = k_cor.r_err_deg_per_100m / k_raw.r_err_deg_per_100m;
         eprintln!(
-            "{seq}: NRMSE lin {lin:.1} % rot {rot:.1} %, t_err {:.3} -> {:.3} %, r_err {:.4} -> {:.4}",
+            "{seq}: NRMSE lin {lin:.2} % rot {rot:.2} %, t_err {:.4} -> {:.4} % (×{t_ratio:.4}), r_err {:.5} -> {:.5} (×{r_ratio:.4})",
             k_raw.t_err_pct, k_cor.t_err_pct, k_raw.r_err_deg_per_100m, k_cor.r_err_deg_per_100m
         );
         assert!(lin <= 60.0, "{seq}: NRMSE lin {lin:.1} %");

@@ -7,13 +7,18 @@ use common::Rng;
 use slamcorr_geom::Pose2;
 use slamcorr_learn::*;
 
-/// A curvy drive whose estimate errs by `e_x` along track per frame: `learnable` makes it a fixed
-/// function of the speed (3 % of the step), otherwise independent noise of the same size.
+/// A curvy drive whose estimate errs by `e_x` along track per frame. `learnable`: a smooth speed
+/// profile and an error that is a fixed function of the speed (3 % of its offset from 1 m a
+/// frame), which every track shares. Otherwise an error of the same size drawn independently
+/// each frame, and the speed drawn independently each frame too: the raw displacements (the dS
+/// inputs, `v − e_x`) then cannot tell the error from the motion. (With a smooth speed they
+/// could: a displacement off its neighbours' trend is the error, and a well-fitted model
+/// learns exactly that, so the "noise" would be learnable.)
 fn track(seed: u64, frames: usize, learnable: bool) -> TrainTrack {
     let mut r = Rng::new(seed);
     let (mut gt, mut est) = (vec![Pose2::identity()], vec![Pose2::identity()]);
     for t in 1..frames {
-        let v = 1.0 + 0.4 * (t as f64 / 30.0 + seed as f64).sin();
+        let v = if learnable { 1.0 + 0.4 * (t as f64 / 30.0 + seed as f64).sin() } else { 0.6 + 0.8 * r.next_f64() };
         let delta = Pose2::new(v, 0.0, 0.01 * (t as f64 / 50.0).cos());
         let e_x = if learnable { 0.03 * (v - 1.0) } else { 0.012 * (r.next_f64() - 0.5) };
         let e_theta = 1e-4 * (r.next_f64() - 0.5);
