@@ -158,17 +158,18 @@ pub struct TrainArgs {
     /// Choose n, k, λ, ξ by cross-validation grouped by track (training pairs only).
     #[arg(long)]
     select: bool,
-    /// Add the mirror image of every training track (turn balance, docs/design.md §6).
+    /// Do not add the mirror image of every training track (turn balance, docs/design.md §6; on by
+    /// default for ds, off for ml and dsml, whose default is the paper's recipe).
     #[arg(long)]
-    mirror: bool,
+    no_mirror: bool,
     /// Apply the predictions in full instead of scaling them by their out-of-fold least-squares
-    /// gain (the default; 4 folds of whole training tracks, see `slamcorr_learn::shrink`).
+    /// gain (the default; 4 folds of whole training tracks, see `slamcorr_learn::Shrink`).
     #[arg(long)]
     no_shrink: bool,
     /// Seed of every random choice (initialisation, bootstrap, validation tracks).
     #[arg(long, value_name = "N", default_value_t = 0)]
     seed: u64,
-    /// Displacements in the dS inputs (default: the paper's 3).
+    /// Displacements in the dS inputs (default: 7 for ds, the paper's 3 for ml and dsml).
     #[arg(long, value_name = "N")]
     n: Option<usize>,
     /// Principal components of the likelihoods (default: the paper's 24).
@@ -183,7 +184,7 @@ pub struct TrainArgs {
     /// travel within ±45°) or map (as the SLAM writes them, the paper's).
     #[arg(long, value_name = "AXES", default_value = "vehicle")]
     ml_axes: learn::MlAxes,
-    /// Hidden units λ (default: the paper's 4 / 9 / 25 for ds / ml / dsml).
+    /// Hidden units λ (default: 8 for ds, the paper's 9 / 25 for ml / dsml).
     #[arg(long, value_name = "L")]
     hidden: Option<usize>,
     /// Ensemble size ξ.
@@ -229,8 +230,12 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             args.features
         );
     }
-    let mut cfg = TrainConfig::paper(args.features);
-    cfg.mirror = args.mirror;
+    // The best recipe measured for the features (TrainConfig::for_features): for ds mirror
+    // augmentation, n 7, λ 8; for ml and dsml the paper's sizes.
+    let mut cfg = TrainConfig::for_features(args.features);
+    if args.no_mirror {
+        cfg.mirror = false;
+    }
     if args.no_shrink {
         cfg.shrink = learn::Shrink::Off;
     }

@@ -143,7 +143,10 @@ fn the_optimiser_options_reach_the_training() {
     };
     let (o, plain) = train("plain.model", &["--epochs", "4"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let (o, cosine) = train("cosine.model", &["--epochs", "4", "--lr", "2e-2", "--schedule", "cosine"]);
+    // The defaults are Adam at a cosine step size from 2e-2 then L-BFGS: scikit-learn's constant
+    // Adam at 1e-3 alone must give another model.
+    let (o, cosine) =
+        train("constant.model", &["--epochs", "4", "--optimizer", "adam", "--lr", "1e-3", "--schedule", "constant"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_ne!(
         std::fs::read(&plain).unwrap(),
@@ -223,8 +226,9 @@ fn bad_inputs_exit_2_with_a_clear_message() {
         "--out",
         s(&dir.join("y.model")),
     ]);
+    // The ds default is n = 7 displacements: 8 frames at least.
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("at least 4"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("3 frames") && stderr(&o).contains("at least 8"), "{}", stderr(&o));
     assert!(!out.exists(), "no output written on bad input");
 }
 

@@ -12,7 +12,7 @@ use std::path::Path;
 
 use slamcorr_geom::Trajectory;
 use slamcorr_io::{read_trajectory, write_bytes_atomic, write_trajectory, TrajectoryFormat};
-use slamcorr_learn::{self as learn, Features, ModelKind, TrainConfig, TrainTrack};
+use slamcorr_learn::{self as learn, ModelKind, TrainConfig, TrainTrack};
 use slamcorr_report::{path_figure, Module, PathSeries, Section, TrackInfo};
 
 use super::cache::{cached, key_of, mark};
@@ -24,10 +24,8 @@ const TRAIN: [&str; 8] = ["00", "01", "02", "03", "04", "05", "06", "07"];
 const TEST: [&str; 3] = ["08", "09", "10"];
 
 fn kitti_config(m: Module, seed: u64) -> Option<TrainConfig> {
-    let mut cfg = TrainConfig::paper(Features::DS);
-    cfg.mirror = true;
-    cfg.spec.n = 7;
-    cfg.ensemble.hidden = 8;
+    // The +dS default: mirror augmentation, n = 7, λ = 8, ξ = 5, the default drift guard.
+    let mut cfg = TrainConfig::default();
     cfg.seed = seed;
     cfg.kind = match m {
         Module::Ds => ModelKind::Ensemble,
