@@ -1,0 +1,71 @@
+//! The README's Freiburg table through the command line: `slamcorr slam` on each of the four
+//! bags (default configuration), then `slamcorr eval --relations` on its trajectory; the relation
+//! count exactly and the mean ± std of the absolute errors to the README's printed precision.
+
+mod readme_figures;
+
+use readme_figures::{assert_relations_match, freiburg_row, shared_data};
+use serde_json::Value;
+use std::ffi::OsStr;
+use std::process::Command;
+
+fn run(args: &[&OsStr]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_slamcorr")).args(args).output().unwrap();
+    assert!(out.status.success(), "slamcorr {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+fn num(v: &Value, path: &[&str]) -> f64 {
+    path.iter().fold(v, |x, p| &x[*p]).as_f64().unwrap_or_else(|| panic!("{path:?} missing or not a number in {v}"))
+}
+
+fn slam_then_relations(log: &str) {
+    let data = shared_data().join("freiburg");
+    let bag = data.join("bags").join(format!("{log}.orig.bag"));
+    let relations = data.join("relations").join(format!("{log}.relations"));
+    assert!(bag.is_file() && relations.is_file(), "real data missing: {} or {}", bag.display(), relations.display());
+    let dir = std::env::temp_dir().join(format!("slamcorr-freiburg-{}-{log}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let json = dir.join("e.json");
+    let arg = OsStr::new;
+    run(&[arg("slam"), arg("--log"), bag.as_os_str(), arg("--out"), dir.as_os_str(), arg("--quiet")]);
+    let trajectory = dir.join("trajectory.tum");
+    run(&[
+        arg("eval"),
+        arg("--est"),
+        trajectory.as_os_str(),
+        arg("--relations"),
+        relations.as_os_str(),
+        arg("--json"),
+        json.as_os_str(),
+    ]);
+    let e: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let r = &e["relations"];
+    assert_eq!(r["unmatched"].as_u64(), Some(0), "{log}: every relation pairs with two SLAM poses: {r}");
+    assert_relations_match(
+        freiburg_row(log),
+        r["count"].as_u64().unwrap_or_else(|| panic!("{log}: no relations.count in {r}")),
+        (num(r, &["trans_abs_m", "mean"]), num(r, &["trans_abs_m", "std"])),
+        (num(r, &["rot_abs_deg", "mean"]), num(r, &["rot_abs_deg", "std"])),
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn intel_relation_errors_are_the_readmes() {
+    slam_then_relations("intel");
+}
+
+#[test]
+fn aces_relation_errors_are_the_readmes() {
+    slam_then_relations("aces");
+}
+
+#[test]
+fn mit_csail_relation_errors_are_the_readmes() {
+    slam_then_relations("mit-csail");
+}
+
+#[test]
+fn fr079_relation_errors_are_the_readmes() {
+    slam_then_relations("fr079");
+}

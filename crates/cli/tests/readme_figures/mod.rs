@@ -1,0 +1,92 @@
+//! The README's real-data figures that the CLI tests pin (`freiburg_relations.rs`,
+//! `experiment_cli.rs`), as the README prints them, and the check "this number prints as the
+//! README's figure". Shared by two test binaries, each of which uses a part of it.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+/// `../shared/data` beside the repository; panics (never skips) when it is missing.
+pub fn shared_data() -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    assert!(
+        root.join("freiburg").is_dir() && root.join("kitti").is_dir(),
+        "real data missing: {} must hold freiburg/ and kitti/ (the repo's ../shared/data, see its README.md)",
+        root.display()
+    );
+    root
+}
+
+/// One row of the README's table "SLAM on the Freiburg benchmark".
+pub struct FreiburgRow {
+    pub log: &'static str,
+    pub relations: u64,
+    pub trans_mean_m: &'static str,
+    pub trans_std_m: &'static str,
+    pub rot_mean_deg: &'static str,
+    pub rot_std_deg: &'static str,
+}
+
+/// README, "SLAM on the Freiburg benchmark": log, relations, trans |e| m and rot |e| deg (mean ± std).
+pub const FREIBURG: [FreiburgRow; 4] = [
+    FreiburgRow {
+        log: "intel",
+        relations: 2984,
+        trans_mean_m: "0.069",
+        trans_std_m: "0.067",
+        rot_mean_deg: "0.46",
+        rot_std_deg: "0.47",
+    },
+    FreiburgRow {
+        log: "aces",
+        relations: 1279,
+        trans_mean_m: "0.120",
+        trans_std_m: "0.413",
+        rot_mean_deg: "0.44",
+        rot_std_deg: "0.66",
+    },
+    FreiburgRow {
+        log: "mit-csail",
+        relations: 1172,
+        trans_mean_m: "0.036",
+        trans_std_m: "0.036",
+        rot_mean_deg: "0.54",
+        rot_std_deg: "0.89",
+    },
+    FreiburgRow {
+        log: "fr079",
+        relations: 1685,
+        trans_mean_m: "0.216",
+        trans_std_m: "0.572",
+        rot_mean_deg: "2.34",
+        rot_std_deg: "4.96",
+    },
+];
+
+pub fn freiburg_row(log: &str) -> &'static FreiburgRow {
+    FREIBURG.iter().find(|r| r.log == log).unwrap_or_else(|| panic!("no README row for {log}"))
+}
+
+/// README, "The paper's study": KITTI +dS NRMSE lin / rot (%) on 08, 09, 10.
+pub const KITTI_DS_NRMSE_PCT: [(&str, &str, &str); 3] =
+    [("08", "57.8", "81.2"), ("09", "47.0", "79.3"), ("10", "46.5", "78.6")];
+
+/// BENCHMARKS.md, "learn" (the KITTI targets): +dS's KITTI t_err and r_err at most this times the raw ones.
+pub const KITTI_SEGMENT_RATIO_MAX: f64 = 1.02;
+
+/// `value` printed with as many decimals as `printed` has gives `printed` (so
+/// |value − printed| ≤ half a unit of its last digit).
+pub fn assert_prints_as(value: f64, printed: &str, what: &str) {
+    let decimals = printed.split_once('.').map_or(0, |(_, d)| d.len());
+    let got = format!("{value:.decimals$}");
+    assert_eq!(got, printed, "{what}: {value:.6}, which prints as {got}; the README prints {printed}");
+}
+
+/// The relation count and the mean ± std of the absolute errors against the README's row.
+pub fn assert_relations_match(row: &FreiburgRow, count: u64, trans_m: (f64, f64), rot_deg: (f64, f64)) {
+    let log = row.log;
+    assert_eq!(count, row.relations, "{log}: relations scored");
+    assert_prints_as(trans_m.0, row.trans_mean_m, &format!("{log} trans |e| mean (m)"));
+    assert_prints_as(trans_m.1, row.trans_std_m, &format!("{log} trans |e| std (m)"));
+    assert_prints_as(rot_deg.0, row.rot_mean_deg, &format!("{log} rot |e| mean (deg)"));
+    assert_prints_as(rot_deg.1, row.rot_std_deg, &format!("{log} rot |e| std (deg)"));
+}
