@@ -1,10 +1,21 @@
-//! `slamcorr experiment --scale tiny` (4 training tracks, 2 test tracks, a 120 m circuit) end to
-//! end: every number of results.json is in report.md's tables, a rerun is served from the cache
-//! with the same numbers, and `slamcorr report` regenerates the same report.
+//! `slamcorr experiment --scale tiny` (4 training tracks, 2 test tracks, a 120 m circuit, and the
+//! KITTI and Freiburg sections on `../shared/data`) end to end: every number of results.json is in
+//! report.md's tables, the protocol's NRMSEs are pinned, the real-data sections give the README's
+//! figures, a rerun is served from the cache with the same numbers, and `slamcorr report`
+//! regenerates the same report. The experiment runs once for all the tests of this file.
 
+mod readme_figures;
+
+use readme_figures::{
+    assert_prints_as, assert_relations_match, freiburg_row, shared_data, FREIBURG, KITTI_DS_NRMSE_PCT,
+    KITTI_SEGMENT_RATIO_MAX,
+};
 use serde_json::Value;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::OnceLock;
+use std::time::SystemTime;
 
 const MODULES: [(&str, &str); 6] =
     [("slam", "SLAM"), ("ds", "+dS"), ("ml", "+ML"), ("dsml", "+dSML"), ("bias", "bias"), ("ridge", "ridge")];
@@ -27,6 +38,37 @@ fn num(v: &Value, path: &[&str]) -> f64 {
     x.as_f64().unwrap_or_else(|| panic!("{path:?} missing or not a number: {x}"))
 }
 
+/// The first run of the tiny experiment: its directory, its stdout and its results.json as read
+/// right after it (the cache test later reruns and rewrites the directory).
+struct FirstRun {
+    dir: PathBuf,
+    stdout: String,
+    results: Value,
+}
+
+fn first_run() -> &'static FirstRun {
+    static RUN: OnceLock<FirstRun> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("slamcorr-experiment-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let data = shared_data();
+        let data = data.to_str().expect("the data path is UTF-8");
+        let stdout = slamcorr(&["experiment", "--scale", "tiny", "--jobs", "2", "--data", data, "--out"], &dir);
+        let results = read_json(&dir);
+        FirstRun { dir, stdout, results }
+    })
+}
+
+/// The section of results.json whose title starts with `title`, checked not skipped.
+fn section<'a>(r: &'a Value, title: &str) -> &'a Value {
+    let s = r["sections"]
+        .as_array()
+        .and_then(|v| v.iter().find(|s| s["title"].as_str().is_some_and(|t| t.starts_with(title))))
+        .unwrap_or_else(|| panic!("no section {title:?} in results.json: {}", r["sections"]));
+    assert!(s["skipped"].is_null(), "section {title:?} skipped: {}", s["skipped"]);
+    s
+}
+
 /// The report row `| LABEL | ...` under the heading of `track` in block `unit`.
 fn row<'a>(md: &'a str, track: &str, unit: &str, label: &str) -> Vec<&'a str> {
     let start = md.find(&format!("analogue: {track} ")).unwrap_or_else(|| panic!("no section for {track}"));
@@ -40,13 +82,29 @@ fn row<'a>(md: &'a str, track: &str, unit: &str, label: &str) -> Vec<&'a str> {
     line.split('|').map(str::trim).filter(|c| !c.is_empty()).collect()
 }
 
+/// Every `stage.json` under `dir` (the cache marks) with its modification time and contents.
+fn stage_marks(dir: &Path) -> BTreeMap<PathBuf, (SystemTime, String)> {
+    let mut out = BTreeMap::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                todo.push(p);
+            } else if p.file_name().is_some_and(|n| n == "stage.json") {
+                let modified = std::fs::metadata(&p).unwrap().modified().unwrap();
+                out.insert(p.clone(), (modified, std::fs::read_to_string(&p).unwrap()));
+            }
+        }
+    }
+    out
+}
+
 #[test]
 fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
-    let dir: PathBuf = std::env::temp_dir().join(format!("slamcorr-experiment-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let first = slamcorr(&["experiment", "--scale", "tiny", "--jobs", "2", "--out"], &dir);
+    let FirstRun { dir, stdout: first, results: r } = first_run();
+    let (dir, r) = (dir.as_path(), r.clone());
     assert!(first.contains("+dSML NRMSE"), "{first}");
-    let r = read_json(&dir);
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     let tracks = r["tracks"].as_object().unwrap();
     assert_eq!(tracks.len(), 3, "2 test tracks and the circuit: {:?}", tracks.keys().collect::<Vec<_>>());
@@ -112,25 +170,42 @@ fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
         let bytes = std::fs::read(dir.join(f)).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{f}");
     }
-    // Per track: paths, error histograms, likelihoods (Figures 5/6, 7 and 3 analogues).
-    assert_eq!(r["figures"].as_array().unwrap().len(), 9);
+    // Per track: paths, error histograms, likelihoods (Figures 5/6, 7 and 3 analogues); KITTI
+    // 08-10: paths.
+    assert_eq!(r["figures"].as_array().unwrap().len(), 3 * 3 + 3, "{}", r["figures"]);
 
-    // A rerun comes from the cache (stages 1-3 take 0 s) with the same numbers.
-    slamcorr(&["experiment", "--scale", "tiny", "--jobs", "1", "--out"], &dir);
-    let again = read_json(&dir);
+    // A rerun comes from the cache (stages 1-3 take 0 s, and no cached stage, the real-data ones
+    // included, is recomputed: no stage.json is rewritten) with the same numbers.
+    let marks = stage_marks(dir);
+    // 7 tracks, their 7 SLAM runs, 5 models; KITTI: 3 models; Freiburg: 4 SLAM runs.
+    assert_eq!(marks.len(), 7 + 7 + 5 + 3 + 4, "{:?}", marks.keys().collect::<Vec<_>>());
+    let data = shared_data();
+    let data = data.to_str().expect("the data path is UTF-8");
+    slamcorr(&["experiment", "--scale", "tiny", "--jobs", "1", "--data", data, "--out"], dir);
+    let again = read_json(dir);
     for stage in ["1 simulate", "2 slam", "3 train"] {
         assert_eq!(num(&again, &["stage_seconds", stage]), 0.0, "{stage} was redone");
     }
+    let marks_again = stage_marks(dir);
+    assert_eq!(marks.keys().collect::<Vec<_>>(), marks_again.keys().collect::<Vec<_>>());
+    for (p, m) in &marks {
+        assert!(marks_again[p] == *m, "{} was rewritten by the rerun: its stage was recomputed", p.display());
+    }
     assert_eq!(again["tracks"], r["tracks"]);
+    assert_eq!(again["sections"], r["sections"]);
 
     // `slamcorr report` regenerates the same report from results.json.
     std::fs::remove_file(dir.join("report.md")).unwrap();
     std::fs::remove_dir_all(dir.join("figures")).unwrap();
     let before = render_of(&again);
-    slamcorr(&["report"], &dir);
+    slamcorr(&["report"], dir);
     assert_eq!(std::fs::read_to_string(dir.join("report.md")).unwrap(), before);
-    assert!(dir.join(r["figures"][0].as_str().unwrap()).is_file());
-    let _ = std::fs::remove_dir_all(&dir);
+    // It redraws the protocol's figures; the KITTI paths are drawn by the experiment's stage 5
+    // only (results.json holds no KITTI path), so `report` keeps their names without redrawing them.
+    for f in r["figures"].as_array().unwrap().iter().filter_map(Value::as_str) {
+        assert!(f.starts_with("figures/kitti-") || dir.join(f).is_file(), "{f} not redrawn by slamcorr report");
+    }
+    let _ = std::fs::remove_dir_all(dir);
 }
 
 fn render_of(results: &Value) -> String {
@@ -145,4 +220,75 @@ fn report_without_results_is_bad_input() {
     let out = Command::new(env!("CARGO_BIN_EXE_slamcorr")).arg("report").arg(&dir).output().unwrap();
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains("results.json"));
+}
+
+/// A module's NRMSE lin and rot (%).
+type Pinned = (&'static str, f64, f64);
+
+/// NRMSE lin / rot (%) of every corrected module on the tiny protocol's test tracks and circuit,
+/// measured on main at b176b05 with the tiny-scale skips of stage 5 removed (`slamcorr experiment
+/// --scale tiny --jobs 2`, the test profile's binary; two runs from empty directories gave
+/// identical results.json tracks), printed to one decimal. Pinned to ±1 point: a change of the
+/// simulator, the SLAM or the training that moves one of them is to be looked at, not absorbed.
+const TINY_NRMSE_PCT: [(&str, [Pinned; 5]); 3] = [
+    (
+        "test-01-city",
+        [("ds", 98.4, 91.9), ("ml", 106.4, 100.4), ("dsml", 98.4, 98.9), ("bias", 100.0, 100.0), ("ridge", 55.3, 69.0)],
+    ),
+    (
+        "test-02-residential",
+        [("ds", 102.4, 92.0), ("ml", 99.9, 99.0), ("dsml", 98.5, 99.3), ("bias", 100.0, 100.0), ("ridge", 70.8, 72.1)],
+    ),
+    (
+        "validation-01-circuit",
+        [("ds", 99.7, 94.3), ("ml", 100.2, 100.2), ("dsml", 99.8, 99.8), ("bias", 100.0, 100.0), ("ridge", 73.5, 64.5)],
+    ),
+];
+
+#[test]
+fn tiny_protocol_nrmse_is_pinned() {
+    let r = &first_run().results;
+    for (track, rows) in TINY_NRMSE_PCT {
+        for (module, lin, rot) in rows {
+            let got_lin = num(r, &["tracks", track, module, "lin", "nrmse_pct"]);
+            let got_rot = num(r, &["tracks", track, module, "rot", "nrmse_pct"]);
+            assert!((got_lin - lin).abs() <= 1.0, "{track} {module} NRMSE lin {got_lin:.2} %, pinned {lin} ± 1");
+            assert!((got_rot - rot).abs() <= 1.0, "{track} {module} NRMSE rot {got_rot:.2} %, pinned {rot} ± 1");
+        }
+        // What holds at this scale beyond the pins: +dSML and ridge improve on the raw SLAM in
+        // both components, +dS in heading, on every track.
+        for (module, part) in [("dsml", "lin"), ("dsml", "rot"), ("ridge", "lin"), ("ridge", "rot"), ("ds", "rot")] {
+            let got = num(r, &["tracks", track, module, part, "nrmse_pct"]);
+            assert!(got < 100.0, "{track} {module} NRMSE {part} {got:.2} %: worse than the raw SLAM");
+        }
+    }
+}
+
+#[test]
+fn kitti_section_gives_the_readmes_ds_figures() {
+    let s = section(&first_run().results, "KITTI odometry");
+    for (seq, lin, rot) in KITTI_DS_NRMSE_PCT {
+        let t = &s["tracks"][format!("kitti-{seq}")];
+        assert_prints_as(num(t, &["ds", "lin", "nrmse_pct"]), lin, &format!("KITTI {seq} +dS NRMSE lin (%)"));
+        assert_prints_as(num(t, &["ds", "rot", "nrmse_pct"]), rot, &format!("KITTI {seq} +dS NRMSE rot (%)"));
+        for metric in ["t_err_pct", "r_err_deg_per_100m"] {
+            let ratio = num(t, &["ds", "kitti", metric]) / num(t, &["slam", "kitti", metric]);
+            assert!(ratio <= KITTI_SEGMENT_RATIO_MAX, "KITTI {seq}: +dS {metric} is {ratio:.4} × the raw one");
+        }
+    }
+}
+
+#[test]
+fn freiburg_section_gives_the_readmes_relation_errors() {
+    let s = section(&first_run().results, "Freiburg");
+    for row in &FREIBURG {
+        let r = &s["relations"][row.log];
+        assert_eq!(r["unmatched"].as_u64(), Some(0), "{}: {r}", row.log);
+        assert_relations_match(
+            freiburg_row(row.log),
+            r["relations"].as_u64().unwrap_or_else(|| panic!("{}: no relation count in {r}", row.log)),
+            (num(r, &["trans_abs_mean_m"]), num(r, &["trans_abs_std_m"])),
+            (num(r, &["rot_abs_mean_deg"]), num(r, &["rot_abs_std_deg"])),
+        );
+    }
 }
