@@ -96,28 +96,27 @@ fn write_refuses_mixed_geometry() {
     assert!(e.contains("scan 2 differs from scan 0"), "{e}");
 }
 
-/// A python3 with numpy: `SLAMCORR_PYTHON`, else `python3`.
-fn python_with_numpy() -> Option<PathBuf> {
+/// A python3 with numpy: `SLAMCORR_PYTHON`, else `python3`; panics (never skips) when neither has it.
+fn python_with_numpy() -> PathBuf {
     let candidates = [std::env::var_os("SLAMCORR_PYTHON").map(PathBuf::from), Some("python3".into())];
-    candidates
-        .into_iter()
-        .flatten()
+    let tried: Vec<PathBuf> = candidates.into_iter().flatten().collect();
+    tried
+        .iter()
         .find(|p| Command::new(p).args(["-c", "import numpy"]).output().is_ok_and(|o| o.status.success()))
+        .cloned()
+        .unwrap_or_else(|| {
+            panic!(
+                "no python with numpy (tried {tried:?}): this test checks that numpy reads the track \
+                 directory. Make one and point SLAMCORR_PYTHON at it, as .ci/run does: \
+                 `python3 -m venv /tmp/slamcorr-ci-venv && /tmp/slamcorr-ci-venv/bin/python -m pip install numpy`, \
+                 then SLAMCORR_PYTHON=/tmp/slamcorr-ci-venv/bin/python cargo test"
+            )
+        })
 }
 
 #[test]
 fn numpy_loads_the_scans_and_time_offsets() {
-    // CI provides numpy (.ci/run) and must check; a developer machine without it is told so.
-    let Some(python) = python_with_numpy() else {
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must check that numpy reads the track directory: no python3 with numpy (set SLAMCORR_PYTHON)"
-        );
-        eprintln!(
-            "numpy_loads_the_scans_and_time_offsets: no python3 with numpy found (set SLAMCORR_PYTHON); not checked"
-        );
-        return;
-    };
+    let python = python_with_numpy();
     let dir = tmp("numpy");
     let t = track(6, 5, true);
     write_track(&dir, &t).unwrap();
