@@ -125,6 +125,7 @@ mod tests {
     use super::*;
     use approx::assert_abs_diff_eq;
     use proptest::prelude::*;
+    use proptest::test_runner::RngSeed;
 
     fn close(a: &Pose2, b: &Pose2, tol: f64) -> bool {
         (a.x - b.x).abs() < tol && (a.y - b.y).abs() < tol && wrap_angle(a.theta - b.theta).abs() < tol
@@ -177,7 +178,10 @@ mod tests {
         assert_abs_diff_eq!(p[1], q.y, epsilon = 1e-12);
     }
 
+    // A fixed seed: every run tests the same cases.
     proptest! {
+        #![proptest_config(ProptestConfig { rng_seed: RngSeed::Fixed(0x5eed_0001), ..ProptestConfig::default() })]
+
         #[test]
         fn relative_then_compose_gives_back(a in pose(), b in pose()) {
             // b ⊕ (a ⊖ b) = a

@@ -1,8 +1,10 @@
 //! Round trips of every trajectory format, the projection of real KITTI files, and the
-//! bad-input messages.
+//! bad-input messages. The round trips run on random trajectories from a fixed seed: every run
+//! tests the same cases.
 
 use approx::assert_abs_diff_eq;
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use slamcorr_geom::{Pose2, Trajectory};
 use slamcorr_io::{parse_trajectory, read_relations, read_trajectory, Error, TrajectoryFormat};
 use std::path::{Path, PathBuf};
@@ -32,6 +34,8 @@ fn trajectory_strategy() -> impl Strategy<Value = Trajectory> {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig { rng_seed: RngSeed::Fixed(0x5eed_0003), ..ProptestConfig::default() })]
+
     #[test]
     fn csv_round_trip_is_exact(traj in trajectory_strategy()) {
         let text = format_to_string(TrajectoryFormat::Csv, &traj);
