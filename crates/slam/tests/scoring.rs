@@ -119,6 +119,30 @@ fn bad_configuration_is_a_clear_error() {
     assert!(Slam::new(cfg).err().unwrap().msg.contains("odd"));
 }
 
+/// The builds of the kernel this CPU cannot run, each with the CPU features it lacks.
+#[cfg(target_arch = "x86_64")]
+fn builds_not_run(available: &[Backend]) -> Vec<(Backend, Vec<&'static str>)> {
+    let has = |f: &str| match f {
+        "avx2" => std::is_x86_feature_detected!("avx2"),
+        "avx512vl" => std::is_x86_feature_detected!("avx512vl"),
+        "avx512vnni" => std::is_x86_feature_detected!("avx512vnni"),
+        _ => unreachable!("{f}"),
+    };
+    // Every build and the features it needs (the match is exhaustive: a new build must be listed).
+    let needs = |b: Backend| -> &'static [&'static str] {
+        match b {
+            Backend::Scalar | Backend::Sse2 => &[],
+            Backend::Avx2 | Backend::Avx2Diamond => &["avx2"],
+            Backend::VnniDiamond => &["avx2", "avx512vl", "avx512vnni"],
+        }
+    };
+    [Backend::Scalar, Backend::Sse2, Backend::Avx2, Backend::Avx2Diamond, Backend::VnniDiamond]
+        .into_iter()
+        .filter(|b| !available.contains(b))
+        .map(|b| (b, needs(b).iter().copied().filter(|f| !has(f)).collect()))
+        .collect()
+}
+
 #[test]
 fn every_build_of_the_kernel_gives_the_same_bits() {
     let truth = Pose2::new(0.41, 0.33, 0.25);
@@ -127,7 +151,23 @@ fn every_build_of_the_kernel_gives_the_same_bits() {
     pts.extend([[10_000.0f32, 0.0], [0.0, -10_000.0], [f32::NAN, 1.0]]);
     let backends = Backend::available();
     #[cfg(target_arch = "x86_64")]
-    assert!(backends.contains(&Backend::Sse2));
+    {
+        assert!(backends.contains(&Backend::Sse2));
+        // Say which builds are not compared (shown with --nocapture, or when this test fails);
+        // SLAMCORR_REQUIRE_AVX512=1 (on a machine that must test the AVX-512 VNNI build) fails
+        // when that build cannot run.
+        let skipped = builds_not_run(&backends);
+        for (b, missing) in &skipped {
+            eprintln!("every_build_of_the_kernel_gives_the_same_bits: {b:?} not compared: the CPU lacks {missing:?}");
+        }
+        if std::env::var_os("SLAMCORR_REQUIRE_AVX512").is_some_and(|v| v == "1") {
+            if let Some((_, missing)) = skipped.iter().find(|(b, _)| *b == Backend::VnniDiamond) {
+                panic!(
+                    "SLAMCORR_REQUIRE_AVX512=1 but the VnniDiamond build cannot run here: the CPU lacks {missing:?}"
+                );
+            }
+        }
+    }
     for layout in [PositionLayout::Diamond, PositionLayout::Square] {
         for (radius, step) in
             [(0, 0.05), (1, 0.05), (2, 0.05), (3, 0.05), (1, 0.1), (2, 0.1), (3, 0.1), (1, 0.15), (2, 0.15)]
