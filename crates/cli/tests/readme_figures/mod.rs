@@ -75,6 +75,7 @@ pub const KITTI_SEGMENT_RATIO_MAX: f64 = 1.02;
 
 /// `value` printed with as many decimals as `printed` has gives `printed` (so
 /// |value − printed| ≤ half a unit of its last digit).
+#[track_caller]
 pub fn assert_prints_as(value: f64, printed: &str, what: &str) {
     let decimals = printed.split_once('.').map_or(0, |(_, d)| d.len());
     let got = format!("{value:.decimals$}");
@@ -82,6 +83,7 @@ pub fn assert_prints_as(value: f64, printed: &str, what: &str) {
 }
 
 /// The relation count and the mean ± std of the absolute errors against the README's row.
+#[track_caller]
 pub fn assert_relations_match(row: &FreiburgRow, count: u64, trans_m: (f64, f64), rot_deg: (f64, f64)) {
     let log = row.log;
     assert_eq!(count, row.relations, "{log}: relations scored");
