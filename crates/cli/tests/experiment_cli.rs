@@ -1,12 +1,13 @@
 //! `slamcorr experiment --scale tiny` (4 training tracks, 2 test tracks, a 120 m circuit, and the
 //! KITTI and Freiburg sections on `../shared/data`) end to end: every number of results.json is in
-//! report.md's tables, the protocol's NRMSEs are pinned, the real-data sections give the README's
-//! figures, a rerun is served from the cache with the same numbers, and `slamcorr report`
-//! regenerates the same report. The experiment runs once for all the tests of this file.
+//! report.md's tables, the protocol's NRMSEs are pinned, the real-data sections give the figures
+//! the README printed up to b176b05 (`pinned_figures`), a rerun is served from the cache with the
+//! same numbers, and `slamcorr report` regenerates the same report. The experiment runs once for
+//! all the tests of this file.
 
-mod readme_figures;
+mod pinned_figures;
 
-use readme_figures::{
+use pinned_figures::{
     assert_prints_as, assert_relations_match, freiburg_row, shared_data, FREIBURG, KITTI_DS_NRMSE_PCT,
     KITTI_SEGMENT_RATIO_MAX,
 };
@@ -265,7 +266,7 @@ fn tiny_protocol_nrmse_is_pinned() {
 }
 
 #[test]
-fn kitti_section_gives_the_readmes_ds_figures() {
+fn kitti_section_ds_figures_are_pinned() {
     let s = section(&first_run().results, "KITTI odometry");
     for (seq, lin, rot) in KITTI_DS_NRMSE_PCT {
         let t = &s["tracks"][format!("kitti-{seq}")];
@@ -279,7 +280,7 @@ fn kitti_section_gives_the_readmes_ds_figures() {
 }
 
 #[test]
-fn freiburg_section_gives_the_readmes_relation_errors() {
+fn freiburg_section_relation_errors_are_pinned() {
     let s = section(&first_run().results, "Freiburg");
     for row in &FREIBURG {
         let r = &s["relations"][row.log];

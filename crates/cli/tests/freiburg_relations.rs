@@ -1,10 +1,11 @@
-//! The README's Freiburg table through the command line: `slamcorr slam` on each of the four
-//! bags (default configuration), then `slamcorr eval --relations` on its trajectory; the relation
-//! count exactly and the mean ± std of the absolute errors to the README's printed precision.
+//! The Freiburg table (README at b176b05, `pinned_figures`) through the command line: `slamcorr
+//! slam` on each of the four bags (default configuration), then `slamcorr eval --relations` on its
+//! trajectory; the relation count exactly and the mean ± std of the absolute errors to the table's
+//! printed precision.
 
-mod readme_figures;
+mod pinned_figures;
 
-use readme_figures::{assert_relations_match, freiburg_row, shared_data};
+use pinned_figures::{assert_relations_match, freiburg_row, shared_data};
 use serde_json::Value;
 use std::ffi::OsStr;
 use std::process::Command;
@@ -51,21 +52,21 @@ fn slam_then_relations(log: &str) {
 }
 
 #[test]
-fn intel_relation_errors_are_the_readmes() {
+fn intel_relation_errors_are_pinned() {
     slam_then_relations("intel");
 }
 
 #[test]
-fn aces_relation_errors_are_the_readmes() {
+fn aces_relation_errors_are_pinned() {
     slam_then_relations("aces");
 }
 
 #[test]
-fn mit_csail_relation_errors_are_the_readmes() {
+fn mit_csail_relation_errors_are_pinned() {
     slam_then_relations("mit-csail");
 }
 
 #[test]
-fn fr079_relation_errors_are_the_readmes() {
+fn fr079_relation_errors_are_pinned() {
     slam_then_relations("fr079");
 }

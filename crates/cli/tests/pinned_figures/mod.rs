@@ -1,6 +1,8 @@
-//! The README's real-data figures that the CLI tests pin (`freiburg_relations.rs`,
-//! `experiment_cli.rs`), as the README prints them, and the check "this number prints as the
-//! README's figure". Shared by two test binaries, each of which uses a part of it.
+//! The real-data figures that the CLI tests pin (`freiburg_relations.rs`, `experiment_cli.rs`), as
+//! the README printed them up to b176b05 (its table "SLAM on the Freiburg benchmark" and its
+//! paragraph on the paper-scale study; the README now leaves them to the experiment's report), and
+//! the check "this number prints as the pinned figure". Shared by two test binaries, each of which
+//! uses a part of it.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -16,7 +18,7 @@ pub fn shared_data() -> PathBuf {
     root
 }
 
-/// One row of the README's table "SLAM on the Freiburg benchmark".
+/// One row of the table "SLAM on the Freiburg benchmark" (README at b176b05).
 pub struct FreiburgRow {
     pub log: &'static str,
     pub relations: u64,
@@ -26,7 +28,8 @@ pub struct FreiburgRow {
     pub rot_std_deg: &'static str,
 }
 
-/// README, "SLAM on the Freiburg benchmark": log, relations, trans |e| m and rot |e| deg (mean ± std).
+/// README at b176b05, "SLAM on the Freiburg benchmark": log, relations, trans |e| m and rot |e| deg
+/// (mean ± std).
 pub const FREIBURG: [FreiburgRow; 4] = [
     FreiburgRow {
         log: "intel",
@@ -63,14 +66,15 @@ pub const FREIBURG: [FreiburgRow; 4] = [
 ];
 
 pub fn freiburg_row(log: &str) -> &'static FreiburgRow {
-    FREIBURG.iter().find(|r| r.log == log).unwrap_or_else(|| panic!("no README row for {log}"))
+    FREIBURG.iter().find(|r| r.log == log).unwrap_or_else(|| panic!("no pinned row for {log}"))
 }
 
-/// README, "The paper's study": KITTI +dS NRMSE lin / rot (%) on 08, 09, 10.
+/// README at b176b05, "The paper's study": KITTI +dS NRMSE lin / rot (%) on 08, 09, 10.
 pub const KITTI_DS_NRMSE_PCT: [(&str, &str, &str); 3] =
     [("08", "57.8", "81.2"), ("09", "47.0", "79.3"), ("10", "46.5", "78.6")];
 
-/// BENCHMARKS.md, "learn" (the KITTI targets): +dS's KITTI t_err and r_err at most this times the raw ones.
+/// The KITTI target (BENCHMARKS.md "learn" at b176b05; `learn/tests/kitti_acceptance.rs`): +dS's
+/// KITTI t_err and r_err at most this times the raw ones.
 pub const KITTI_SEGMENT_RATIO_MAX: f64 = 1.02;
 
 /// `value` printed with as many decimals as `printed` has gives `printed` (so
@@ -79,10 +83,10 @@ pub const KITTI_SEGMENT_RATIO_MAX: f64 = 1.02;
 pub fn assert_prints_as(value: f64, printed: &str, what: &str) {
     let decimals = printed.split_once('.').map_or(0, |(_, d)| d.len());
     let got = format!("{value:.decimals$}");
-    assert_eq!(got, printed, "{what}: {value:.6}, which prints as {got}; the README prints {printed}");
+    assert_eq!(got, printed, "{what}: {value:.6}, which prints as {got}; pinned: {printed} (README at b176b05)");
 }
 
-/// The relation count and the mean ± std of the absolute errors against the README's row.
+/// The relation count and the mean ± std of the absolute errors against a pinned row.
 #[track_caller]
 pub fn assert_relations_match(row: &FreiburgRow, count: u64, trans_m: (f64, f64), rot_deg: (f64, f64)) {
     let log = row.log;
