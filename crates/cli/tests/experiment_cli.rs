@@ -227,22 +227,22 @@ fn report_without_results_is_bad_input() {
 type Pinned = (&'static str, f64, f64);
 
 /// NRMSE lin / rot (%) of every corrected module on the tiny protocol's test tracks and circuit,
-/// measured on main at b176b05 with the tiny-scale skips of stage 5 removed (`slamcorr experiment
-/// --scale tiny --jobs 2`, the test profile's binary; two runs from empty directories gave
-/// identical results.json tracks), printed to one decimal. Pinned to ±1 point: a change of the
-/// simulator, the SLAM or the training that moves one of them is to be looked at, not absorbed.
+/// measured at e116dd7 (`slamcorr experiment --scale tiny --jobs 2`, release binary; runs from
+/// empty directories give identical results.json tracks), printed to one decimal. Pinned to ±1
+/// point: a change of the simulator, the SLAM or the training that moves one of them is to be
+/// looked at, not absorbed.
 const TINY_NRMSE_PCT: [(&str, [Pinned; 5]); 3] = [
     (
         "test-01-city",
-        [("ds", 98.4, 91.9), ("ml", 106.4, 100.4), ("dsml", 98.4, 98.9), ("bias", 100.0, 100.0), ("ridge", 55.3, 69.0)],
+        [("ds", 55.5, 65.6), ("ml", 104.0, 100.4), ("dsml", 88.9, 96.1), ("bias", 100.0, 100.0), ("ridge", 55.3, 69.0)],
     ),
     (
         "test-02-residential",
-        [("ds", 102.4, 92.0), ("ml", 99.9, 99.0), ("dsml", 98.5, 99.3), ("bias", 100.0, 100.0), ("ridge", 70.8, 72.1)],
+        [("ds", 64.8, 78.5), ("ml", 101.4, 99.5), ("dsml", 93.0, 98.0), ("bias", 100.0, 100.0), ("ridge", 70.8, 72.1)],
     ),
     (
         "validation-01-circuit",
-        [("ds", 99.7, 94.3), ("ml", 100.2, 100.2), ("dsml", 99.8, 99.8), ("bias", 100.0, 100.0), ("ridge", 73.5, 64.5)],
+        [("ds", 75.7, 84.5), ("ml", 100.1, 100.0), ("dsml", 98.8, 98.9), ("bias", 100.0, 100.0), ("ridge", 73.5, 64.5)],
     ),
 ];
 

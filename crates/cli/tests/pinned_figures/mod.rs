@@ -69,9 +69,11 @@ pub fn freiburg_row(log: &str) -> &'static FreiburgRow {
     FREIBURG.iter().find(|r| r.log == log).unwrap_or_else(|| panic!("no pinned row for {log}"))
 }
 
-/// README at b176b05, "The paper's study": KITTI +dS NRMSE lin / rot (%) on 08, 09, 10.
+/// KITTI +dS NRMSE lin / rot (%) on 08, 09, 10 in the experiment's KITTI section, measured at
+/// e116dd7 (the default optimiser Adam then L-BFGS; the README at b176b05 printed 57.8 / 81.2,
+/// 47.0 / 79.3, 46.5 / 78.6 with scikit-learn's Adam).
 pub const KITTI_DS_NRMSE_PCT: [(&str, &str, &str); 3] =
-    [("08", "57.8", "81.2"), ("09", "47.0", "79.3"), ("10", "46.5", "78.6")];
+    [("08", "57.9", "80.8"), ("09", "46.7", "78.2"), ("10", "46.7", "76.8")];
 
 /// The KITTI target (BENCHMARKS.md "learn" at b176b05; `learn/tests/kitti_acceptance.rs`): +dS's
 /// KITTI t_err and r_err at most this times the raw ones.
