@@ -5,7 +5,7 @@
 //!
 //! Hand-written (60 lines) rather than `ndarray-npy`: slamcorr keeps its arrays as flat `Vec<f32>`
 //! and only needs little-endian `f32` (scans, likelihoods) and `f64` matrices; `numpy.load` reads
-//! what this writes (checked by `tests/track_dir.rs` when python3 with numpy is available).
+//! what this writes (checked by `tests/track_dir.rs`, which needs a python with numpy).
 
 use crate::{Error, Result};
 use std::io::Write;
