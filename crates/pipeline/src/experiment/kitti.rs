@@ -24,16 +24,14 @@ const TRAIN: [&str; 8] = ["00", "01", "02", "03", "04", "05", "06", "07"];
 const TEST: [&str; 3] = ["08", "09", "10"];
 
 fn kitti_config(m: Module, seed: u64) -> Option<TrainConfig> {
-    // The +dS default: mirror augmentation, n = 7, λ = 8, ξ = 5, the default drift guard.
-    let mut cfg = TrainConfig::default();
-    cfg.seed = seed;
-    cfg.kind = match m {
+    let kind = match m {
         Module::Ds => ModelKind::Ensemble,
         Module::Bias => ModelKind::Bias,
         Module::Ridge => ModelKind::Ridge,
         _ => return None,
     };
-    Some(cfg)
+    // The +dS default: mirror augmentation, n = 7, λ = 8, ξ = 5, the default drift guard.
+    Some(TrainConfig { kind, seed, ..TrainConfig::default() })
 }
 
 fn load(data: &Path, kind: &str, seq: &str) -> Result<Trajectory> {
