@@ -297,17 +297,7 @@ mod tests {
             let floored = Pca::from_parts(dim, k, mean.clone(), basis.clone(), vec![1.0; k], 1.0, 1e-6);
             let dense = Pca::from_parts(dim, k, mean.clone(), basis.clone(), vec![1.0; k], 1.0, 0.0);
             // a peak of ~90 candidates above the floor, the rest far below it (and some exact 0)
-            let l: Vec<f32> = (0..dim)
-                .map(|d| {
-                    if (300..390).contains(&d) {
-                        r.next_f64() as f32 * 0.02
-                    } else if d % 7 == 0 {
-                        0.0
-                    } else {
-                        r.next_f64() as f32 * 1e-7
-                    }
-                })
-                .collect();
+            let l: Vec<f32> = r.peaked_likelihoods(dim);
             let cut: Vec<f32> = l.iter().map(|&v| if v >= 1e-6 { v } else { 0.0 }).collect();
             let (mut a, mut b) = (vec![0f32; k], vec![0f32; k]);
             floored.project(&l, &mut a);

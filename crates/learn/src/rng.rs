@@ -49,6 +49,23 @@ impl SplitMix64 {
             items.swap(i, j);
         }
     }
+
+    /// Test data shaped like a SLAM's distribution over `dim` candidates: a peak of ~90 values
+    /// above the PCA floor (indices 300..390), the rest far below it, every 7th exactly 0.
+    #[cfg(test)]
+    pub fn peaked_likelihoods(&mut self, dim: usize) -> Vec<f32> {
+        (0..dim)
+            .map(|d| {
+                if (300..390).contains(&d) {
+                    self.next_f64() as f32 * 0.02
+                } else if d % 7 == 0 {
+                    0.0
+                } else {
+                    self.next_f64() as f32 * 1e-7
+                }
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]

@@ -161,17 +161,7 @@ fn every_copy_of_the_projections_gives_the_portable_bits() {
     for lanes in [8usize, 16, 24, 32, 40] {
         let bt = uniform(&mut r, dim * lanes, -0.5, 0.5);
         // a peak of ~90 candidates above the floor, the rest far below it (and some exact 0)
-        let l: Vec<f32> = (0..dim)
-            .map(|d| {
-                if (300..390).contains(&d) {
-                    r.next_f64() as f32 * 0.02
-                } else if d % 7 == 0 {
-                    0.0
-                } else {
-                    r.next_f64() as f32 * 1e-7
-                }
-            })
-            .collect();
+        let l: Vec<f32> = r.peaked_likelihoods(dim);
         let mut want = vec![0f32; lanes];
         project_at(Simd::Portable, &bt, lanes, &l, &mut want);
         // the lane kernel and the slice version are two codes for one sum
