@@ -12,6 +12,8 @@
 //! [`CandidateLayout`] is the candidate set of a likelihood SLAM, shared by the SLAM, the run
 //! directory and the correction models.
 //!
+//! [`SplitMix64`] is the one seeded generator of the workspace.
+//!
 //! Angles are radians wrapped to (−π, π] ([`wrap_angle`]); positions are metres; [`units`] holds the
 //! centimetre and degree factors of the reports.
 //!
@@ -34,11 +36,13 @@
 
 mod candidates;
 mod pose;
+pub mod rng;
 mod scan;
 mod trajectory;
 pub mod units;
 
 pub use candidates::{CandidateLayout, CandidateOrder, Likelihoods, NotSymmetric};
 pub use pose::{wrap_angle, Pose2};
+pub use rng::SplitMix64;
 pub use scan::{Odometry, Relation, Scan};
 pub use trajectory::Trajectory;

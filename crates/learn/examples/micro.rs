@@ -3,21 +3,9 @@
 //! member at a time and batched (`cargo run --release -p slamcorr-learn --example micro`).
 //! Prints the median and the minimum over 15 repetitions of 2000 frames, and which copy of the
 //! kernels ran (`SLAMCORR_SIMD=avx2` or `portable` caps it).
+use slamcorr_geom::SplitMix64;
 use slamcorr_learn::{simd_level, Ensemble, Mlp, MlpShape, Pca};
 use std::time::Instant;
-
-/// SplitMix64, for the synthetic numbers.
-struct Rng(u64);
-
-impl Rng {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 fn time(label: &str, mut f: impl FnMut(usize) -> f32) {
     let mut times = Vec::new();
@@ -36,7 +24,7 @@ fn time(label: &str, mut f: impl FnMut(usize) -> f32) {
 
 fn main() {
     println!("kernels: {}", simd_level());
-    let mut r = Rng(1);
+    let mut r = SplitMix64::new(1);
     let (dim, k) = (845, 24);
     let basis: Vec<f32> = (0..k * dim).map(|_| r.next_f64() as f32 - 0.5).collect();
     let pca = Pca::from_parts(dim, k, vec![0.001; dim], basis.clone(), vec![1.0; k], 1.0, 0.0);

@@ -7,9 +7,9 @@
 
 use crate::mlp::{Mlp, MlpShape};
 use crate::optim::{self, MemberReport, OptimConfig};
-use crate::rng::SplitMix64;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use slamcorr_geom::SplitMix64;
 
 /// Ensemble settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

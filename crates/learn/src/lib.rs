@@ -77,7 +77,8 @@ mod model_selection;
 mod optim;
 mod out_of_fold_gain;
 mod pca;
-mod rng;
+#[cfg(test)]
+mod test_data;
 mod trainer;
 
 pub use correct::{correct, CorrectedPose, Corrector, Frame};

@@ -17,8 +17,8 @@
 //! l2/(2|R|) (‖W1‖² + ‖W2‖²)`, the scikit-learn `MLPRegressor` loss (up to the constant factor O).
 
 use crate::kernels::{self, Packing};
-use crate::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
+use slamcorr_geom::SplitMix64;
 
 /// Layer sizes of one perceptron.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -13,8 +13,8 @@
 //! were measured and lost: they need fewer iterations but each costs many gradient passes.
 use crate::kernels::Packing;
 use crate::mlp::{loss, Mlp};
-use crate::rng::SplitMix64;
 use serde::{Deserialize, Serialize};
+use slamcorr_geom::SplitMix64;
 
 /// The optimiser of each ensemble member.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

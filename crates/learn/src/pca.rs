@@ -231,7 +231,7 @@ impl Pca {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::SplitMix64;
+    use slamcorr_geom::SplitMix64;
 
     #[test]
     fn recovers_the_dominant_direction_of_planted_data() {
@@ -297,7 +297,7 @@ mod tests {
             let floored = Pca::from_parts(dim, k, mean.clone(), basis.clone(), vec![1.0; k], 1.0, 1e-6);
             let dense = Pca::from_parts(dim, k, mean.clone(), basis.clone(), vec![1.0; k], 1.0, 0.0);
             // a peak of ~90 candidates above the floor, the rest far below it (and some exact 0)
-            let l: Vec<f32> = r.peaked_likelihoods(dim);
+            let l: Vec<f32> = crate::test_data::peaked_likelihoods(&mut r, dim);
             let cut: Vec<f32> = l.iter().map(|&v| if v >= 1e-6 { v } else { 0.0 }).collect();
             let (mut a, mut b) = (vec![0f32; k], vec![0f32; k]);
             floored.project(&l, &mut a);

@@ -1,20 +1,14 @@
 //! End-to-end runs on the built-in synthetic scenes: tracking against ground truth with drifting
 //! odometry, thread-count invariance, and the map manager on an out-and-back street drive.
 
-use slamcorr_geom::Pose2;
+use slamcorr_geom::{Pose2, SplitMix64};
 use slamcorr_slam::{scene::Scene, Slam, SlamConfig};
 
-struct Rng(u64);
+/// Gaussian noise: Box–Muller over the workspace's seeded generator (open interval (0, 1)).
+struct Rng(SplitMix64);
 impl Rng {
     fn normal(&mut self) -> f64 {
-        // splitmix64 + Box-Muller
-        let mut u = || {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            (((z ^ (z >> 31)) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-        };
+        let mut u = || ((self.0.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
         let (a, b) = (u(), u());
         (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
     }
@@ -43,7 +37,7 @@ fn hall_path() -> Vec<Pose2> {
 
 fn run(slam: &mut Slam, truth: &[Pose2], odom_noise: f64, beams: usize) -> (Vec<Pose2>, Vec<Pose2>, Vec<f32>) {
     let hall = Scene::hall();
-    let mut rng = Rng(7);
+    let mut rng = Rng(SplitMix64::new(7));
     let mut odom = Pose2::identity();
     let (mut est, mut odo, mut lik) = (Vec::new(), Vec::new(), Vec::new());
     for (k, t) in truth.iter().enumerate() {

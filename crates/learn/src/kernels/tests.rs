@@ -7,7 +7,7 @@
 //! compared.
 
 use super::*;
-use crate::rng::SplitMix64;
+use slamcorr_geom::SplitMix64;
 
 /// Of the non-portable copies `exist` (those the kernel has), the ones this CPU runs; prints the
 /// others with the reason and applies the requirements of the module doc.
@@ -161,7 +161,7 @@ fn every_copy_of_the_projections_gives_the_portable_bits() {
     for lanes in [8usize, 16, 24, 32, 40] {
         let bt = uniform(&mut r, dim * lanes, -0.5, 0.5);
         // a peak of ~90 candidates above the floor, the rest far below it (and some exact 0)
-        let l: Vec<f32> = r.peaked_likelihoods(dim);
+        let l: Vec<f32> = crate::test_data::peaked_likelihoods(&mut r, dim);
         let mut want = vec![0f32; lanes];
         project_at(Simd::Portable, &bt, lanes, &l, &mut want);
         // the lane kernel and the slice version are two codes for one sum

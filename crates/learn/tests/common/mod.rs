@@ -1,5 +1,4 @@
-//! What the integration tests share: a seeded generator of their own (the crate's is private)
-//! and the NRMSE of `slamcorr-metrics` (an implementation independent of the one model
+//! What the integration tests share: the seeded generator and the NRMSE of `slamcorr-metrics` (an implementation independent of the one model
 //! selection scores with).
 
 #![allow(dead_code)] // each test file uses a part
@@ -7,23 +6,8 @@
 use slamcorr_geom::{Pose2, Trajectory};
 use slamcorr_metrics as metrics;
 
-/// SplitMix64 (Steele et al. 2014): a seeded stream for the synthetic tracks.
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+/// The workspace's seeded generator, for the synthetic tracks.
+pub use slamcorr_geom::SplitMix64 as Rng;
 
 /// Frame-level NRMSE corrected / raw of the along-track and the heading error, in percent
 /// (`slamcorr_metrics`: `frame_errors`, `error_table`, `compare`).

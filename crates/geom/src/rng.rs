@@ -1,5 +1,7 @@
-//! A small seeded PRNG (SplitMix64, Steele et al. 2014) for initialisation, bootstrap samples and
-//! shuffles: every random thing in training takes a seed, and the same seed gives the same model.
+//! The project's one seeded PRNG (SplitMix64, Steele et al. 2014): training's initialisation,
+//! bootstrap samples and shuffles, the simulator's seeding, and the synthetic data of tests,
+//! examples and benchmarks. Every random thing takes a seed, and the same seed gives the same
+//! bytes.
 //!
 //! Hand-written because 20 lines replace a dependency, and the stream must never change under a
 //! crate upgrade (a model trained today must be reproducible from its seed later).
@@ -48,23 +50,6 @@ impl SplitMix64 {
             let j = self.below(i + 1);
             items.swap(i, j);
         }
-    }
-
-    /// Test data shaped like a SLAM's distribution over `dim` candidates: a peak of ~90 values
-    /// above the PCA floor (indices 300..390), the rest far below it, every 7th exactly 0.
-    #[cfg(test)]
-    pub fn peaked_likelihoods(&mut self, dim: usize) -> Vec<f32> {
-        (0..dim)
-            .map(|d| {
-                if (300..390).contains(&d) {
-                    self.next_f64() as f32 * 0.02
-                } else if d % 7 == 0 {
-                    0.0
-                } else {
-                    self.next_f64() as f32 * 1e-7
-                }
-            })
-            .collect()
     }
 }
 
