@@ -1,7 +1,9 @@
 //! The performance figures of `docs/design.md` §9 that `slamcorr bench` prints: the SLAM's and
-//! the simulator's scans per second. BENCHMARKS.md records them with their machines.
+//! the simulator's scans per second, the correction's training time and µs per frame.
+//! BENCHMARKS.md records them with their machines.
 
 mod clock;
+pub mod correct;
 pub mod sim;
 pub mod slam;
 
