@@ -118,10 +118,10 @@ fn dry_run_of_the_quick_protocol_lists_51_tracks_with_the_paper_test_tracks() {
         let w: Vec<&str> = line.split_whitespace().collect();
         (w[3].parse().unwrap(), w[5].parse().unwrap())
     };
-    // Quick: training at 0.35 of the paper's 17 372 frames / 13.8 km, the test tracks whole
+    // Quick: training at 0.6 of the paper's 17 372 frames / 13.8 km, the test tracks whole
     // (2 673 frames, 2.24 km), the circuit at 0.25 (23 677 frames, 9 km); planned frames within 2 %.
     let (f, km) = summary("train");
-    assert!((f as f64 - 6080.0).abs() < 122.0 && (km - 4.83).abs() < 0.1, "{f} {km}");
+    assert!((f as f64 - 10_423.0).abs() < 208.0 && (km - 8.28).abs() < 0.1, "{f} {km}");
     let (f, km) = summary("test");
     assert!((f as f64 - 2673.0).abs() < 54.0 && (km - 2.24).abs() < 0.05, "{f} {km}");
     let (f, km) = summary("validation");

@@ -37,7 +37,7 @@ impl Factors {
 impl Scale {
     pub fn factors(self) -> Factors {
         match self {
-            Scale::Quick => Factors { train: 0.35, test: 1.0, validation: 0.25 },
+            Scale::Quick => Factors { train: 0.6, test: 1.0, validation: 0.25 },
             Scale::Paper => Factors::uniform(1.0),
         }
     }
@@ -202,7 +202,7 @@ mod tests {
         assert_eq!(test(&quick), test(&paper));
         let frames =
             |p: &[ProtocolTrack], s: Split| p.iter().filter(|t| t.split == s).map(|t| t.target_frames).sum::<usize>();
-        assert!((frames(&quick, Split::Train) as f64 - 0.35 * 17_372.0).abs() < 60.0);
+        assert!((frames(&quick, Split::Train) as f64 - 0.6 * 17_372.0).abs() < 60.0);
         assert_eq!(frames(&quick, Split::Validation), 5919);
     }
 }
