@@ -12,7 +12,7 @@
 //! the same bits, whatever the order of the additions. The 1/128-cell (0.4 mm) position and
 //! 0.00037 log-likelihood steps are far below the lattice (5 cm) and the temperature (0.02).
 //!
-//! Fine set ([`score_fine`]): the scan is rotated once per heading; the position offsets are whole
+//! Fine set ([`score`]): the scan is rotated once per heading; the position offsets are whole
 //! cells along the map axes, so all positions of a heading share each beam's weights. Per chunk of
 //! 32 beams a first pass turns the rotated endpoints into a window index and the two weight pairs
 //! (vectorised by the compiler), a second pass reads the `2Q + 2` rows of 8 pairs around each
@@ -26,8 +26,8 @@
 //! flat arrays.
 //!
 //! The coarse stage (radius 3, 2-cell step) uses the same kernel; other sets (wider layouts,
-//! steps that are not 1–3 whole cells) use [`score_generic`]: the same integer lookup once per
-//! beam and candidate.
+//! steps that are not 1–3 whole cells, `cells_per_step` `None`) take the same integer lookup once
+//! per beam and candidate.
 
 use rayon::prelude::*;
 
@@ -133,24 +133,8 @@ fn madd(p: u32, w: u32) -> u32 {
     (p & 0xFFFF) * (w & 0xFFFF) + (p >> 16) * (w >> 16)
 }
 
-/// Scores a candidate set whose position step is a whole number of cells, `cells_per_step`,
-/// into `out` (candidate order of [`CandidateLayout`], heading-major): the fast kernel for radii up to 3 steps of
-/// 1–3 cells (the fine set, and the default coarse square of 3 steps of 2 cells), one lookup
-/// per candidate otherwise. `pool` = `None` runs on the calling thread.
-pub fn score_fine(
-    view: &FieldView,
-    set: &CandidateLayout,
-    cells_per_step: i32,
-    points: &[[f32; 2]],
-    centre: Centre,
-    out: &mut [f32],
-    pool: Option<&rayon::ThreadPool>,
-) {
-    score_fine_with(Backend::best(), view, set, cells_per_step, points, centre, out, pool)
-}
-
-/// The builds of the fast kernel (all give the same bits).
-#[doc(hidden)]
+/// The builds of the fast kernel (all give the same bits); [`Backend::best`] is the one to use,
+/// the others are there for the tests and the benches.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Backend {
     Scalar,
@@ -159,7 +143,7 @@ pub enum Backend {
     #[cfg(target_arch = "x86_64")]
     Avx2,
     /// AVX2 with the outer rows of a radius-2 diamond packed two to a register (chosen by
-    /// [`score_fine_with`] for such sets when [`Backend::Avx2`] is asked for).
+    /// [`score`] for such sets when [`Backend::Avx2`] is asked for).
     #[cfg(target_arch = "x86_64")]
     Avx2Diamond,
     /// The packed diamond kernel with AVX-512 VNNI (`vpdpwssd`: multiply-add of word pairs into
@@ -211,14 +195,18 @@ fn vnni() -> bool {
         && std::is_x86_feature_detected!("avx512vnni")
 }
 
-/// [`score_fine`] with a chosen build (test hook; an unavailable build falls back to scalar).
-#[doc(hidden)]
+/// Scores a candidate set into `out` (candidate order of [`CandidateLayout`], heading-major).
+/// When its position step is a whole number of cells, `cells_per_step`, the fast kernel runs for
+/// radii up to 3 steps of 1–3 cells (the fine set, and the default coarse square of 3 steps of 2
+/// cells); otherwise (`None`, or other radii and steps) one bilinear lookup per beam and
+/// candidate. `backend` chooses the build of the fast kernel ([`Backend::best`]; one the CPU
+/// lacks falls back to scalar); `pool` = `None` runs on the calling thread.
 #[allow(clippy::too_many_arguments)]
-pub fn score_fine_with(
+pub fn score(
     backend: Backend,
     view: &FieldView,
     set: &CandidateLayout,
-    cells_per_step: i32,
+    cells_per_step: Option<i32>,
     points: &[[f32; 2]],
     centre: Centre,
     out: &mut [f32],
@@ -234,7 +222,7 @@ pub fn score_fine_with(
     #[cfg(target_arch = "x86_64")]
     let backend = match backend {
         Backend::Avx2 | Backend::Avx2Diamond | Backend::VnniDiamond
-            if rs == 2 && cells_per_step == 1 && set.positions.iter().all(|&[i, j]| j == 0 || i <= 1) =>
+            if rs == 2 && cells_per_step == Some(1) && set.positions.iter().all(|&[i, j]| j == 0 || i <= 1) =>
         {
             if backend != Backend::Avx2Diamond && vnni() {
                 Backend::VnniDiamond
@@ -253,15 +241,15 @@ pub fn score_fine_with(
         }
         let k = (backend, view, set, points, &*rots, rows);
         match (rs, cells_per_step) {
-            (0, _) => fast_dispatch::<0, 1, 1>(k.0, k.1, k.2, k.3, k.4, k.5),
-            (1, 1) => fast_dispatch::<1, 1, 1>(k.0, k.1, k.2, k.3, k.4, k.5),
-            (2, 1) => fast_dispatch::<2, 1, 1>(k.0, k.1, k.2, k.3, k.4, k.5),
-            (3, 1) => fast_dispatch::<3, 1, 1>(k.0, k.1, k.2, k.3, k.4, k.5),
-            (1, 2) => fast_dispatch::<1, 2, 1>(k.0, k.1, k.2, k.3, k.4, k.5),
-            (2, 2) => fast_dispatch::<2, 2, 2>(k.0, k.1, k.2, k.3, k.4, k.5),
-            (3, 2) => fast_dispatch::<3, 2, 2>(k.0, k.1, k.2, k.3, k.4, k.5),
-            (1, 3) => fast_dispatch::<1, 3, 1>(k.0, k.1, k.2, k.3, k.4, k.5),
-            (2, 3) => fast_dispatch::<2, 3, 2>(k.0, k.1, k.2, k.3, k.4, k.5),
+            (0, Some(_)) => fast_dispatch::<0, 1, 1>(k.0, k.1, k.2, k.3, k.4, k.5),
+            (1, Some(1)) => fast_dispatch::<1, 1, 1>(k.0, k.1, k.2, k.3, k.4, k.5),
+            (2, Some(1)) => fast_dispatch::<2, 1, 1>(k.0, k.1, k.2, k.3, k.4, k.5),
+            (3, Some(1)) => fast_dispatch::<3, 1, 1>(k.0, k.1, k.2, k.3, k.4, k.5),
+            (1, Some(2)) => fast_dispatch::<1, 2, 1>(k.0, k.1, k.2, k.3, k.4, k.5),
+            (2, Some(2)) => fast_dispatch::<2, 2, 2>(k.0, k.1, k.2, k.3, k.4, k.5),
+            (3, Some(2)) => fast_dispatch::<3, 2, 2>(k.0, k.1, k.2, k.3, k.4, k.5),
+            (1, Some(3)) => fast_dispatch::<1, 3, 1>(k.0, k.1, k.2, k.3, k.4, k.5),
+            (2, Some(3)) => fast_dispatch::<2, 3, 2>(k.0, k.1, k.2, k.3, k.4, k.5),
             _ => {
                 for (rot, row) in rots.iter().zip(k.5.chunks_mut(p)) {
                     generic_heading(view, set, points, *rot, row);
@@ -272,32 +260,6 @@ pub fn score_fine_with(
     match pool {
         Some(pool) => pool.install(|| out.par_chunks_mut(p * HEADING_BLOCK).enumerate().for_each(block)),
         None => out.chunks_mut(p * HEADING_BLOCK).enumerate().for_each(block),
-    }
-}
-
-/// Scores any candidate set with one bilinear lookup per beam and candidate.
-pub fn score_generic(
-    view: &FieldView,
-    set: &CandidateLayout,
-    points: &[[f32; 2]],
-    centre: Centre,
-    out: &mut [f32],
-    pool: Option<&rayon::ThreadPool>,
-) {
-    let p = set.position_count();
-    assert_eq!(out.len(), set.len());
-    let heading = |(h, row): (usize, &mut [f32])| {
-        generic_heading(
-            view,
-            set,
-            points,
-            Rotation::new(view, centre, centre.theta_rad + set.heading_offset_rad(h)),
-            row,
-        )
-    };
-    match pool {
-        Some(pool) => pool.install(|| out.par_chunks_mut(p).enumerate().for_each(heading)),
-        None => out.chunks_mut(p).enumerate().for_each(heading),
     }
 }
 
@@ -396,10 +358,10 @@ fn fast_dispatch<const RS: usize, const CPS: usize, const V: usize>(
     match backend {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Avx2` is only used when the CPU reports AVX2 (`Backend::available`), and
-        // `score_fine_with` asserted the window size.
+        // `score` asserted the window size.
         Backend::Avx2 => unsafe { x86::headings_avx2::<RS, CPS, V>(view, rots, points, sums) },
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: as for `Avx2`; `score_fine_with` picks it only for RS = 2, CPS = 1 (V = 1).
+        // SAFETY: as for `Avx2`; `score` picks it only for RS = 2, CPS = 1 (V = 1).
         Backend::Avx2Diamond if RS == 2 && CPS == 1 && V == 1 => unsafe {
             x86::headings_avx2_diamond(view, rots, points, sums)
         },
@@ -407,7 +369,7 @@ fn fast_dispatch<const RS: usize, const CPS: usize, const V: usize>(
         // SAFETY: as for `Avx2`.
         Backend::Avx2Diamond => unsafe { x86::headings_avx2::<RS, CPS, V>(view, rots, points, sums) },
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `score_fine_with` picks it only when `vnni()` holds and for RS = 2, CPS = 1.
+        // SAFETY: `score` picks it only when `vnni()` holds and for RS = 2, CPS = 1.
         Backend::VnniDiamond if RS == 2 && CPS == 1 && V == 1 => unsafe {
             x86::headings_vnni_diamond(view, rots, points, sums)
         },
@@ -415,7 +377,7 @@ fn fast_dispatch<const RS: usize, const CPS: usize, const V: usize>(
         // SAFETY: as for `Avx2` (VNNI implies AVX2 here, `vnni`).
         Backend::VnniDiamond => unsafe { x86::headings_avx2::<RS, CPS, V>(view, rots, points, sums) },
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: SSE2 is part of x86-64; `score_fine_with` asserted the window size.
+        // SAFETY: SSE2 is part of x86-64; `score` asserted the window size.
         Backend::Sse2 => unsafe { x86::headings_sse2::<RS, CPS, V>(view, rots, points, sums) },
         Backend::Scalar => headings_scalar::<RS, CPS, V>(view, rots, points, sums),
     }

@@ -9,7 +9,7 @@ use slamcorr_geom::{Pose2, Scan};
 use crate::config::SlamConfig;
 use crate::error::{ConfigError, Error, Result};
 use crate::grid::{Grid, MapExport, Ray};
-use crate::matcher::{distribution, score_fine, score_generic, Centre};
+use crate::matcher::{distribution, score, Backend, Centre};
 use crate::motion::MotionState;
 use crate::tiles::TileStore;
 use slamcorr_geom::CandidateLayout;
@@ -202,25 +202,16 @@ impl Slam {
             let view = self.grid.field_view();
             if let Some(coarse) = &self.coarse {
                 let c = Centre { x_m: predicted.x, y_m: predicted.y, theta_rad: predicted.theta };
-                match self.coarse_cells_per_step {
-                    Some(cps) => score_fine(
-                        &view,
-                        coarse,
-                        cps,
-                        &self.coarse_points,
-                        c,
-                        &mut self.coarse_scores,
-                        self.pool.as_ref(),
-                    ),
-                    None => score_generic(
-                        &view,
-                        coarse,
-                        &self.coarse_points,
-                        c,
-                        &mut self.coarse_scores,
-                        self.pool.as_ref(),
-                    ),
-                }
+                score(
+                    Backend::best(),
+                    &view,
+                    coarse,
+                    self.coarse_cells_per_step,
+                    &self.coarse_points,
+                    c,
+                    &mut self.coarse_scores,
+                    self.pool.as_ref(),
+                );
                 let k = argmax_with_prior(
                     &self.coarse_scores,
                     coarse,
@@ -234,7 +225,16 @@ impl Slam {
                 centre = Pose2::new(predicted.x + dx, predicted.y + dy, predicted.theta + dth);
             }
             let c = Centre { x_m: centre.x, y_m: centre.y, theta_rad: centre.theta };
-            score_fine(&view, &self.fine, self.cells_per_step, &self.points, c, &mut self.scores, self.pool.as_ref());
+            score(
+                Backend::best(),
+                &view,
+                &self.fine,
+                Some(self.cells_per_step),
+                &self.points,
+                c,
+                &mut self.scores,
+                self.pool.as_ref(),
+            );
             distribution(&self.scores, self.cfg.field.temperature, self.points.len(), &mut self.likelihoods);
             best = argmax_with_prior(
                 &self.scores,
@@ -261,28 +261,16 @@ impl Slam {
                 d.translation_norm() >= g.update_min_travel_m || d.theta.abs() >= g.update_min_turn_deg.to_radians()
             }
         };
-        if !integrate {
-            self.motion.update(scan.stamp_s, pose, odom_from_robot);
-            self.frames += 1;
-            return Ok(Frame {
-                stamp_s: scan.stamp_s,
-                world_from_robot: pose,
-                predicted,
-                centre,
-                best_index: best,
-                best_score,
-                beams_scored: self.points.len(),
-                likelihoods: &self.likelihoods,
-            });
+        if integrate {
+            self.last_integrated = Some(pose);
+            let world_from_sensor = pose.compose(&scan.robot_from_sensor);
+            self.rays.clear();
+            for &(p, hit, free_from) in &self.beams {
+                let [x, y] = pose.transform_point(p);
+                self.rays.push(Ray { end_x_m: x, end_y_m: y, hit, free_from });
+            }
+            self.grid.integrate(&world_from_sensor, &self.rays);
         }
-        self.last_integrated = Some(pose);
-        let world_from_sensor = pose.compose(&scan.robot_from_sensor);
-        self.rays.clear();
-        for &(p, hit, free_from) in &self.beams {
-            let [x, y] = pose.transform_point(p);
-            self.rays.push(Ray { end_x_m: x, end_y_m: y, hit, free_from });
-        }
-        self.grid.integrate(&world_from_sensor, &self.rays);
         self.motion.update(scan.stamp_s, pose, odom_from_robot);
         self.frames += 1;
         Ok(Frame {

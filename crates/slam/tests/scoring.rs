@@ -3,7 +3,7 @@
 
 use slamcorr_geom::Pose2;
 use slamcorr_slam::grid::Grid;
-use slamcorr_slam::matcher::{distribution, score_fine, score_fine_with, score_generic, Backend, Centre, FieldView};
+use slamcorr_slam::matcher::{distribution, score, Backend, Centre, FieldView};
 use slamcorr_slam::{candidate_lattice, candidate_layout, CandidateConfig, PositionLayout, Slam, SlamConfig};
 
 /// An L-shaped wall of saturated cells, and the points of its cell centres seen from `truth`.
@@ -42,7 +42,7 @@ fn the_best_candidate_on_a_hand_built_grid_is_the_known_one() {
     let p = set.positions.iter().position(|&o| o == [1, -1]).unwrap();
     let known = set.index(p, 35);
     let mut scores = vec![0.0; set.len()];
-    score_fine(&view(&grid), &set, 1, &pts, centre, &mut scores, None);
+    score(Backend::best(), &view(&grid), &set, Some(1), &pts, centre, &mut scores, None);
     let mut probs = vec![0.0; set.len()];
     let best = distribution(&scores, 0.02, pts.len(), &mut probs);
     assert_eq!(best, known, "best {best} {:?}, known {known} {:?}", set.offset(best), set.offset(known));
@@ -64,8 +64,17 @@ fn the_fast_kernel_equals_one_lookup_per_candidate() {
             let set = candidate_lattice(layout, radius, step, 9, 0.3f64.to_radians());
             let centre = Centre { x_m: 0.437, y_m: 0.291, theta_rad: 0.23 };
             let (mut fast, mut slow) = (vec![0.0; set.len()], vec![0.0; set.len()]);
-            score_fine(&view(&grid), &set, (step / 0.05f64).round() as i32, &pts, centre, &mut fast, None);
-            score_generic(&view(&grid), &set, &pts, centre, &mut slow, None);
+            score(
+                Backend::best(),
+                &view(&grid),
+                &set,
+                Some((step / 0.05f64).round() as i32),
+                &pts,
+                centre,
+                &mut fast,
+                None,
+            );
+            score(Backend::best(), &view(&grid), &set, None, &pts, centre, &mut slow, None);
             for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
                 assert!((a - b).abs() < 2e-3 * (1.0 + b.abs()), "{layout:?} r{radius} step {step} k{k}: {a} vs {b}");
             }
@@ -80,7 +89,16 @@ fn points_outside_the_window_score_the_floor_for_every_candidate() {
     let set = candidate_layout(&CandidateConfig::default());
     let far = vec![[10_000.0f32, 0.0]; 7];
     let mut scores = vec![0.0; set.len()];
-    score_fine(&view(&grid), &set, 1, &far, Centre { x_m: 0.0, y_m: 0.0, theta_rad: 0.0 }, &mut scores, None);
+    score(
+        Backend::best(),
+        &view(&grid),
+        &set,
+        Some(1),
+        &far,
+        Centre { x_m: 0.0, y_m: 0.0, theta_rad: 0.0 },
+        &mut scores,
+        None,
+    );
     for s in scores {
         assert!((s - 7.0 * 0.05f32.ln()).abs() < 1e-4, "{s}");
     }
@@ -176,10 +194,10 @@ fn every_build_of_the_kernel_gives_the_same_bits() {
             let centre = Centre { x_m: 0.437, y_m: 0.291, theta_rad: 0.23 };
             let cps = (step / 0.05f64).round() as i32;
             let mut reference = vec![0.0f32; set.len()];
-            score_fine_with(Backend::Scalar, &view(&grid), &set, cps, &pts, centre, &mut reference, None);
+            score(Backend::Scalar, &view(&grid), &set, Some(cps), &pts, centre, &mut reference, None);
             for &b in &backends {
                 let mut out = vec![0.0f32; set.len()];
-                score_fine_with(b, &view(&grid), &set, cps, &pts, centre, &mut out, None);
+                score(b, &view(&grid), &set, Some(cps), &pts, centre, &mut out, None);
                 assert!(
                     out.iter().zip(&reference).all(|(x, y)| x.to_bits() == y.to_bits()),
                     "{b:?} {layout:?} r{radius}"
@@ -224,7 +242,7 @@ fn fixed_point_scores_match_a_float_field_interpolated_in_f64() {
     let set = candidate_layout(&CandidateConfig::default());
     let centre = Centre { x_m: 0.437, y_m: 0.291, theta_rad: 0.23 };
     let mut scores = vec![0.0f32; set.len()];
-    score_fine(&view(&grid), &set, 1, &pts, centre, &mut scores, None);
+    score(Backend::best(), &view(&grid), &set, Some(1), &pts, centre, &mut scores, None);
     let mut worst = 0.0f64;
     for (k, &s) in scores.iter().enumerate() {
         let (dx, dy, dth) = set.offset(k);

@@ -12,7 +12,7 @@
 use std::time::Instant;
 
 use slamcorr_geom::{Pose2, Scan};
-use slamcorr_slam::matcher::{score_fine, Centre};
+use slamcorr_slam::matcher::{score, Backend, Centre};
 use slamcorr_slam::{scene::Scene, Slam, SlamConfig};
 
 use super::clock::{median, thread_cpu_s};
@@ -80,10 +80,11 @@ fn score_only(data: &[(Scan, Pose2)]) -> Result<Rates> {
     let reps = 200;
     let (t0, c0) = (Instant::now(), thread_cpu_s());
     for _ in 0..reps {
-        score_fine(
+        score(
+            Backend::best(),
             &view,
             slam.candidates(),
-            1,
+            Some(1),
             &pts,
             Centre { x_m: last.x, y_m: last.y, theta_rad: last.theta },
             &mut out,
