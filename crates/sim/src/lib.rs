@@ -46,4 +46,4 @@ pub use protocol::{paper_protocol, scaled_protocol, Factors, ProtocolTrack, Scal
 pub use render::{render_png, render_scan_png};
 pub use sensor::{SensorConfig, SensorPreset};
 pub use track::{simulate, Simulation, Track, TrackMeta, TrackSpec};
-pub use world::{World, WorldKind};
+pub use world::{Plan, World, WorldKind};

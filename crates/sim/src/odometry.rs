@@ -48,16 +48,20 @@ pub fn odometry(drive: &Drive, stamps_s: &[f64], cfg: &OdometryConfig, rng: &mut
     let mut out = Vec::with_capacity(stamps_s.len());
     let mut next = 0;
     let (mut last_v, mut last_w) = (0.0, 0.0);
-    for (i, st) in drive.states.iter().enumerate() {
-        while next < stamps_s.len() && stamps_s[next] <= st.t_s + 0.5 * dt {
+    // The odometry of every stamp up to `until`: the integrated pose and the last rates.
+    let emit = |out: &mut Vec<Odometry>, next: &mut usize, until: f64, pose: Pose2, v: f64, w: f64| {
+        while *next < stamps_s.len() && stamps_s[*next] <= until {
             out.push(Odometry {
-                stamp_s: stamps_s[next],
+                stamp_s: stamps_s[*next],
                 odom_from_robot: pose,
-                linear_mps: Some(last_v),
-                angular_radps: Some(last_w),
+                linear_mps: Some(v),
+                angular_radps: Some(w),
             });
-            next += 1;
+            *next += 1;
         }
+    };
+    for (i, st) in drive.states.iter().enumerate() {
+        emit(&mut out, &mut next, st.t_s + 0.5 * dt, pose, last_v, last_w);
         if i + 1 == drive.states.len() {
             break;
         }
@@ -75,14 +79,7 @@ pub fn odometry(drive: &Drive, stamps_s: &[f64], cfg: &OdometryConfig, rng: &mut
         last_v = dist / dt;
         last_w = w;
     }
-    while next < stamps_s.len() {
-        out.push(Odometry {
-            stamp_s: stamps_s[next],
-            odom_from_robot: pose,
-            linear_mps: Some(last_v),
-            angular_radps: Some(last_w),
-        });
-        next += 1;
-    }
+    // The stamps after the drive's last state.
+    emit(&mut out, &mut next, f64::INFINITY, pose, last_v, last_w);
     out
 }

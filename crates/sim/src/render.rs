@@ -45,7 +45,7 @@ pub fn render_png(world: &World, path: &Trajectory, max_px: u32) -> Result<Vec<u
             root.draw(&PathElement::new(vec![px(s.a[0], s.a[1]), px(s.b[0], s.b[1])], color.stroke_width(1)))
                 .map_err(|e| draw_err(e.to_string()))?;
         }
-        for m in &world.movers {
+        for m in &world.plan.movers {
             let (c, _) = m.pose_at(0.0);
             root.draw(&Circle::new(px(c[0], c[1]), 3, RGBColor(255, 140, 0).filled()))
                 .map_err(|e| draw_err(e.to_string()))?;

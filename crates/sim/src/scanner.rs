@@ -49,7 +49,7 @@ impl Scanner {
         let period = 1.0 / self.cfg.rate_hz;
         let st0 = drive.at(t0_s);
         movers::activate(
-            &world.movers,
+            &world.plan.movers,
             [st0.pose.x, st0.pose.y],
             t0_s,
             t0_s + period,

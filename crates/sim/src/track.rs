@@ -104,13 +104,14 @@ impl Simulation {
         let sensor =
             SensorConfig::new(SensorConfig::preset(spec.sensor))?.with_calibration_errors(&mut rng.fork("calibration"));
         let world = World::generate(spec.world, spec.seed, spec.length_m)?;
-        let route = Route::new(&world.route_m, world.corner_radius_m).with_wander(0.2, &mut rng.fork("wander"));
+        let route =
+            Route::new(&world.plan.route_m, world.plan.corner_radius_m).with_wander(0.2, &mut rng.fork("wander"));
         let limits = DriverLimits::default();
         let vcfg = VehicleConfig::default();
         let mut stop_rng = rng.fork("stops");
         let mut stops = Vec::new();
-        for &s in &world.intersections_m {
-            let stop = stop_rng.chance(world.stop_probability);
+        for &s in &world.plan.intersections_m {
+            let stop = stop_rng.chance(world.plan.stop_probability);
             let dwell_s = stop_rng.range(vcfg.dwell_s.0, vcfg.dwell_s.1);
             if stop && s > 20.0 && s < spec.length_m {
                 stops.push(Stop { s_m: s, dwell_s });
@@ -124,11 +125,11 @@ impl Simulation {
         let duration_at = |cruise: f64, stops: &[Stop]| {
             estimated_duration_s(&profile_for(cruise, stops), stops, spec.length_m, vcfg.creep_mps)
         };
-        let mut cruise = world.cruise_mps;
+        let mut cruise = world.plan.cruise_mps;
         if let Some(target) = spec.duration_s {
             // The fastest a driver would go here is twice the usual cruise speed; if even that
             // is too slow for the target, the drive meets fewer red lights (last ones first).
-            let cap = 2.0 * world.cruise_mps;
+            let cap = 2.0 * world.plan.cruise_mps;
             while !stops.is_empty() && duration_at(cap, &stops) > target {
                 stops.pop();
             }
@@ -162,7 +163,7 @@ impl Simulation {
             duration_s: frames as f64 / sensor.rate_hz,
             cruise_mps: cruise,
             stops: stops.len(),
-            movers: world.movers.len(),
+            movers: world.plan.movers.len(),
             segments: world.segments.len(),
         };
         let scanner = Scanner::new(sensor, rng.fork("sensor"));

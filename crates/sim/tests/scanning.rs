@@ -228,7 +228,7 @@ fn bad_settings_are_clear_errors() {
 fn coherent_casting_gives_the_same_hits_as_independent_casts() {
     use slamcorr_sim::raycast::{Beam, CastCache};
     let world = World::generate(WorldKind::City, 3, 300.0).unwrap();
-    let (p, q) = (world.route_m[0], world.route_m[1]);
+    let (p, q) = (world.plan.route_m[0], world.plan.route_m[1]);
     let o = [0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])];
     let mut cache = CastCache::default();
     let mut hits = 0;

@@ -1,10 +1,8 @@
 //! What the world generators build with: the kind of world, the builder that collects obstacle
 //! segments, and the plan a generator hands back besides them.
 
-use super::graph::StreetGraph;
 use super::shapes::{Band, Material, Segment};
 use crate::error::{Error, Result};
-use crate::movers::Mover;
 
 /// The kinds of world of docs/design.md §5.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -93,15 +91,4 @@ pub fn box_corners(c: [f64; 2], yaw_rad: f64, hl: f64, hw: f64) -> [[f64; 2]; 4]
     let (s, co) = yaw_rad.sin_cos();
     let p = |u: f64, v: f64| [c[0] + co * u - s * v, c[1] + s * u + co * v];
     [p(hl, hw), p(-hl, hw), p(-hl, -hw), p(hl, -hw)]
-}
-
-/// What a generator hands back besides the obstacles.
-pub(crate) struct Plan {
-    pub graph: StreetGraph,
-    pub movers: Vec<Mover>,
-    pub route_m: Vec<[f64; 2]>,
-    pub corner_radius_m: f64,
-    pub cruise_mps: f64,
-    pub stop_probability: f64,
-    pub intersections_m: Vec<f64>,
 }

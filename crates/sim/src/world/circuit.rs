@@ -3,10 +3,11 @@
 //! the lake inside. Its sections alternate city, residential, road and open roadsides, so one
 //! drive meets every kind of structure, with traffic lights (stops) along it.
 
-use super::builder::{Plan, WorldBuilder};
+use super::builder::WorldBuilder;
 use super::graph::{offset_polyline, polyline_length, Edge, StreetGraph};
 use super::roadside::{add_movers, fill, Side, Style, LANE_OFFSET_M};
 use super::shapes::ArcPolyline;
+use super::Plan;
 use crate::rng::Rng;
 
 const WIDTH_M: f64 = 11.0;

@@ -21,14 +21,19 @@ use crate::rng::Rng;
 pub use builder::{box_corners, WorldBuilder, WorldKind};
 pub use shapes::{ArcPolyline, Band, Material, Segment};
 
-/// A generated world: static geometry (indexed for ray casts), streets, moving objects, and
-/// the centreline of the drive (in the driving lane, corners not yet rounded).
+/// A generated world: static geometry (indexed for ray casts) and the plan of the drive.
 pub struct World {
     pub kind: WorldKind,
     pub seed: u64,
-    pub graph: StreetGraph,
     pub segments: Vec<Segment>,
     pub geometry: Geometry,
+    pub plan: Plan,
+}
+
+/// What a world's generator plans besides the obstacles: streets, moving objects, and the
+/// centreline of the drive (in the driving lane, corners not yet rounded).
+pub struct Plan {
+    pub graph: StreetGraph,
     pub movers: Vec<Mover>,
     /// The drive's lane centreline, metres; at least the requested length.
     pub route_m: Vec<[f64; 2]>,
@@ -53,19 +58,7 @@ impl World {
             _ => roadside::generate_grid_world(kind, &mut rng.fork("grid"), &mut b, length_m),
         };
         let geometry = Geometry::new(&b.segments);
-        Ok(World {
-            kind,
-            seed,
-            graph: plan.graph,
-            segments: b.segments,
-            geometry,
-            movers: plan.movers,
-            route_m: plan.route_m,
-            corner_radius_m: plan.corner_radius_m,
-            cruise_mps: plan.cruise_mps,
-            stop_probability: plan.stop_probability,
-            intersections_m: plan.intersections_m,
-        })
+        Ok(World { kind, seed, segments: b.segments, geometry, plan })
     }
 }
 
@@ -74,18 +67,15 @@ impl World {
     /// route along `route_m`, no intersections. `kind` is only a label here.
     pub fn hand_built(kind: WorldKind, segments: Vec<Segment>, movers: Vec<Mover>, route_m: Vec<[f64; 2]>) -> World {
         let geometry = Geometry::new(&segments);
-        World {
-            kind,
-            seed: 0,
+        let plan = Plan {
             graph: StreetGraph::default(),
-            segments,
-            geometry,
             movers,
             route_m,
             corner_radius_m: 10.0,
             cruise_mps: 10.0,
             stop_probability: 0.0,
             intersections_m: Vec::new(),
-        }
+        };
+        World { kind, seed: 0, segments, geometry, plan }
     }
 }

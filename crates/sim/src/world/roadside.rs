@@ -7,9 +7,10 @@
 //! side, then mapped to the world with [`ArcPolyline::offset`], so the same code lines straight
 //! city streets and bent country roads.
 
-use super::builder::{Plan, WorldBuilder, WorldKind};
+use super::builder::{WorldBuilder, WorldKind};
 use super::graph::{polyline_length, StreetGraph};
 use super::shapes::{ArcPolyline, Band, Material};
+use super::Plan;
 use crate::movers::{Mover, MoverShape};
 use crate::rng::Rng;
 
