@@ -23,6 +23,18 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// `slamcorr eval --format kitti` of the SiMpLE estimate of KITTI sequence `seq` against its
+/// ground truth, with `extra` arguments; asserts that it succeeds.
+fn eval_kitti(seq: &str, extra: &[&str]) -> Output {
+    let gt = shared_data(&format!("kitti/poses/{seq}.txt"));
+    let est = shared_data(&format!("kitti/simple_online/{seq}.txt"));
+    let mut args = vec!["eval", "--format", "kitti", "--gt", gt.to_str().unwrap(), "--est", est.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    let out = slamcorr(&args);
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    out
+}
+
 fn get(v: &Value, path: &str) -> f64 {
     let mut cur = v;
     for key in path.split('.') {
@@ -42,20 +54,7 @@ fn assert_rel(actual: f64, expected: f64, tol: f64, what: &str) {
 fn kitti_08_simple_matches_the_independent_implementation() {
     let dir = scratch("k08");
     let json = dir.join("out.json");
-    let gt = shared_data("kitti/poses/08.txt");
-    let est = shared_data("kitti/simple_online/08.txt");
-    let out = slamcorr(&[
-        "eval",
-        "--format",
-        "kitti",
-        "--gt",
-        gt.to_str().unwrap(),
-        "--est",
-        est.to_str().unwrap(),
-        "--json",
-        json.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = eval_kitti("08", &["--json", json.to_str().unwrap()]);
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["frames"].as_u64(), Some(4070));
     assert_rel(100.0 * get(&v, "lin.rmse_m"), 3.05048, 1e-4, "lin RMSE (cm)");
@@ -85,24 +84,11 @@ fn kitti_08_simple_matches_the_independent_implementation() {
 fn corrected_equal_to_raw_gives_100_percent_and_figures() {
     let dir = scratch("corr");
     let json = dir.join("out.json");
-    let gt = shared_data("kitti/poses/04.txt");
     let est = shared_data("kitti/simple_online/04.txt");
-    let out = slamcorr(&[
-        "eval",
-        "--format",
-        "kitti",
-        "--gt",
-        gt.to_str().unwrap(),
-        "--est",
-        est.to_str().unwrap(),
-        "--corrected",
-        est.to_str().unwrap(),
-        "--json",
-        json.to_str().unwrap(),
-        "--plot",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    eval_kitti(
+        "04",
+        &["--corrected", est.to_str().unwrap(), "--json", json.to_str().unwrap(), "--plot", dir.to_str().unwrap()],
+    );
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     for key in ["lin.nmae_pct", "lin.nrmse_pct", "rot.nmae_pct", "rot.nrmse_pct"] {
         assert_eq!(get(&v["corrected"], key), 100.0, "{key}");

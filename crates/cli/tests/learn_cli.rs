@@ -62,30 +62,37 @@ fn run_dir(dir: &Path, frames: usize, likelihoods: bool) -> PathBuf {
     dir.to_path_buf()
 }
 
+/// `slamcorr train --features ds --format kitti` on the SiMpLE estimates of KITTI 03 and 05,
+/// seed 3, into `out`, with `extra` arguments.
+fn train_ds_03_05(out: &Path, extra: &[&str]) -> Output {
+    let (gt3, est3, gt5, est5) =
+        (kitti("poses/03.txt"), kitti("simple_online/03.txt"), kitti("poses/05.txt"), kitti("simple_online/05.txt"));
+    let mut args = vec![
+        "train",
+        "--features",
+        "ds",
+        "--format",
+        "kitti",
+        "--gt",
+        &gt3,
+        "--est",
+        &est3,
+        "--gt",
+        &gt5,
+        "--est",
+        &est5,
+    ];
+    args.extend_from_slice(&["--out", s(out), "--seed", "3"]);
+    args.extend_from_slice(extra);
+    slamcorr(&args)
+}
+
 #[test]
 fn train_and_correct_kitti_and_the_model_is_deterministic() {
     let dir = scratch("kitti");
     let (m1, m2, out) = (dir.join("a.model"), dir.join("b.model"), dir.join("04.txt"));
     for m in [&m1, &m2] {
-        let o = slamcorr(&[
-            "train",
-            "--features",
-            "ds",
-            "--format",
-            "kitti",
-            "--gt",
-            &kitti("poses/03.txt"),
-            "--est",
-            &kitti("simple_online/03.txt"),
-            "--gt",
-            &kitti("poses/05.txt"),
-            "--est",
-            &kitti("simple_online/05.txt"),
-            "--out",
-            s(m),
-            "--seed",
-            "3",
-        ]);
+        let o = train_ds_03_05(m, &[]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
     assert_eq!(std::fs::read(&m1).unwrap(), std::fs::read(&m2).unwrap(), "same command, same bytes");
@@ -114,32 +121,9 @@ fn train_and_correct_kitti_and_the_model_is_deterministic() {
 #[test]
 fn the_optimiser_options_reach_the_training() {
     let dir = scratch("optim");
-    let (gt3, est3, gt5, est5) =
-        (kitti("poses/03.txt"), kitti("simple_online/03.txt"), kitti("poses/05.txt"), kitti("simple_online/05.txt"));
     let train = |name: &str, extra: &[&str]| {
         let m = dir.join(name);
-        let mut args = vec![
-            "train",
-            "--features",
-            "ds",
-            "--format",
-            "kitti",
-            "--gt",
-            &gt3,
-            "--est",
-            &est3,
-            "--gt",
-            &gt5,
-            "--est",
-            &est5,
-            "--out",
-            s(&m),
-            "--seed",
-            "3",
-        ];
-        args.extend_from_slice(extra);
-        let o = slamcorr(&args);
-        (o, m)
+        (train_ds_03_05(&m, extra), m)
     };
     let (o, plain) = train("plain.model", &["--epochs", "4"]);
     assert!(o.status.success(), "{}", stderr(&o));
