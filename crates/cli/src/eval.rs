@@ -1,22 +1,17 @@
 //! `slamcorr eval`: the paper's frame-level error table (docs/design.md §3, paper eq. 1–2, Tables II–V)
 //! beside the standard trajectory metrics (evo RPE / APE, KITTI segments, Freiburg relations),
-//! all from `slamcorr_metrics::evaluate`; `--json` writes its `Evaluation` (SI units) of the
-//! estimate and of the corrected estimate, with the association and the relations.
-//!
-//! Association (`metrics::pair_frames`): inputs without timestamps of their own (KITTI, unless
-//! `--times` stamps them) pair by index and must have the same length; otherwise poses pair by
-//! nearest timestamp within `--t-max-diff` (evo's rule: estimated poses without ground truth are
-//! left out). A corrected estimate has one pose per estimated pose, paired the same way.
+//! all from [`slamcorr_pipeline::evaluation`] (the association and the `--json` report); this
+//! reads the files, prints the tables and draws the figures.
 
 use crate::bail_input;
-use crate::input::{load, resolve_format, BadInput, Loaded};
-use anyhow::{Context, Result};
+use crate::input::{load, resolve_format, Loaded};
+use anyhow::Result;
 use clap::{Args, ValueEnum};
-use serde_json::{json, Value};
 use slamcorr_geom::units::DEG_PER_RAD;
 use slamcorr_geom::Trajectory;
 use slamcorr_io::{read_relations, write_bytes_atomic, TrajectoryFormat};
-use slamcorr_metrics::{self as metrics, Evaluation, Pairing, Unmatched};
+use slamcorr_metrics::{self as metrics, Evaluation};
+use slamcorr_pipeline::evaluation::{self, AssociationReport, EvalReport, Input, RelationsReport};
 use slamcorr_report::{block_values, frame_error_figure, path_figure, PathSeries};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -93,63 +88,10 @@ pub struct EvalArgs {
     plot: Option<PathBuf>,
 }
 
-/// Ground truth, estimate and corrected estimate restricted to their associated frames.
-struct Associated {
-    gt: Trajectory,
-    est: Trajectory,
-    corrected: Option<Trajectory>,
-    method: &'static str,
-}
-
-/// A pairing error of `file` against `reference` (exit code 2, both files named).
-fn pairing_error(e: metrics::Error, file: &Path, what: &str, reference: &Path) -> anyhow::Error {
-    let hint = if matches!(e, metrics::Error::IndexPairing { .. }) { " (or give --times)" } else { "" };
-    BadInput(format!("{}: {e}{hint}; the reference is {what} {}", file.display(), reference.display())).into()
-}
-
-fn associate(args: &EvalArgs, gt: &Loaded, est: &Loaded, corrected: Option<&Loaded>) -> Result<Associated> {
-    // --times stamps the KITTI inputs; every other format has stamps of its own.
-    let stamped = |l: &Loaded| l.format.has_stamps() || args.times.is_some();
-    let pairing = Pairing::for_inputs(stamped(gt), stamped(est), args.t_max_diff, Unmatched::Skip);
-    let a = metrics::pair_frames(&gt.trajectory, &est.trajectory, pairing)
-        .map_err(|e| pairing_error(e, &est.path, "the ground truth", &gt.path))?;
-    if a.len() < 2 {
-        bail_input!(
-            "{}: only {} poses pair with the ground truth {} within {} s; nothing to evaluate",
-            est.path.display(),
-            a.len(),
-            gt.path.display(),
-            args.t_max_diff
-        );
-    }
-    let (gt_sel, est_sel) = a.select(&gt.trajectory, &est.trajectory);
-    let corrected_sel = match corrected {
-        None => None,
-        Some(c) => {
-            // Every estimated pose has its corrected pose: equal lengths, and each corrected frame
-            // pairs with its own estimated frame.
-            if c.trajectory.len() != est.trajectory.len() {
-                bail_input!(
-                    "{}: {} poses, but the estimate {} has {}; a corrected estimate has one pose per estimated pose",
-                    c.path.display(),
-                    c.trajectory.len(),
-                    est.path.display(),
-                    est.trajectory.len()
-                );
-            }
-            let pairing = Pairing::for_inputs(stamped(est), stamped(c), args.t_max_diff, Unmatched::Error);
-            let by_corrected = metrics::pair_frames(&est.trajectory, &c.trajectory, pairing)
-                .map_err(|e| pairing_error(e, &c.path, "the estimate", &est.path))?;
-            // Equal lengths and no shared partner: a one-to-one map, inverted here.
-            let mut corrected_of = vec![0; est.trajectory.len()];
-            for (k, &i) in by_corrected.reference.iter().enumerate() {
-                corrected_of[i] = k;
-            }
-            let ids: Vec<usize> = a.estimate.iter().map(|&i| corrected_of[i]).collect();
-            Some(c.trajectory.select(&ids))
-        }
-    };
-    Ok(Associated { gt: gt_sel, est: est_sel, corrected: corrected_sel, method: pairing.method() })
+/// The file as the evaluation sees it; `--times` stamps the KITTI inputs, every other format
+/// has stamps of its own.
+fn input<'a>(l: &'a Loaded, args: &EvalArgs) -> Input<'a> {
+    Input { trajectory: &l.trajectory, path: &l.path, stamped: l.format.has_stamps() || args.times.is_some() }
 }
 
 fn eval_params(args: &EvalArgs) -> metrics::EvalParams {
@@ -169,48 +111,6 @@ fn eval_params(args: &EvalArgs) -> metrics::EvalParams {
             Align::Se2 => metrics::Alignment::Se2,
         },
     }
-}
-
-/// A metric's error on the user's inputs (every metrics error names its metric): exit code 2.
-fn bad_input(e: metrics::Error) -> anyhow::Error {
-    BadInput(e.to_string()).into()
-}
-
-fn relations_json(r: &metrics::RelationsResult) -> Value {
-    let ms = |m: &metrics::MeanStd, scale: f64| json!({ "mean": m.mean * scale, "std": m.std * scale });
-    json!({
-        "count": r.count,
-        "unmatched": r.unmatched,
-        "trans_abs_m": ms(&r.trans_abs_m, 1.0),
-        "trans_sq_m2": ms(&r.trans_sq_m2, 1.0),
-        "rot_abs_deg": ms(&r.rot_abs_rad, DEG_PER_RAD),
-        "rot_sq_deg2": ms(&r.rot_sq_rad2, DEG_PER_RAD * DEG_PER_RAD),
-    })
-}
-
-/// How the ground truth and the estimate were paired (`association` in the JSON).
-#[derive(serde::Serialize)]
-struct AssociationJson {
-    method: &'static str,
-    t_max_diff_s: f64,
-    /// Paired poses.
-    poses: usize,
-    gt_poses: usize,
-    est_poses: usize,
-}
-
-/// What `--json` writes: the estimate's evaluation at the top level, then the association, the
-/// corrected estimate's evaluation (relative to the estimate's) and the relations.
-#[derive(serde::Serialize)]
-struct EvalJson<'a> {
-    #[serde(flatten)]
-    raw: Option<&'a Evaluation>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    association: Option<AssociationJson>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    corrected: Option<&'a Evaluation>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    relations: Option<Value>,
 }
 
 /// The paper's table layout: one block per component, rows SLAM and corrected.
@@ -322,7 +222,12 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let mut scored = None;
     let mut association = None;
     if let Some(gt) = &gt {
-        let assoc = associate(args, gt, &est, corrected.as_ref())?;
+        let assoc = evaluation::associate(
+            input(gt, args),
+            input(&est, args),
+            corrected.as_ref().map(|c| input(c, args)),
+            args.t_max_diff,
+        )?;
         println!(
             "frames: {} ({} of {} estimated poses associated with {} ground-truth poses by {})",
             assoc.gt.len() - 1,
@@ -331,15 +236,11 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             gt.trajectory.len(),
             assoc.method
         );
-        let raw = metrics::evaluate(&assoc.gt, &assoc.est, None, &params).map_err(bad_input)?;
-        let corr = match &assoc.corrected {
-            Some(c) => Some(metrics::evaluate(&assoc.gt, c, Some(&raw), &params).map_err(bad_input)?),
-            None => None,
-        };
+        let (raw, corr) = evaluation::evaluate(&assoc, &params)?;
         print!("{}", render_table(&raw, corr.as_ref()));
         println!();
         print!("{}", render_trajectory_block(args, &raw, corr.as_ref()));
-        association = Some(AssociationJson {
+        association = Some(AssociationReport {
             method: assoc.method,
             t_max_diff_s: args.t_max_diff,
             poses: assoc.gt.len(),
@@ -352,11 +253,10 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     let mut relations_out = None;
     if let Some(rel_path) = &args.relations {
         let relations = read_relations(rel_path)?;
-        let mut rel_json = serde_json::Map::new();
+        let mut results = Vec::new();
         let targets = [Some(("SLAM", &est)), corrected.as_ref().map(|c| ("corrected", c))];
         for (name, traj) in targets.into_iter().flatten() {
-            let r = metrics::relations_error(&traj.trajectory, &relations, args.t_max_diff)
-                .with_context(|| format!("relations {} on {}", rel_path.display(), traj.path.display()))?;
+            let r = evaluation::relations(input(traj, args), &relations, rel_path, args.t_max_diff)?;
             println!(
                 "relations ({name}): {} of {} matched ({} unmatched); trans |e| {:.4} ± {:.4} m, rot |e| {:.4} ± {:.4} deg",
                 r.count,
@@ -367,24 +267,20 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 r.rot_abs_rad.mean * DEG_PER_RAD,
                 r.rot_abs_rad.std * DEG_PER_RAD
             );
-            if name == "SLAM" {
-                rel_json = relations_json(&r).as_object().cloned().unwrap_or_default();
-            } else {
-                rel_json.insert("corrected".into(), relations_json(&r));
-            }
+            results.push(r);
         }
-        relations_out = Some(Value::Object(rel_json));
+        relations_out = Some(RelationsReport::new(&results[0], results.get(1)));
     }
 
     if let Some(dir) = &args.plot {
         match &scored {
             Some((assoc, _, _)) => {
                 let mut paths = vec![("ground truth", &assoc.gt), ("SLAM", &assoc.est)];
-                let raw_errors = metrics::frame_errors(&assoc.gt, &assoc.est).map_err(bad_input)?;
+                let raw_errors = metrics::frame_errors(&assoc.gt, &assoc.est)?;
                 let corrected_errors = match &assoc.corrected {
                     Some(c) => {
                         paths.push(("corrected", c));
-                        Some(metrics::frame_errors(&assoc.gt, c).map_err(bad_input)?)
+                        Some(metrics::frame_errors(&assoc.gt, c)?)
                     }
                     None => None,
                 };
@@ -404,14 +300,13 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     }
 
     if let Some(out) = &args.json {
-        let report = EvalJson {
+        let report = EvalReport {
             raw: scored.as_ref().map(|s| &s.1),
             association,
             corrected: scored.as_ref().and_then(|s| s.2.as_ref()),
             relations: relations_out,
         };
-        let text = serde_json::to_string_pretty(&report)? + "\n";
-        write_bytes_atomic(out, text.as_bytes())?;
+        report.write(out)?;
         println!("numbers written to {}", out.display());
     }
     Ok(())

@@ -26,7 +26,8 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
         if let Some(p) = cause.downcast_ref::<slamcorr_pipeline::Error>() {
             return if p.is_bad_input() { 2 } else { 1 };
         }
-        if cause.is::<BadInput>() || cause.is::<slamcorr_sim::Error>() {
+        // A metric's error is always about the user's inputs (each names its metric).
+        if cause.is::<BadInput>() || cause.is::<slamcorr_sim::Error>() || cause.is::<slamcorr_metrics::Error>() {
             return 2;
         }
     }

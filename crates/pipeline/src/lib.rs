@@ -7,6 +7,8 @@
 //! - [`simulation`]: a simulated track into a track directory ([`simulation::simulate_track`]).
 //! - [`pairs`]: the ground-truth pose of every frame of a run, for training and scoring.
 //! - [`training`]: training tracks from ground-truth / estimate pairs ([`training::load_tracks`]).
+//! - [`evaluation`]: scoring trajectory files, the association and the JSON report (what
+//!   `slamcorr eval` does).
 //! - [`model_files`]: model files on disk ([`model_files::load_model`], [`model_files::save_model`]).
 //! - [`experiment`]: the paper's protocol end to end ([`experiment::run`]: simulate → SLAM → train
 //!   with model selection → correct and evaluate → real-data sections → report), cached stage by
@@ -17,6 +19,7 @@
 
 pub mod bench;
 mod error;
+pub mod evaluation;
 pub mod experiment;
 pub mod model_files;
 pub mod pairs;

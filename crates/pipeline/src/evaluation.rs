@@ -1,0 +1,177 @@
+//! Scoring trajectory files (what `slamcorr eval` does, docs/design.md §3): the association of a
+//! ground truth, an estimate and its corrected estimate, the evaluation of each, the Freiburg
+//! relations, and the JSON report (`eval --json`).
+//!
+//! Association (`metrics::pair_frames`): inputs without timestamps of their own (KITTI without
+//! `--times`) pair by index and must have the same length; otherwise poses pair by nearest
+//! timestamp within `t_max_diff_s` (evo's rule: estimated poses without ground truth are left
+//! out). A corrected estimate has one pose per estimated pose, paired the same way.
+
+use std::path::Path;
+
+use slamcorr_geom::units::DEG_PER_RAD;
+use slamcorr_geom::{Relation, Trajectory};
+use slamcorr_metrics::{self as metrics, EvalParams, Evaluation, MeanStd, Pairing, RelationsResult, Unmatched};
+
+use crate::{bad_input, Context, Error, Result};
+
+/// A trajectory file as read: its poses, its path (for messages) and whether its poses carry
+/// timestamps of their own.
+#[derive(Clone, Copy)]
+pub struct Input<'a> {
+    pub trajectory: &'a Trajectory,
+    pub path: &'a Path,
+    pub stamped: bool,
+}
+
+/// Ground truth, estimate and corrected estimate restricted to their associated frames.
+pub struct Associated {
+    pub gt: Trajectory,
+    pub est: Trajectory,
+    pub corrected: Option<Trajectory>,
+    /// `index` or `timestamp`.
+    pub method: &'static str,
+}
+
+/// A pairing error of `file` against `reference`, both files named.
+fn pairing_error(e: metrics::Error, file: &Path, what: &str, reference: &Path) -> Error {
+    let hint = if matches!(e, metrics::Error::IndexPairing { .. }) { " (or give --times)" } else { "" };
+    Error::BadInput(format!("{}: {e}{hint}; the reference is {what} {}", file.display(), reference.display()))
+}
+
+/// Pairs the estimate with the ground truth and the corrected estimate with the estimate.
+pub fn associate(gt: Input, est: Input, corrected: Option<Input>, t_max_diff_s: f64) -> Result<Associated> {
+    let pairing = Pairing::for_inputs(gt.stamped, est.stamped, t_max_diff_s, Unmatched::Skip);
+    let a = metrics::pair_frames(gt.trajectory, est.trajectory, pairing)
+        .map_err(|e| pairing_error(e, est.path, "the ground truth", gt.path))?;
+    if a.len() < 2 {
+        bad_input!(
+            "{}: only {} poses pair with the ground truth {} within {t_max_diff_s} s; nothing to evaluate",
+            est.path.display(),
+            a.len(),
+            gt.path.display(),
+        );
+    }
+    let (gt_sel, est_sel) = a.select(gt.trajectory, est.trajectory);
+    let corrected_sel = match corrected {
+        None => None,
+        Some(c) => {
+            // Every estimated pose has its corrected pose: equal lengths, and each corrected frame
+            // pairs with its own estimated frame.
+            if c.trajectory.len() != est.trajectory.len() {
+                bad_input!(
+                    "{}: {} poses, but the estimate {} has {}; a corrected estimate has one pose per estimated pose",
+                    c.path.display(),
+                    c.trajectory.len(),
+                    est.path.display(),
+                    est.trajectory.len()
+                );
+            }
+            let pairing = Pairing::for_inputs(est.stamped, c.stamped, t_max_diff_s, Unmatched::Error);
+            let by_corrected = metrics::pair_frames(est.trajectory, c.trajectory, pairing)
+                .map_err(|e| pairing_error(e, c.path, "the estimate", est.path))?;
+            // Equal lengths and no shared partner: a one-to-one map, inverted here.
+            let mut corrected_of = vec![0; est.trajectory.len()];
+            for (k, &i) in by_corrected.reference.iter().enumerate() {
+                corrected_of[i] = k;
+            }
+            let ids: Vec<usize> = a.estimate.iter().map(|&i| corrected_of[i]).collect();
+            Some(c.trajectory.select(&ids))
+        }
+    };
+    Ok(Associated { gt: gt_sel, est: est_sel, corrected: corrected_sel, method: pairing.method() })
+}
+
+/// The evaluation of the associated estimate and of its correction (relative to the estimate's).
+pub fn evaluate(a: &Associated, params: &EvalParams) -> Result<(Evaluation, Option<Evaluation>)> {
+    let raw = metrics::evaluate(&a.gt, &a.est, None, params)?;
+    let corrected = match &a.corrected {
+        Some(c) => Some(metrics::evaluate(&a.gt, c, Some(&raw), params)?),
+        None => None,
+    };
+    Ok((raw, corrected))
+}
+
+/// The Freiburg relation errors of `input` (docs/design.md §3).
+pub fn relations(
+    input: Input,
+    relations: &[Relation],
+    relations_path: &Path,
+    t_max_diff_s: f64,
+) -> Result<RelationsResult> {
+    metrics::relations_error(input.trajectory, relations, t_max_diff_s)
+        .context(|| format!("relations {} on {}", relations_path.display(), input.path.display()))
+}
+
+/// How the ground truth and the estimate were paired (`association` in the JSON).
+#[derive(serde::Serialize)]
+pub struct AssociationReport {
+    pub method: &'static str,
+    pub t_max_diff_s: f64,
+    /// Paired poses.
+    pub poses: usize,
+    pub gt_poses: usize,
+    pub est_poses: usize,
+}
+
+/// Mean and standard deviation, as the JSON writes them.
+#[derive(serde::Serialize)]
+struct MeanStdReport {
+    mean: f64,
+    std: f64,
+}
+
+fn scaled(m: &MeanStd, scale: f64) -> MeanStdReport {
+    MeanStdReport { mean: m.mean * scale, std: m.std * scale }
+}
+
+/// The relation errors of a trajectory in the JSON: metres and degrees.
+#[derive(serde::Serialize)]
+pub struct RelationsReport {
+    count: usize,
+    unmatched: usize,
+    trans_abs_m: MeanStdReport,
+    trans_sq_m2: MeanStdReport,
+    rot_abs_deg: MeanStdReport,
+    rot_sq_deg2: MeanStdReport,
+    /// The corrected estimate's, beside the estimate's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    corrected: Option<Box<RelationsReport>>,
+}
+
+impl RelationsReport {
+    pub fn new(r: &RelationsResult, corrected: Option<&RelationsResult>) -> RelationsReport {
+        RelationsReport {
+            count: r.count,
+            unmatched: r.unmatched,
+            trans_abs_m: scaled(&r.trans_abs_m, 1.0),
+            trans_sq_m2: scaled(&r.trans_sq_m2, 1.0),
+            rot_abs_deg: scaled(&r.rot_abs_rad, DEG_PER_RAD),
+            rot_sq_deg2: scaled(&r.rot_sq_rad2, DEG_PER_RAD * DEG_PER_RAD),
+            corrected: corrected.map(|c| Box::new(RelationsReport::new(c, None))),
+        }
+    }
+}
+
+/// What `eval --json` writes: the estimate's evaluation at the top level, then the association,
+/// the corrected estimate's evaluation (relative to the estimate's) and the relations.
+#[derive(serde::Serialize)]
+pub struct EvalReport<'a> {
+    #[serde(flatten)]
+    pub raw: Option<&'a Evaluation>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub association: Option<AssociationReport>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub corrected: Option<&'a Evaluation>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub relations: Option<RelationsReport>,
+}
+
+impl EvalReport<'_> {
+    /// Writes the report as pretty JSON (complete or absent).
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
+        slamcorr_io::write_bytes_atomic(path, (text + "\n").as_bytes())?;
+        Ok(())
+    }
+}
