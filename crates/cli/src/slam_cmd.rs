@@ -2,7 +2,8 @@
 //! PML-style SLAM (`slamcorr-slam`, docs/design.md §4) on a laser log or a track directory into a run
 //! directory (`slamcorr_io::slam_run`: `trajectory.tum`, `likelihoods.npy`, `slam.toml`,
 //! `map.png`, `memory.csv`, `odometry.tum`, and `frame_stamps.txt` when the log's stamps are not
-//! increasing), through [`slamcorr_pipeline::slam_run::run_slam`].
+//! increasing; `reference.tum` with `--reference`), through
+//! [`slamcorr_pipeline::slam_run::run_slam`].
 
 use std::path::{Path, PathBuf};
 
@@ -22,6 +23,11 @@ pub struct SlamArgs {
     /// A track directory written by `slamcorr simulate`.
     #[arg(long, value_name = "DIR")]
     pub track: Option<PathBuf>,
+    /// A reference trajectory for the log: a corrected CARMEN log (associated by scan content) or
+    /// a TUM file (by stamp, within 0.01 s). The SLAM runs on the scans it associates with, and
+    /// the run gets `reference.tum`, their reference poses (`train --gt OUT/reference.tum`).
+    #[arg(long, value_name = "FILE", requires = "log")]
+    pub reference: Option<PathBuf>,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -73,6 +79,13 @@ pub fn run(args: &SlamArgs) -> Result<String> {
         (None, Some(dir)) => SlamInput::from_track(dir)?,
         _ => bail_input!("give exactly one of --log and --track"),
     };
+    let (input, association) = match &args.reference {
+        Some(r) => {
+            let (input, a) = input.on_reference(r, 0.01)?;
+            (input, Some(a))
+        }
+        None => (input, None),
+    };
     let opts = SlamRunOptions {
         threads: args.threads,
         repeat: args.repeat,
@@ -94,6 +107,16 @@ pub fn run(args: &SlamArgs) -> Result<String> {
         s.tile_reloads,
         args.out.display()
     );
+    if let Some(a) = association {
+        line.push_str(&format!(
+            "\nslam: reference {}: {} of its {} poses associated with the {} scans of the log by {}",
+            args.reference.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+            a.scans.len(),
+            a.reference_poses,
+            a.log_scans,
+            a.method
+        ));
+    }
     if s.resorted {
         line.push_str(&format!(
             "\nslam: stamps not strictly increasing: trajectory.tum sorted by stamp, {} duplicate stamps dropped; rows of likelihoods.npy are in file order (frame_stamps.txt)",

@@ -37,7 +37,10 @@ pub mod trajectory;
 
 pub use atomic::{read_text, write_atomic, write_bytes_atomic};
 pub use error::{Error, Result};
-pub use log::{read_log, GroundTruth, LaserLog, LogData, LogFormat, LogOptions, LogRecord, LogSummary};
+pub use log::{
+    read_carmen_reference, read_log, CarmenReference, GroundTruth, LaserLog, LogData, LogFormat, LogOptions, LogRecord,
+    LogSummary,
+};
 pub use relations::{read_relations, write_relations};
 pub use slam_run::{read_slam_run, SlamRun, SlamRunWriter};
 pub use track::{read_track, track_from_log, write_track, Track, TrackMeta};

@@ -7,6 +7,7 @@
 //! | `likelihoods.npy` | f32, frames × candidates: each frame's distribution, in the order of `slam.toml` |
 //! | `slam.toml` | `format_version`, `input`, `frames`, `[candidates]` (the layout), `[config]` (the SLAM's) |
 //! | `odometry.tum` | the odometry pose paired with each frame, when every frame has one |
+//! | `reference.tum` | the reference pose of each frame, when the SLAM ran on the scans of a reference (`slam --reference`) |
 //! | `frame_stamps.txt` | only when the input's stamps are not strictly increasing (intel): the stamp of each `likelihoods.npy` row, in input order |
 //! | `map.png`, `memory.csv` | the final map; resident memory along the run |
 //!
@@ -34,6 +35,7 @@ pub const TRAJECTORY: &str = "trajectory.tum";
 pub const LIKELIHOODS: &str = "likelihoods.npy";
 pub const META: &str = "slam.toml";
 pub const ODOMETRY: &str = "odometry.tum";
+pub const REFERENCE: &str = "reference.tum";
 pub const FRAME_STAMPS: &str = "frame_stamps.txt";
 pub const MAP: &str = "map.png";
 pub const MEMORY: &str = "memory.csv";
@@ -48,6 +50,8 @@ pub struct SlamRun {
     pub layout: Option<CandidateLayout>,
     /// `slam.toml`'s `input`: what the SLAM ran on.
     pub input: Option<String>,
+    /// `reference.tum`, when the run has one.
+    pub reference: Option<Trajectory>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -197,7 +201,10 @@ pub fn read_slam_run(dir: &Path, likelihoods: bool) -> Result<SlamRun> {
     } else {
         (None, None)
     };
-    let mut run = SlamRun { trajectory, likelihoods: None, layout, input };
+    let ref_path = dir.join(REFERENCE);
+    let reference =
+        if ref_path.is_file() { Some(read_trajectory(&ref_path, TrajectoryFormat::Tum, None)?) } else { None };
+    let mut run = SlamRun { trajectory, likelihoods: None, layout, input, reference };
     if !likelihoods {
         return Ok(run);
     }
@@ -244,6 +251,7 @@ pub struct SlamRunWriter {
     likelihoods: StreamWriter<f32>,
     trajectory: Trajectory,
     odometry: Trajectory,
+    reference: Trajectory,
     memory: String,
 }
 
@@ -268,6 +276,7 @@ impl SlamRunWriter {
             likelihoods: StreamWriter::create(&dir.join(LIKELIHOODS), frames, layout.len())?,
             trajectory: Trajectory::with_capacity(frames),
             odometry: Trajectory::with_capacity(frames),
+            reference: Trajectory::with_capacity(0),
             memory: String::from("frame,rss_kb,map_bytes\n"),
         })
     }
@@ -281,6 +290,14 @@ impl SlamRunWriter {
             self.odometry.push(stamp_s, o);
         }
         Ok(())
+    }
+
+    /// The reference pose of the frame just pushed (`reference.tum` is written when every frame
+    /// has one).
+    pub fn push_reference(&mut self, pose: Pose2) {
+        if let Some(&stamp_s) = self.trajectory.stamps().last() {
+            self.reference.push(stamp_s, pose);
+        }
     }
 
     /// A line of `memory.csv`: resident memory (kB) and map bytes after `frame`.
@@ -308,6 +325,9 @@ impl SlamRunWriter {
         write_trajectory(&self.dir.join(TRAJECTORY), TrajectoryFormat::Tum, &sorted)?;
         if self.odometry.len() == frames {
             write_trajectory(&self.dir.join(ODOMETRY), TrajectoryFormat::Tum, &by_stamp(&self.odometry).0)?;
+        }
+        if self.reference.len() == frames {
+            write_trajectory(&self.dir.join(REFERENCE), TrajectoryFormat::Tum, &by_stamp(&self.reference).0)?;
         }
         let meta = MetaToml {
             format_version: 1,

@@ -4,6 +4,8 @@
 //!
 //! - [`slam_run`]: the SLAM over a laser log or a simulated track into a run directory
 //!   ([`slam_run::run_slam`], what `slamcorr slam` does).
+//! - [`reference`]: a reference trajectory (corrected CARMEN log, TUM) associated with a laser
+//!   log's scans, the frames of a run on real data.
 //! - [`simulation`]: a simulated track into a track directory ([`simulation::simulate_track`]).
 //! - [`pairs`]: the ground-truth pose of every frame of a run, for training and scoring.
 //! - [`training`]: training tracks from ground-truth / estimate pairs ([`training::load_tracks`]).
@@ -24,6 +26,7 @@ pub mod experiment;
 pub mod model_files;
 pub mod pairs;
 mod progress;
+pub mod reference;
 pub mod simulation;
 pub mod slam_run;
 pub mod training;

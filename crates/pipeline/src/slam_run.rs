@@ -25,6 +25,9 @@ pub struct SlamInput {
     pub odometry: Vec<Option<Pose2>>,
     /// What the scans came from (a path), for messages and `slam.toml`.
     pub source: String,
+    /// The reference pose of each scan, when the input is restricted to a reference's scans
+    /// ([`SlamInput::on_reference`]).
+    pub reference: Option<Vec<Pose2>>,
 }
 
 impl SlamInput {
@@ -44,7 +47,7 @@ impl SlamInput {
             }
         }
         let odometry = scans.iter().zip(&odom_before).map(|(s, &n)| pair_odometry(&odom, n, s.stamp_s)).collect();
-        Ok(SlamInput { scans, odometry, source: path.display().to_string() })
+        Ok(SlamInput { scans, odometry, source: path.display().to_string(), reference: None })
     }
 
     /// The scans of a track directory (`slamcorr simulate`), with its odometry when it has one.
@@ -54,7 +57,7 @@ impl SlamInput {
             Some(o) => o.poses().iter().map(|p| Some(*p)).collect(),
             None => vec![None; track.scans.len()],
         };
-        Ok(SlamInput { scans: track.scans, odometry, source: dir.display().to_string() })
+        Ok(SlamInput { scans: track.scans, odometry, source: dir.display().to_string(), reference: None })
     }
 }
 
@@ -171,9 +174,15 @@ pub fn run_slam(
     if opts.repeat == 0 {
         bad_input!("repeat must be at least 1");
     }
+    if opts.repeat > 1 && input.reference.is_some() {
+        bad_input!("repeat {} with a reference: a reference has one pose per scan, replays have none", opts.repeat);
+    }
     if let Some(m) = opts.max_scans {
         input.scans.truncate(m);
         input.odometry.truncate(m);
+        if let Some(r) = &mut input.reference {
+            r.truncate(m);
+        }
     }
     if input.scans.is_empty() {
         bad_input!("{}: no scans", input.source);
@@ -210,6 +219,9 @@ pub fn run_slam(
             let odom = odom.map(|o| odom_offset.compose(&o));
             let frame = slam.process(&scan, odom.as_ref()).context(|| format!("{}: scan {i}", input.source))?;
             run.push(frame.stamp_s, frame.world_from_robot, odom, frame.likelihoods)?;
+            if let Some(r) = &input.reference {
+                run.push_reference(r[i]);
+            }
             let k = pass * n + i;
             if k.is_multiple_of(100) || k + 1 == frames {
                 run.memory_sample(k, rss_kb().unwrap_or(0), slam.grid().bytes_in_memory());

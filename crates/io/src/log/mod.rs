@@ -24,6 +24,7 @@ pub mod bag;
 pub mod bag_write;
 pub mod carmen;
 pub mod kitti_raw;
+pub mod reference;
 pub mod ros_msg;
 mod summary;
 
@@ -33,4 +34,5 @@ mod record;
 
 pub use laser_log::{read_log, LaserLog, LogData, LogFormat, LogOptions};
 pub use record::{GroundTruth, LogRecord};
+pub use reference::{read_carmen_reference, CarmenReference};
 pub use summary::LogSummary;

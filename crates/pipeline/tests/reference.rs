@@ -1,0 +1,60 @@
+//! The corrected CARMEN logs of the four Freiburg datasets as references for their bags: the
+//! association counts (measured beforehand with an independent Python script over `slamcorr
+//! convert`'s CARMEN output: intel 910 of 13 631 scans, the first at scan 169; aces 440 of 7 374,
+//! first 136; fr079 4 791 of 4 934, first 1; mit-csail 406 of 1 988, first 61), and the errors for a
+//! reference of another log and for one whose scans are out of order.
+
+use std::path::{Path, PathBuf};
+
+use slamcorr_io::LogOptions;
+use slamcorr_pipeline::slam_run::SlamInput;
+
+fn freiburg(rel: &str) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/freiburg");
+    assert!(root.is_dir(), "real data missing: {} must exist (the repo's ../shared/data)", root.display());
+    root.join(rel)
+}
+
+fn bag(name: &str) -> SlamInput {
+    SlamInput::from_log(&freiburg(&format!("bags/{name}.orig.bag")), &LogOptions::default()).expect("the bag reads")
+}
+
+#[test]
+fn each_corrected_log_associates_with_its_bag() {
+    for (log, reference, log_scans, frames, first) in [
+        ("intel", "intel", 13_631, 910, 169),
+        ("aces", "aces", 7_374, 440, 136),
+        ("fr079", "freiburg-079", 4_934, 4_791, 1),
+        ("mit-csail", "csail", 1_988, 406, 61),
+    ] {
+        let (input, a) =
+            bag(log).on_reference(&freiburg(&format!("carmen/{reference}-corrected.log.gz")), 0.01).unwrap();
+        assert_eq!((a.log_scans, a.reference_poses, a.scans.len()), (log_scans, frames, frames), "{log}");
+        assert_eq!(a.method, "scan content");
+        assert_eq!(a.scans[0], first, "{log}: first associated scan");
+        assert!(a.scans.windows(2).all(|w| w[0] < w[1]), "{log}: in order");
+        assert_eq!((input.scans.len(), input.odometry.len()), (frames, frames));
+        assert_eq!(input.reference.as_ref().map(Vec::len), Some(frames));
+    }
+}
+
+#[test]
+fn a_reference_of_another_log_or_out_of_order_is_bad_input_naming_it() {
+    let aces = freiburg("carmen/aces-corrected.log.gz");
+    let e = bag("mit-csail").on_reference(&aces, 0.01).err().expect("aces's reference on mit-csail");
+    assert!(e.is_bad_input() && e.to_string().contains(&aces.display().to_string()), "{e}");
+    assert!(e.to_string().contains("only 0 of its 440 poses"), "{e}");
+
+    // The mit-csail reference with its laser lines in reverse order: only the first matches.
+    let r = slamcorr_io::read_carmen_reference(&freiburg("carmen/csail-corrected.log.gz")).unwrap();
+    let reversed = std::env::temp_dir().join(format!("slamcorr-reversed-{}.log", std::process::id()));
+    let mut w = slamcorr_io::log::carmen::CarmenWriter::new(std::fs::File::create(&reversed).unwrap()).unwrap();
+    for (scan, pose) in r.scans.iter().zip(&r.poses).rev() {
+        w.write_scan(scan, pose).unwrap();
+    }
+    drop(w);
+    let e = bag("mit-csail").on_reference(&reversed, 0.01).err().expect("a reversed reference");
+    assert!(e.is_bad_input() && e.to_string().contains(&reversed.display().to_string()), "{e}");
+    assert!(e.to_string().contains("out of order"), "{e}");
+    std::fs::remove_file(&reversed).unwrap();
+}
