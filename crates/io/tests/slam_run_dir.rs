@@ -32,6 +32,7 @@ fn write_run(dir: &Path, stamps: [f64; 3]) -> (CandidateLayout, Vec<Vec<f32>>) {
     for (t, row) in rows.iter().enumerate() {
         let pose = Pose2::new(t as f64 * 0.5, 0.1 * t as f64, 0.01 * t as f64);
         w.push(stamps[t], pose, Some(Pose2::new(t as f64, 0.0, 0.0)), row).unwrap();
+        w.push_reference(Pose2::new(t as f64 * 0.5, 0.0, 0.0));
         w.memory_sample(t, 1000 + t as u64, 64);
     }
     let done = w.finish("a test log", &Config { cell_m: 0.05, threads: 1 }, b"PNG bytes").unwrap();
@@ -47,6 +48,9 @@ fn written_run_reads_back() {
     assert_eq!(run.layout.as_ref(), Some(&layout));
     assert_eq!(run.input.as_deref(), Some("a test log"));
     assert_eq!(run.trajectory.stamps(), &[10.0, 10.1, 10.2]);
+    let reference = run.reference.as_ref().expect("reference.tum");
+    assert_eq!(reference.stamps(), run.trajectory.stamps());
+    assert!((reference.poses()[2].x - 1.0).abs() < 1e-9 && reference.poses()[2].y == 0.0);
     assert!((run.trajectory.poses()[2].x - 1.0).abs() < 1e-9 && (run.trajectory.poses()[2].theta - 0.02).abs() < 1e-9);
     let l = run.likelihoods.unwrap();
     assert_eq!(l.candidates, 9);
