@@ -109,12 +109,13 @@ pub fn run(args: &SlamArgs) -> Result<String> {
     );
     if let Some(a) = association {
         line.push_str(&format!(
-            "\nslam: reference {}: {} of its {} poses associated with the {} scans of the log by {}",
+            "\nslam: reference {}: {} of its {} poses associated with the {} scans of the log by {}; {} left out for a stamp that steps back",
             args.reference.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
             a.scans.len(),
             a.reference_poses,
             a.log_scans,
-            a.method
+            a.method,
+            a.backward_stamps
         ));
     }
     if s.resorted {

@@ -12,7 +12,8 @@
 //! - A TUM trajectory is associated by stamp: each pose with the scan of the nearest stamp within
 //!   `t_max_diff_s`, in order.
 //!
-//! Fewer than 2 associated frames, or fewer than half of the reference's poses, is an error
+//! The run keeps the associated scans whose stamps increase (a scan stamped before the previous
+//! kept one is left out and counted). Fewer than 2 associated frames, or fewer than half of the reference's poses, is an error
 //! naming the reference: it belongs to another log, or its scans are out of order.
 
 use std::path::Path;
@@ -65,6 +66,10 @@ pub struct Association {
     pub log_scans: usize,
     /// `scan content` or `stamp`.
     pub method: &'static str,
+    /// Associated scans left out of the run because their stamp is not after the previous kept
+    /// one's (a log's clock that steps back: intel 4 of its 910 frames); TUM needs increasing
+    /// stamps, and a frame's likelihoods must stay paired with its pose.
+    pub backward_stamps: usize,
 }
 
 /// Whether two scans are the same reading, one of them with its ranges rounded to 2 decimals.
@@ -127,7 +132,7 @@ pub fn associate(
             scans.len(),
         );
     }
-    Ok(Association { scans: ids, poses, reference_poses: n, log_scans: scans.len(), method })
+    Ok(Association { scans: ids, poses, reference_poses: n, log_scans: scans.len(), method, backward_stamps: 0 })
 }
 
 impl SlamInput {
@@ -135,10 +140,20 @@ impl SlamInput {
     /// reference pose (written to the run's `reference.tum`).
     pub fn on_reference(self, path: &Path, t_max_diff_s: f64) -> Result<(SlamInput, Association)> {
         let reference = Reference::read(path)?;
-        let a = associate(&self.scans, &self.source, &reference, path, t_max_diff_s)?;
-        let scans = a.scans.iter().map(|&i| self.scans[i].clone()).collect();
-        let odometry = a.scans.iter().map(|&i| self.odometry[i]).collect();
-        let input = SlamInput { scans, odometry, source: self.source, reference: Some(a.poses.clone()) };
-        Ok((input, a))
+        let mut a = associate(&self.scans, &self.source, &reference, path, t_max_diff_s)?;
+        let mut last = f64::NEG_INFINITY;
+        let keep: Vec<usize> = (0..a.scans.len())
+            .filter(|&k| {
+                let t = self.scans[a.scans[k]].stamp_s;
+                let later = t > last;
+                last = if later { t } else { last };
+                later
+            })
+            .collect();
+        a.backward_stamps = a.scans.len() - keep.len();
+        let scans = keep.iter().map(|&k| self.scans[a.scans[k]].clone()).collect();
+        let odometry = keep.iter().map(|&k| self.odometry[a.scans[k]]).collect();
+        let reference = Some(keep.iter().map(|&k| a.poses[k]).collect());
+        Ok((SlamInput { scans, odometry, source: self.source, reference }, a))
     }
 }

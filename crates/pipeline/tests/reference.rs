@@ -21,11 +21,13 @@ fn bag(name: &str) -> SlamInput {
 
 #[test]
 fn each_corrected_log_associates_with_its_bag() {
-    for (log, reference, log_scans, frames, first) in [
-        ("intel", "intel", 13_631, 910, 169),
-        ("aces", "aces", 7_374, 440, 136),
-        ("fr079", "freiburg-079", 4_934, 4_791, 1),
-        ("mit-csail", "csail", 1_988, 406, 61),
+    // intel's clock steps back at 4 of the 910 associated scans (stamps 0.05–0.86 s before the
+    // previous scan's): the run leaves them out.
+    for (log, reference, log_scans, frames, first, backward) in [
+        ("intel", "intel", 13_631, 910, 169, 4),
+        ("aces", "aces", 7_374, 440, 136, 0),
+        ("fr079", "freiburg-079", 4_934, 4_791, 1, 0),
+        ("mit-csail", "csail", 1_988, 406, 61, 0),
     ] {
         let (input, a) =
             bag(log).on_reference(&freiburg(&format!("carmen/{reference}-corrected.log.gz")), 0.01).unwrap();
@@ -33,8 +35,11 @@ fn each_corrected_log_associates_with_its_bag() {
         assert_eq!(a.method, "scan content");
         assert_eq!(a.scans[0], first, "{log}: first associated scan");
         assert!(a.scans.windows(2).all(|w| w[0] < w[1]), "{log}: in order");
-        assert_eq!((input.scans.len(), input.odometry.len()), (frames, frames));
-        assert_eq!(input.reference.as_ref().map(Vec::len), Some(frames));
+        assert_eq!(a.backward_stamps, backward, "{log}");
+        let kept = frames - backward;
+        assert_eq!((input.scans.len(), input.odometry.len()), (kept, kept));
+        assert_eq!(input.reference.as_ref().map(Vec::len), Some(kept));
+        assert!(input.scans.windows(2).all(|w| w[0].stamp_s < w[1].stamp_s), "{log}: increasing stamps");
     }
 }
 
