@@ -36,19 +36,8 @@ fn the_slam_runs_on_the_reference_scans_and_train_takes_the_reference() {
     assert_eq!((lines("trajectory.tum"), lines("reference.tum")), (406, 406));
     let model = dir.join("m.model");
     let gt = run.join("reference.tum");
-    let o = slamcorr(&[
-        "train",
-        "--features",
-        "dsml",
-        "--gt",
-        s(&gt),
-        "--run",
-        s(&run),
-        "--out",
-        s(&model),
-        "--epochs",
-        "3",
-    ]);
+    let pair = ["--gt", s(&gt), "--run", s(&run)];
+    let o = slamcorr(&[&["train", "--features", "dsml"][..], &pair, &["--out", s(&model), "--epochs", "3"]].concat());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(model.is_file());
 

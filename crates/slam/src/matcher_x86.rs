@@ -43,100 +43,102 @@ unsafe fn flush_diamond(a04: __m256i, a13: __m256i, a2: __m256i, sums: &mut Sums
     flush::<2, 1>(&out, sums);
 }
 
-/// AVX2 for the 13-position diamond of radius 2 (`RS = 2`, `CPS = 1`, `V = 1`, every
-/// position off the centre row at most one cell right of the centre): the four outer block
-/// rows need at most 4 lanes, so they go two to a register (rows 0 and 4, rows 1 and 3) and
-/// a beam and heading costs 6 `vpmaddwd` instead of 10. The lanes the diamond reads hold the
-/// same integer sums as in [`headings_avx2`]; the others stay 0.
-///
-/// # Safety
-/// The CPU must support AVX2; `view.pairs.len() == view.width²`.
-#[target_feature(enable = "avx2")]
-pub(super) unsafe fn headings_avx2_diamond(
-    view: &FieldView,
-    rots: &[Rotation],
-    points: &[[f32; 2]],
-    sums: &mut [Sums],
-) {
-    let (w, f) = (view.width, view.pairs.as_ptr());
-    let mut chunk = Chunk::new();
-    for pts in points.chunks(CHUNK) {
-        for (rot, sums) in rots.iter().zip(sums.iter_mut()) {
-            prepare(w, 2, 1, rot, pts, &mut chunk);
-            let (mut a04, mut a13, mut a2) = (_mm256_setzero_si256(), _mm256_setzero_si256(), _mm256_setzero_si256());
-            for k in 0..pts.len() {
-                let b = chunk.base[k] as usize;
-                let w0 = _mm256_set1_epi32(chunk.w0[k] as i32);
-                let w1 = _mm256_set1_epi32(chunk.w1[k] as i32);
+/// The skeleton of the packed diamond kernels: for each chunk of beams and each heading,
+/// `prepare` the chunk, then `$body` (which sees the window width `w`, its pairs `f`, the
+/// prepared `chunk`, its points `pts` and the heading's `sums`).
+macro_rules! diamond {
+    ($(#[$doc:meta])* $name:ident, $feature:literal, |$w:ident, $f:ident, $chunk:ident, $pts:ident, $sums:ident| $body:block) => {
+        $(#[$doc])*
+        #[target_feature(enable = $feature)]
+        pub(super) unsafe fn $name(view: &FieldView, rots: &[Rotation], points: &[[f32; 2]], sums: &mut [Sums]) {
+            let ($w, $f) = (view.width, view.pairs.as_ptr());
+            let mut $chunk = Chunk::new();
+            for $pts in points.chunks(CHUNK) {
+                for (rot, $sums) in rots.iter().zip(sums.iter_mut()) {
+                    prepare($w, 2, 1, rot, $pts, &mut $chunk);
+                    $body
+                }
+            }
+        }
+    };
+}
+
+diamond!(
+    /// AVX2 for the 13-position diamond of radius 2 (`RS = 2`, `CPS = 1`, `V = 1`, every
+    /// position off the centre row at most one cell right of the centre): the four outer block
+    /// rows need at most 4 lanes, so they go two to a register (rows 0 and 4, rows 1 and 3) and
+    /// a beam and heading costs 6 `vpmaddwd` instead of 10. The lanes the diamond reads hold the
+    /// same integer sums as in [`headings_avx2`]; the others stay 0.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2; `view.pairs.len() == view.width²`.
+    headings_avx2_diamond,
+    "avx2",
+    |w, f, chunk, pts, sums| {
+        let (mut a04, mut a13, mut a2) = (_mm256_setzero_si256(), _mm256_setzero_si256(), _mm256_setzero_si256());
+        for k in 0..pts.len() {
+            let b = chunk.base[k] as usize;
+            let w0 = _mm256_set1_epi32(chunk.w0[k] as i32);
+            let w1 = _mm256_set1_epi32(chunk.w1[k] as i32);
+            let two = |lo: usize, hi: usize| two_rows(f, b, w, lo, hi);
+            a04 = _mm256_add_epi32(
+                a04,
+                _mm256_add_epi32(_mm256_madd_epi16(two(0, 4), w0), _mm256_madd_epi16(two(1, 5), w1)),
+            );
+            a13 = _mm256_add_epi32(
+                a13,
+                _mm256_add_epi32(_mm256_madd_epi16(two(1, 3), w0), _mm256_madd_epi16(two(2, 4), w1)),
+            );
+            let (r2, r3) = (
+                _mm256_loadu_si256(f.add(b + 2 * w) as *const __m256i),
+                _mm256_loadu_si256(f.add(b + 3 * w) as *const __m256i),
+            );
+            a2 = _mm256_add_epi32(a2, _mm256_add_epi32(_mm256_madd_epi16(r2, w0), _mm256_madd_epi16(r3, w1)));
+        }
+        flush_diamond(a04, a13, a2, sums);
+    }
+);
+
+diamond!(
+    /// [`headings_avx2_diamond`] with `vpdpwssd` (AVX-512 VNNI, 256-bit): `acc + pairs·weights`
+    /// in one instruction. Two beams per step and separate accumulators for the two weight
+    /// pairs, so that the 5-cycle latency of the accumulation does not serialise the loop; the
+    /// twelve partial sums add up (mod 2³², as every build's `u32` sums) to the same lanes.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, AVX-512 VL and VNNI; `view.pairs.len() == view.width²`.
+    headings_vnni_diamond,
+    "avx2,avx512vl,avx512vnni",
+    |w, f, chunk, pts, sums| {
+        let z = _mm256_setzero_si256();
+        // [beam parity][weight pair]: rows 0 and 4, rows 1 and 3, row 2.
+        let (mut a04, mut a13, mut a2) = ([[z; 2]; 2], [[z; 2]; 2], [[z; 2]; 2]);
+        // An even count: the padding of the last chunk has weight 0 (`prepare`).
+        for k in (0..pts.len().next_multiple_of(2)).step_by(2) {
+            for e in 0..2 {
+                let b = chunk.base[k + e] as usize;
+                let w0 = _mm256_set1_epi32(chunk.w0[k + e] as i32);
+                let w1 = _mm256_set1_epi32(chunk.w1[k + e] as i32);
                 let two = |lo: usize, hi: usize| two_rows(f, b, w, lo, hi);
-                a04 = _mm256_add_epi32(
-                    a04,
-                    _mm256_add_epi32(_mm256_madd_epi16(two(0, 4), w0), _mm256_madd_epi16(two(1, 5), w1)),
-                );
-                a13 = _mm256_add_epi32(
-                    a13,
-                    _mm256_add_epi32(_mm256_madd_epi16(two(1, 3), w0), _mm256_madd_epi16(two(2, 4), w1)),
-                );
+                a04[e][0] = _mm256_dpwssd_epi32(a04[e][0], two(0, 4), w0);
+                a04[e][1] = _mm256_dpwssd_epi32(a04[e][1], two(1, 5), w1);
+                a13[e][0] = _mm256_dpwssd_epi32(a13[e][0], two(1, 3), w0);
+                a13[e][1] = _mm256_dpwssd_epi32(a13[e][1], two(2, 4), w1);
                 let (r2, r3) = (
                     _mm256_loadu_si256(f.add(b + 2 * w) as *const __m256i),
                     _mm256_loadu_si256(f.add(b + 3 * w) as *const __m256i),
                 );
-                a2 = _mm256_add_epi32(a2, _mm256_add_epi32(_mm256_madd_epi16(r2, w0), _mm256_madd_epi16(r3, w1)));
+                a2[e][0] = _mm256_dpwssd_epi32(a2[e][0], r2, w0);
+                a2[e][1] = _mm256_dpwssd_epi32(a2[e][1], r3, w1);
             }
-            flush_diamond(a04, a13, a2, sums);
         }
+        let total = |a: [[__m256i; 2]; 2]| {
+            _mm256_add_epi32(_mm256_add_epi32(a[0][0], a[0][1]), _mm256_add_epi32(a[1][0], a[1][1]))
+        };
+        let (a04, a13, a2) = (total(a04), total(a13), total(a2));
+        flush_diamond(a04, a13, a2, sums);
     }
-}
-
-/// [`headings_avx2_diamond`] with `vpdpwssd` (AVX-512 VNNI, 256-bit): `acc + pairs·weights`
-/// in one instruction. Two beams per step and separate accumulators for the two weight
-/// pairs, so that the 5-cycle latency of the accumulation does not serialise the loop; the
-/// twelve partial sums add up (mod 2³², as every build's `u32` sums) to the same lanes.
-///
-/// # Safety
-/// The CPU must support AVX2, AVX-512 VL and VNNI; `view.pairs.len() == view.width²`.
-#[target_feature(enable = "avx2,avx512vl,avx512vnni")]
-pub(super) unsafe fn headings_vnni_diamond(
-    view: &FieldView,
-    rots: &[Rotation],
-    points: &[[f32; 2]],
-    sums: &mut [Sums],
-) {
-    let (w, f) = (view.width, view.pairs.as_ptr());
-    let mut chunk = Chunk::new();
-    for pts in points.chunks(CHUNK) {
-        for (rot, sums) in rots.iter().zip(sums.iter_mut()) {
-            prepare(w, 2, 1, rot, pts, &mut chunk);
-            let z = _mm256_setzero_si256();
-            // [beam parity][weight pair]: rows 0 and 4, rows 1 and 3, row 2.
-            let (mut a04, mut a13, mut a2) = ([[z; 2]; 2], [[z; 2]; 2], [[z; 2]; 2]);
-            // An even count: the padding of the last chunk has weight 0 (`prepare`).
-            for k in (0..pts.len().next_multiple_of(2)).step_by(2) {
-                for e in 0..2 {
-                    let b = chunk.base[k + e] as usize;
-                    let w0 = _mm256_set1_epi32(chunk.w0[k + e] as i32);
-                    let w1 = _mm256_set1_epi32(chunk.w1[k + e] as i32);
-                    let two = |lo: usize, hi: usize| two_rows(f, b, w, lo, hi);
-                    a04[e][0] = _mm256_dpwssd_epi32(a04[e][0], two(0, 4), w0);
-                    a04[e][1] = _mm256_dpwssd_epi32(a04[e][1], two(1, 5), w1);
-                    a13[e][0] = _mm256_dpwssd_epi32(a13[e][0], two(1, 3), w0);
-                    a13[e][1] = _mm256_dpwssd_epi32(a13[e][1], two(2, 4), w1);
-                    let (r2, r3) = (
-                        _mm256_loadu_si256(f.add(b + 2 * w) as *const __m256i),
-                        _mm256_loadu_si256(f.add(b + 3 * w) as *const __m256i),
-                    );
-                    a2[e][0] = _mm256_dpwssd_epi32(a2[e][0], r2, w0);
-                    a2[e][1] = _mm256_dpwssd_epi32(a2[e][1], r3, w1);
-                }
-            }
-            let total = |a: [[__m256i; 2]; 2]| {
-                _mm256_add_epi32(_mm256_add_epi32(a[0][0], a[0][1]), _mm256_add_epi32(a[1][0], a[1][1]))
-            };
-            let (a04, a13, a2) = (total(a04), total(a13), total(a2));
-            flush_diamond(a04, a13, a2, sums);
-        }
-    }
-}
+);
 
 macro_rules! headings {
     ($(#[$doc:meta])* $name:ident, $feature:literal, $reg:ty, $width:literal, $passes:expr,

@@ -316,41 +316,26 @@ struct GridParams {
     style: Style,
 }
 
+/// The street grid and the driving of each kind of world, one row each.
 fn params(kind: WorldKind) -> GridParams {
-    match kind {
-        WorldKind::Residential => GridParams {
-            spacing_m: [120.0, 95.0],
-            jitter_m: 10.0,
-            width_m: 10.0,
-            wiggle_m: 8.0,
-            turn_probability: 0.35,
-            corner_radius_m: 8.0,
-            cruise_mps: 8.5,
-            stop_probability: 0.2,
-            style: Style::Residential,
-        },
-        WorldKind::Road => GridParams {
-            spacing_m: [900.0, 700.0],
-            jitter_m: 120.0,
-            width_m: 8.0,
-            wiggle_m: 60.0,
-            turn_probability: 0.3,
-            corner_radius_m: 25.0,
-            cruise_mps: 14.0,
-            stop_probability: 0.1,
-            style: Style::Road,
-        },
-        _ => GridParams {
-            spacing_m: [90.0, 80.0],
-            jitter_m: 6.0,
-            width_m: 12.0,
-            wiggle_m: 0.0,
-            turn_probability: 0.45,
-            corner_radius_m: 7.0,
-            cruise_mps: 8.0,
-            stop_probability: 0.3,
-            style: Style::City,
-        },
+    #[rustfmt::skip]
+    let (spacing_m, jitter_m, width_m, wiggle_m, turn_probability, corner_radius_m, cruise_mps, stop_probability, style) =
+        match kind {
+            //                        spacing (m)     jitter width wiggle turn  corner cruise stop
+            WorldKind::Residential => ([120.0, 95.0],   10.0, 10.0,  8.0, 0.35,  8.0,  8.5, 0.2, Style::Residential),
+            WorldKind::Road =>        ([900.0, 700.0], 120.0,  8.0, 60.0, 0.3,  25.0, 14.0, 0.1, Style::Road),
+            _ =>                      ([90.0, 80.0],     6.0, 12.0,  0.0, 0.45,  7.0,  8.0, 0.3, Style::City),
+        };
+    GridParams {
+        spacing_m,
+        jitter_m,
+        width_m,
+        wiggle_m,
+        turn_probability,
+        corner_radius_m,
+        cruise_mps,
+        stop_probability,
+        style,
     }
 }
 
