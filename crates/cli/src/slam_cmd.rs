@@ -28,6 +28,9 @@ pub struct SlamArgs {
     /// the run gets `reference.tum`, their reference poses (`train --gt OUT/reference.tum`).
     #[arg(long, value_name = "FILE", requires = "log")]
     pub reference: Option<PathBuf>,
+    /// Keep every N-th scan of the input (after --reference): the scan rate of a slower sensor.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub every: usize,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -86,6 +89,7 @@ pub fn run(args: &SlamArgs) -> Result<String> {
         }
         None => (input, None),
     };
+    let input = input.every(args.every)?;
     let opts = SlamRunOptions {
         threads: args.threads,
         repeat: args.repeat,

@@ -61,6 +61,25 @@ impl SlamInput {
     }
 }
 
+impl SlamInput {
+    /// Every `n`-th scan (the first, the `n+1`-th, …) with its odometry and reference: the scan
+    /// rate of a slower sensor, or of a SLAM that skips scans.
+    pub fn every(self, n: usize) -> Result<SlamInput> {
+        if n == 0 {
+            bad_input!("every must be at least 1 (1 keeps every scan)");
+        }
+        fn pick<T>(v: Vec<T>, n: usize) -> Vec<T> {
+            v.into_iter().step_by(n).collect()
+        }
+        Ok(SlamInput {
+            scans: pick(self.scans, n),
+            odometry: pick(self.odometry, n),
+            source: self.source,
+            reference: self.reference.map(|r| pick(r, n)),
+        })
+    }
+}
+
 /// The odometry pose at `t` from the records `odom[n-1]` (last before the scan in the file) and
 /// `odom[n]` (first after it).
 fn pair_odometry(odom: &[Odometry], n: usize, t: f64) -> Option<Pose2> {

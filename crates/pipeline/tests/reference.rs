@@ -63,3 +63,20 @@ fn a_reference_of_another_log_or_out_of_order_is_bad_input_naming_it() {
     assert!(e.to_string().contains("out of order"), "{e}");
     std::fs::remove_file(&reversed).unwrap();
 }
+
+#[test]
+fn every_keeps_one_scan_in_n_with_its_odometry_and_reference() {
+    let input = bag("mit-csail");
+    let stamps: Vec<f64> = input.scans.iter().map(|s| s.stamp_s).collect();
+    let odometry = input.odometry.clone();
+    let third = input.every(3).unwrap();
+    assert_eq!(third.scans.len(), 1988_usize.div_ceil(3));
+    for (k, s) in third.scans.iter().enumerate() {
+        assert_eq!((s.stamp_s, third.odometry[k]), (stamps[3 * k], odometry[3 * k]));
+    }
+    let (on_ref, _) = bag("mit-csail").on_reference(&freiburg("carmen/csail-corrected.log.gz"), 0.01).unwrap();
+    let every2 = on_ref.every(2).unwrap();
+    assert_eq!((every2.scans.len(), every2.reference.as_ref().map(Vec::len)), (203, Some(203)));
+    let e = bag("mit-csail").every(0).err().expect("every 0");
+    assert!(e.is_bad_input() && e.to_string().contains("every must be at least 1"), "{e}");
+}
