@@ -16,7 +16,7 @@
 //! Loss on rows `R` (standardised targets `y`): `L = 1/(2|R|) Σ_r ‖f(x_r) − y_r‖² +
 //! l2/(2|R|) (‖W1‖² + ‖W2‖²)`, the scikit-learn `MLPRegressor` loss (up to the constant factor O).
 
-use crate::kernels::{self, Packing};
+use crate::kernels::{self, Batch, Packing};
 use serde::{Deserialize, Serialize};
 use slamcorr_geom::SplitMix64;
 
@@ -103,29 +103,21 @@ impl Mlp {
 }
 
 /// Loss `L` (module doc) and its gradient (overwritten into `grad`), both in the packed layout of
-/// `pk`, on `rows` of the row-major matrices `x` (N × I) and `y` (N × O) (the tests' reference:
-/// training reads the two parts where it needs them).
+/// `pk`, on the batch `b` ([`Packing::batch`]; the tests' reference: training reads the two parts
+/// where it needs them).
 #[cfg(test)]
-pub(crate) fn loss_grad(
-    pk: &Packing,
-    params: &[f32],
-    x: &[f32],
-    y: &[f32],
-    rows: &[u32],
-    l2: f32,
-    grad: &mut [f32],
-) -> f64 {
-    let sq = self::grad(pk, params, x, y, rows, l2, grad);
-    penalised_loss(pk, params, sq, l2, rows.len())
+pub(crate) fn loss_grad(pk: &Packing, params: &[f32], b: Batch, l2: f32, grad: &mut [f32]) -> f64 {
+    let sq = self::grad(pk, params, b, l2, grad);
+    penalised_loss(pk, params, sq, l2, b.rows.len())
 }
 
 /// The gradient of the loss `L` alone (Adam's minibatches, which never read the loss: the
 /// penalty's sum of squares is a chain of dependent `f64` additions over every weight); returns
 /// the rows' sum of squared errors.
-pub(crate) fn grad(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32], l2: f32, grad: &mut [f32]) -> f64 {
-    assert!(!rows.is_empty(), "loss on no rows");
-    let sq = pk.sq_error_grad(params, x, y, rows, grad);
-    finish_grad(pk, params, l2, rows.len(), grad);
+pub(crate) fn grad(pk: &Packing, params: &[f32], b: Batch, l2: f32, grad: &mut [f32]) -> f64 {
+    assert!(!b.rows.is_empty(), "loss on no rows");
+    let sq = pk.sq_error_grad(params, b, grad);
+    finish_grad(pk, params, l2, b.rows.len(), grad);
     sq
 }
 
@@ -156,8 +148,8 @@ pub(crate) fn finish_grad(pk: &Packing, params: &[f32], l2: f32, n: usize, grad:
 }
 
 /// Loss without the penalty (validation, line searches), packed parameters.
-pub(crate) fn loss(pk: &Packing, params: &[f32], x: &[f32], y: &[f32], rows: &[u32]) -> f64 {
-    0.5 * pk.sq_error(params, x, y, rows) / rows.len().max(1) as f64
+pub(crate) fn loss(pk: &Packing, params: &[f32], b: Batch) -> f64 {
+    0.5 * pk.sq_error(params, b) / b.rows.len().max(1) as f64
 }
 
 #[cfg(test)]
@@ -192,10 +184,10 @@ mod tests {
         let l2 = 0.3;
         let pk = mlp.packing();
         let mut grad = vec![0f32; pk.len()];
-        loss_grad(&pk, mlp.packed(), &x, &y, &rows, l2, &mut grad);
+        loss_grad(&pk, mlp.packed(), pk.batch(&x, &y, &rows), l2, &mut grad);
         let f = |p: &[f32]| {
             let mut g = vec![0f32; p.len()];
-            loss_grad(&pk, p, &x, &y, &rows, l2, &mut g)
+            loss_grad(&pk, p, pk.batch(&x, &y, &rows), l2, &mut g)
         };
         let eps = 1e-2f32;
         let mut worst = 0f64;
@@ -233,8 +225,9 @@ mod tests {
         let rows: Vec<u32> = (0..300).collect();
         let pk = mlp.packing();
         let mut g = vec![0f32; pk.len()];
-        let a = loss_grad(&pk, mlp.packed(), &x, &y, &rows, 0.0, &mut g);
-        let b = loss(&pk, mlp.packed(), &x, &y, &rows);
+        let batch = pk.batch(&x, &y, &rows);
+        let a = loss_grad(&pk, mlp.packed(), batch, 0.0, &mut g);
+        let b = loss(&pk, mlp.packed(), batch);
         assert!((a - b).abs() < 1e-5 * b, "{a} vs {b}");
     }
 }

@@ -176,7 +176,7 @@ impl Stopper {
             self.best_epoch = epoch;
             return false;
         }
-        let l = loss(shape, params, x, y, val);
+        let l = loss(shape, params, shape.batch(x, y, val));
         if !l.is_finite() {
             return true;
         }
@@ -194,7 +194,7 @@ impl Stopper {
     /// Without validation rows, reports the fitting loss of the result.
     fn finish(&mut self, shape: &Packing, x: &[f32], y: &[f32], val: &[u32], fit: &[u32]) {
         if val.is_empty() {
-            self.best_loss = loss(shape, &self.best, x, y, fit);
+            self.best_loss = loss(shape, &self.best, shape.batch(x, y, fit));
         }
     }
 }
@@ -223,7 +223,8 @@ fn adam(
         epochs = epoch;
         rng.shuffle(&mut order);
         for rows in order.chunks(batch) {
-            crate::mlp::grad(&shape, &p, x, y, rows, cfg.l2 * rows.len() as f32 / fit_rows.len() as f32, &mut g);
+            let l2 = cfg.l2 * rows.len() as f32 / fit_rows.len() as f32;
+            crate::mlp::grad(&shape, &p, shape.batch(x, y, rows), l2, &mut g);
             step += 1;
             let c1 = 1.0 - b1.powi(step);
             let c2 = 1.0 - b2.powi(step);
@@ -285,7 +286,7 @@ impl CountedRows {
         grad.fill(0.0);
         let mut sq = 0f64;
         for (count, rows) in &self.groups {
-            sq += *count as f64 * pk.sq_error_grad(p, x, y, rows, scratch);
+            sq += *count as f64 * pk.sq_error_grad(p, pk.batch(x, y, rows), scratch);
             let c = *count as f32;
             for (g, s) in grad.iter_mut().zip(scratch.iter()) {
                 *g = c.mul_add(*s, *g);
@@ -456,7 +457,8 @@ mod tests {
         let init = Mlp::init(shape, &mut rng);
         let (mlp, rep) = train(init, &x, &y, &fit_rows, &val_rows, &cfg, &mut rng);
         assert!(rep.best_epoch > 0);
-        loss(&mlp.packing(), mlp.packed(), &x, &y, &val_rows)
+        let pk = mlp.packing();
+        loss(&pk, mlp.packed(), pk.batch(&x, &y, &val_rows))
     }
 
     #[test]
@@ -479,7 +481,8 @@ mod tests {
             let mut rng = SplitMix64::new(2);
             let init = Mlp::init(shape, &mut rng);
             let (mlp, rep) = train(init, &x, &y, &rows, &[], &cfg, &mut rng);
-            (loss(&mlp.packing(), mlp.packed(), &x, &y, &rows), mlp.packed().to_vec(), rep.epochs)
+            let pk = mlp.packing();
+            (loss(&pk, mlp.packed(), pk.batch(&x, &y, &rows)), mlp.packed().to_vec(), rep.epochs)
         };
         let (adam, adam_p, _) = run(Optimizer::Adam, 0);
         let (none, none_p, _) = run(Optimizer::AdamLbfgs, 0);
@@ -499,7 +502,7 @@ mod tests {
         let mlp = Mlp::init(shape, &mut rng);
         let pk = mlp.packing();
         let (mut want, mut got, mut scratch) = (vec![0f32; pk.len()], vec![0f32; pk.len()], vec![0f32; pk.len()]);
-        let f_want = crate::mlp::loss_grad(&pk, mlp.packed(), &x, &y, &rows, 0.3, &mut want);
+        let f_want = crate::mlp::loss_grad(&pk, mlp.packed(), pk.batch(&x, &y, &rows), 0.3, &mut want);
         let counted = CountedRows::new(&rows);
         assert!(counted.groups.len() > 2, "a bootstrap sample repeats rows");
         let f_got = counted.loss_grad(&pk, mlp.packed(), &x, &y, 0.3, &mut got, &mut scratch);

@@ -7,6 +7,7 @@
 //! function of the same name takes.
 
 use super::portable;
+use super::shared::Batch;
 
 #[target_feature(enable = "avx2,fma")]
 pub(crate) unsafe fn forward<const L: usize>(p: &[f32], x: &[f32], out: &mut [f32]) {
@@ -19,28 +20,13 @@ pub(crate) unsafe fn forward_many<const L: usize>(p: &[f32], stride: usize, x: &
 }
 
 #[target_feature(enable = "avx2,fma")]
-pub(crate) unsafe fn sq_error<const L: usize>(
-    p: &[f32],
-    x: &[f32],
-    y: &[f32],
-    rows: &[u32],
-    ni: usize,
-    no: usize,
-) -> f64 {
-    portable::sq_error::<L>(p, x, y, rows, ni, no)
+pub(crate) unsafe fn sq_error<const L: usize>(p: &[f32], b: Batch) -> f64 {
+    portable::sq_error::<L>(p, b)
 }
 
 #[target_feature(enable = "avx2,fma")]
-pub(crate) unsafe fn grad<const L: usize>(
-    p: &[f32],
-    x: &[f32],
-    y: &[f32],
-    rows: &[u32],
-    ni: usize,
-    no: usize,
-    g: &mut [f32],
-) -> f64 {
-    portable::grad::<L>(p, x, y, rows, ni, no, g)
+pub(crate) unsafe fn grad<const L: usize>(p: &[f32], b: Batch, g: &mut [f32]) -> f64 {
+    portable::grad::<L>(p, b, g)
 }
 
 #[target_feature(enable = "avx2,fma")]

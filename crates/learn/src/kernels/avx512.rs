@@ -20,7 +20,7 @@
 //! candidate order, one fused multiply-add per lane each.
 use std::arch::x86_64::*;
 
-use super::shared::{MAX_OUTPUTS, SPARSE_MAX, TANH_CLAMP, TANH_P, TANH_Q};
+use super::shared::{Batch, MAX_OUTPUTS, SPARSE_MAX, TANH_CLAMP, TANH_P, TANH_Q};
 
 /// Rows per block of the gradient (register budget: `R · V` pre-activations twice, `V ≤ 2`).
 const ROWS: usize = 4;
@@ -130,47 +130,33 @@ unsafe fn outputs<const V: usize>(p: *const f32, ni: usize, a: &[__m512; V], out
 /// `portable::grad` on `16V` lanes: the same sums, blocks of [`ROWS`] rows.
 ///
 /// # Safety
-/// AVX-512F and FMA; `p` and `g` hold a packing of `ni` inputs, `16V` lanes and `no ≤
-/// MAX_OUTPUTS` outputs; every row of `rows` indexes `x` (`ni` values a row) and `y` (`no`).
+/// AVX-512F and FMA; `p` and `g` hold a packing of `b.ni` inputs, `16V` lanes and `b.no ≤
+/// MAX_OUTPUTS` outputs; every row of `b.rows` indexes `b.x` (`b.ni` values a row) and `b.y`
+/// (`b.no`).
 #[target_feature(enable = "avx512f,fma")]
-pub(crate) unsafe fn grad<const V: usize>(
-    p: &[f32],
-    x: &[f32],
-    y: &[f32],
-    rows: &[u32],
-    ni: usize,
-    no: usize,
-    g: &mut [f32],
-) -> f64 {
+pub(crate) unsafe fn grad<const V: usize>(p: &[f32], b: Batch, g: &mut [f32]) -> f64 {
     let mut total = 0f64;
-    let blocks = rows.chunks_exact(ROWS);
+    let blocks = b.rows.chunks_exact(ROWS);
     let tail = blocks.remainder();
-    for b in blocks {
-        grad_block::<V, ROWS>(p, x, y, b.try_into().expect("ROWS rows"), ni, no, g, &mut total);
+    for rows in blocks {
+        grad_block::<V, ROWS>(p, Batch { rows, ..b }, g, &mut total);
     }
-    for &r in tail {
-        grad_block::<V, 1>(p, x, y, [r], ni, no, g, &mut total);
+    for r in tail {
+        grad_block::<V, 1>(p, Batch { rows: std::slice::from_ref(r), ..b }, g, &mut total);
     }
     total
 }
 
-/// One block of `R` rows; each row's squared error is added to `total` in row order.
+/// One block of `R` rows (`b.rows`, exactly `R`); each row's squared error is added to `total`
+/// in row order.
 ///
 /// # Safety
 /// As [`grad`].
 #[inline]
 #[target_feature(enable = "avx512f,fma")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn grad_block<const V: usize, const R: usize>(
-    p: &[f32],
-    x: &[f32],
-    y: &[f32],
-    rows: [u32; R],
-    ni: usize,
-    no: usize,
-    g: &mut [f32],
-    total: &mut f64,
-) {
+unsafe fn grad_block<const V: usize, const R: usize>(p: &[f32], b: Batch, g: &mut [f32], total: &mut f64) {
+    let Batch { x, y, rows, ni, no } = b;
+    let rows: &[u32; R] = rows.try_into().expect("R rows");
     let l = 16 * V;
     let (ob1, ow2) = (ni * l, ni * l + l);
     let ob2 = ow2 + no * l;

@@ -33,8 +33,8 @@ mod shared;
 #[cfg(test)]
 mod tests;
 
-pub(crate) use shared::MAX_HIDDEN;
 use shared::MAX_OUTPUTS;
+pub(crate) use shared::{Batch, MAX_HIDDEN};
 
 /// Calls `$f::<L>` for a lane count (a multiple of 8 up to `MAX_HIDDEN`).
 macro_rules! by_lanes {
@@ -271,31 +271,36 @@ impl Packing {
         by_lanes!(self.lanes, portable::forward_many, (p, self.len(), x, out))
     }
 
-    /// `Σ_r ‖f(x_r) − y_r‖²` over `rows`, and its half-gradient sum `Σ_r ∂(½‖e_r‖²)/∂p` written
-    /// into `grad` (packed, overwritten). No averaging, no L2: [`crate::mlp`] adds those.
-    pub(crate) fn sq_error_grad(&self, p: &[f32], x: &[f32], y: &[f32], rows: &[u32], grad: &mut [f32]) -> f64 {
-        self.sq_error_grad_at(level(), p, x, y, rows, grad)
+    /// The rows `rows` of the row-major matrices `x` (N × I) and `y` (N × O) of this shape, as the
+    /// loss and gradient kernels read them.
+    pub(crate) fn batch<'a>(&self, x: &'a [f32], y: &'a [f32], rows: &'a [u32]) -> Batch<'a> {
+        Batch { x, y, rows, ni: self.inputs, no: self.outputs }
+    }
+
+    /// Asserts that `p` and the batch are of this shape: the kernels index `p` by the batch's sizes
+    /// (unchecked in the AVX-512 copy).
+    fn check_batch(&self, p: &[f32], b: &Batch) {
+        assert_eq!(p.len(), self.len());
+        assert_eq!((b.ni, b.no), (self.inputs, self.outputs), "a batch of another shape");
+    }
+
+    /// `Σ_r ‖f(x_r) − y_r‖²` over the batch's rows, and its half-gradient sum `Σ_r ∂(½‖e_r‖²)/∂p`
+    /// written into `grad` (packed, overwritten). No averaging, no L2: [`crate::mlp`] adds those.
+    pub(crate) fn sq_error_grad(&self, p: &[f32], b: Batch, grad: &mut [f32]) -> f64 {
+        self.sq_error_grad_at(level(), p, b, grad)
     }
 
     /// [`Packing::sq_error_grad`] through the copy `level` (the CPU must run it).
-    pub(crate) fn sq_error_grad_at(
-        &self,
-        level: Simd,
-        p: &[f32],
-        x: &[f32],
-        y: &[f32],
-        rows: &[u32],
-        grad: &mut [f32],
-    ) -> f64 {
+    pub(crate) fn sq_error_grad_at(&self, level: Simd, p: &[f32], b: Batch, grad: &mut [f32]) -> f64 {
         check(level);
-        assert_eq!(p.len(), self.len());
+        self.check_batch(p, &b);
         assert_eq!(grad.len(), self.len());
         grad.fill(0.0);
         let mut block = vec![0f32; self.len()];
         let mut total = 0f64;
-        for rows in rows.chunks(BLOCK_ROWS) {
+        for rows in b.rows.chunks(BLOCK_ROWS) {
             block.fill(0.0);
-            total += self.grad_block(level, p, x, y, rows, &mut block);
+            total += self.grad_block(level, p, Batch { rows, ..b }, &mut block);
             for (g, b) in grad.iter_mut().zip(&block) {
                 *g += b;
             }
@@ -304,41 +309,37 @@ impl Packing {
     }
 
     /// One block of [`Packing::sq_error_grad_at`] (`block` zeroed) through the copy `level`.
-    fn grad_block(&self, level: Simd, p: &[f32], x: &[f32], y: &[f32], rows: &[u32], block: &mut [f32]) -> f64 {
-        let (ni, no) = (self.inputs, self.outputs);
+    fn grad_block(&self, level: Simd, p: &[f32], b: Batch, block: &mut [f32]) -> f64 {
         #[cfg(target_arch = "x86_64")]
         match level {
-            // SAFETY (both): the CPU runs `level` (checked by the caller); `p` and `block` are
-            // packings of this shape (asserted by the caller); rows out of `x` or `y` panic in
+            // SAFETY (both): the CPU runs `level` (checked by the caller); `p`, `block` and the
+            // batch are of this shape (asserted by the caller); rows out of `x` or `y` panic in
             // the kernels' slicing.
             Simd::Avx512 if self.lanes.is_multiple_of(16) => {
-                return unsafe { by_vectors!(self.lanes / 16, avx512::grad, (p, x, y, rows, ni, no, block)) };
+                return unsafe { by_vectors!(self.lanes / 16, avx512::grad, (p, b, block)) };
             }
-            Simd::Avx512 | Simd::Avx2 => {
-                return unsafe { by_lanes!(self.lanes, avx2::grad, (p, x, y, rows, ni, no, block)) }
-            }
+            Simd::Avx512 | Simd::Avx2 => return unsafe { by_lanes!(self.lanes, avx2::grad, (p, b, block)) },
             Simd::Portable => {}
         }
-        by_lanes!(self.lanes, portable::grad, (p, x, y, rows, ni, no, block))
+        by_lanes!(self.lanes, portable::grad, (p, b, block))
     }
 
-    /// `Σ_r ‖f(x_r) − y_r‖²` over `rows`.
-    pub(crate) fn sq_error(&self, p: &[f32], x: &[f32], y: &[f32], rows: &[u32]) -> f64 {
-        self.sq_error_at(level(), p, x, y, rows)
+    /// `Σ_r ‖f(x_r) − y_r‖²` over the batch's rows.
+    pub(crate) fn sq_error(&self, p: &[f32], b: Batch) -> f64 {
+        self.sq_error_at(level(), p, b)
     }
 
     /// [`Packing::sq_error`] through the copy `level` (the CPU must run it).
-    pub(crate) fn sq_error_at(&self, level: Simd, p: &[f32], x: &[f32], y: &[f32], rows: &[u32]) -> f64 {
+    pub(crate) fn sq_error_at(&self, level: Simd, p: &[f32], b: Batch) -> f64 {
         check(level);
-        assert_eq!(p.len(), self.len());
-        let (ni, no) = (self.inputs, self.outputs);
+        self.check_batch(p, &b);
         #[cfg(target_arch = "x86_64")]
         if level >= Simd::Avx2 {
             // SAFETY: the CPU has AVX2 and FMA (checked); rows out of `x` or `y` panic in the
             // kernel's slicing.
-            return unsafe { by_lanes!(self.lanes, avx2::sq_error, (p, x, y, rows, ni, no)) };
+            return unsafe { by_lanes!(self.lanes, avx2::sq_error, (p, b)) };
         }
-        by_lanes!(self.lanes, portable::sq_error, (p, x, y, rows, ni, no))
+        by_lanes!(self.lanes, portable::sq_error, (p, b))
     }
 }
 

@@ -4,7 +4,7 @@
 //! `#[inline(always)]`, so that the AVX2 copy (`avx2.rs`) is this code compiled again with the
 //! AVX2 and FMA features enabled: the same operations in the same order, the same bits.
 
-use super::shared::{MAX_OUTPUTS, SPARSE_MAX, TANH_CLAMP, TANH_P, TANH_Q};
+use super::shared::{Batch, MAX_OUTPUTS, SPARSE_MAX, TANH_CLAMP, TANH_P, TANH_Q};
 
 /// The rational tanh (Eigen's `generic_fast_tanh_float`, max error ~1e-7 on f32), clamped
 /// outside [−7.9, 7.9] (where tanh is ±1 in f32). Branch-free, so loops over it vectorise; the
@@ -128,9 +128,10 @@ pub(crate) fn forward_many<const L: usize>(p: &[f32], stride: usize, x: &[f32], 
     }
 }
 
-/// `Σ_r ‖f(x_r) − y_r‖²` over `rows`.
+/// `Σ_r ‖f(x_r) − y_r‖²` over the batch's rows.
 #[inline(always)]
-pub(crate) fn sq_error<const L: usize>(p: &[f32], x: &[f32], y: &[f32], rows: &[u32], ni: usize, no: usize) -> f64 {
+pub(crate) fn sq_error<const L: usize>(p: &[f32], b: Batch) -> f64 {
+    let Batch { x, y, rows, ni, no } = b;
     let mut out = [0f32; MAX_OUTPUTS];
     let mut total = 0f64;
     for &r in rows {
@@ -146,19 +147,12 @@ pub(crate) fn sq_error<const L: usize>(p: &[f32], x: &[f32], y: &[f32], rows: &[
     total
 }
 
-/// Forward and backward pass of each row, gradients of `½‖e‖²` summed into `g` (packed):
-/// `∂b2 = e`, `∂W2[o] = e_o a`, `δ = (W2ᵀ e) ⊙ (1 − a²)`, `∂b1 = δ`, `∂W1[i] = x_i δ`. Returns
-/// the rows' sum of squared errors.
+/// Forward and backward pass of each row of the batch, gradients of `½‖e‖²` summed into `g`
+/// (packed): `∂b2 = e`, `∂W2[o] = e_o a`, `δ = (W2ᵀ e) ⊙ (1 − a²)`, `∂b1 = δ`, `∂W1[i] = x_i δ`.
+/// Returns the rows' sum of squared errors.
 #[inline(always)]
-pub(crate) fn grad<const L: usize>(
-    p: &[f32],
-    x: &[f32],
-    y: &[f32],
-    rows: &[u32],
-    ni: usize,
-    no: usize,
-    g: &mut [f32],
-) -> f64 {
+pub(crate) fn grad<const L: usize>(p: &[f32], b: Batch, g: &mut [f32]) -> f64 {
+    let Batch { x, y, rows, ni, no } = b;
     let (ob1, ow2) = (ni * L, ni * L + L);
     let ob2 = ow2 + no * L;
     let mut out = [0f32; MAX_OUTPUTS];
@@ -190,10 +184,13 @@ pub(crate) fn grad<const L: usize>(
         for j in 0..L {
             gb[j] += delta[j];
         }
-        for (gw, xi) in g[..ni * L].chunks_exact_mut(L).zip(xr) {
+        // `x_i` read once, before the stores: the batch's slices reach the kernel inside a struct,
+        // so the compiler cannot tell that `g` does not overlap `x`, and re-reading `x_i` after
+        // each store would keep this loop scalar.
+        for (gw, &xi) in g[..ni * L].chunks_exact_mut(L).zip(xr) {
             let gw: &mut [f32; L] = gw.try_into().expect("L lanes");
             for j in 0..L {
-                gw[j] = delta[j].mul_add(*xi, gw[j]);
+                gw[j] = delta[j].mul_add(xi, gw[j]);
             }
         }
     }

@@ -112,18 +112,19 @@ fn every_copy_of_the_gradient_and_the_loss_gives_the_portable_bits() {
         let y = uniform(&mut r, n * 2, -0.5, 0.5);
         let rows: Vec<u32> = (0..n as u32).rev().collect();
         let mut want = vec![0f32; pk.len()];
-        let sq = pk.sq_error_grad_at(Simd::Portable, &p, &x, &y, &rows, &mut want);
+        let batch = pk.batch(&x, &y, &rows);
+        let sq = pk.sq_error_grad_at(Simd::Portable, &p, batch, &mut want);
         assert!(want.iter().any(|g| *g != 0.0));
         for &level in &grads {
             let mut got = vec![0f32; pk.len()];
-            assert_eq!(pk.sq_error_grad_at(level, &p, &x, &y, &rows, &mut got), sq, "hidden {hidden}, {level:?}");
+            assert_eq!(pk.sq_error_grad_at(level, &p, batch, &mut got), sq, "hidden {hidden}, {level:?}");
             assert_eq!(got, want, "hidden {hidden}, {level:?}");
         }
-        let loss = pk.sq_error_at(Simd::Portable, &p, &x, &y, &rows);
+        let loss = pk.sq_error_at(Simd::Portable, &p, batch);
         // the gradient pass sums the same squared errors in blocks of rows
         assert!((loss - sq).abs() <= 1e-12 * sq, "{loss} vs {sq}");
         for &level in &losses {
-            assert_eq!(pk.sq_error_at(level, &p, &x, &y, &rows), loss, "hidden {hidden}, {level:?}");
+            assert_eq!(pk.sq_error_at(level, &p, batch), loss, "hidden {hidden}, {level:?}");
         }
     }
 }
