@@ -93,7 +93,7 @@ impl Ensemble {
                 let (fit, val) = split_by_group(groups, cfg.val_fraction, &mut rng);
                 let fit = if cfg.bootstrap { (0..fit.len()).map(|_| fit[rng.below(fit.len())]).collect() } else { fit };
                 let init = Mlp::init(shape, &mut rng);
-                optim::train(init, x, y, &fit, &val, &cfg.optim, &mut rng)
+                optim::train(init, optim::Rows { x, y, fit: &fit, val: &val }, &cfg.optim, &mut rng)
             })
             .collect();
         let (members, reports) = results.into_iter().unzip();

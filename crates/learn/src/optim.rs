@@ -11,7 +11,7 @@
 //! 11× faster; the default ([`OptimConfig::default`]) is that combination. Second-order methods
 //! (Levenberg–Marquardt, L-BFGS preconditioned by its Gauss–Newton matrix, variable projection)
 //! were measured and lost: they need fewer iterations but each costs many gradient passes.
-use crate::kernels::Packing;
+use crate::kernels::{Batch, Packing};
 use crate::mlp::{loss, Mlp};
 use serde::{Deserialize, Serialize};
 use slamcorr_geom::SplitMix64;
@@ -118,27 +118,37 @@ pub struct MemberReport {
     pub best_val_loss: f64,
 }
 
-/// Trains one perceptron from `init` on `fit_rows`, keeping the parameters with the lowest loss
-/// on `val_rows` (or the last ones when `val_rows` is empty).
-pub(crate) fn train(
-    init: Mlp,
-    x: &[f32],
-    y: &[f32],
-    fit_rows: &[u32],
-    val_rows: &[u32],
-    cfg: &OptimConfig,
-    rng: &mut SplitMix64,
-) -> (Mlp, MemberReport) {
+/// The rows one member trains on: the standardised design matrices `x` (N × I) and `y` (N × O),
+/// row-major; the rows it fits (`fit`: a bootstrap sample repeats some) and those whose loss stops
+/// it early (`val`; none: a fixed budget, the last parameters are the result).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Rows<'a> {
+    pub(crate) x: &'a [f32],
+    pub(crate) y: &'a [f32],
+    pub(crate) fit: &'a [u32],
+    pub(crate) val: &'a [u32],
+}
+
+impl<'a> Rows<'a> {
+    /// The rows `rows` of the matrices, for the kernels of the packing `pk`.
+    fn batch(&self, pk: &Packing, rows: &'a [u32]) -> Batch<'a> {
+        pk.batch(self.x, self.y, rows)
+    }
+}
+
+/// Trains one perceptron from `init` on `rows.fit`, keeping the parameters with the lowest loss
+/// on `rows.val` (or the last ones when `rows.val` is empty).
+pub(crate) fn train(init: Mlp, rows: Rows, cfg: &OptimConfig, rng: &mut SplitMix64) -> (Mlp, MemberReport) {
     match cfg.optimizer {
-        Optimizer::Adam => adam(init, x, y, fit_rows, val_rows, cfg, rng),
-        Optimizer::Lbfgs => lbfgs(init, x, y, fit_rows, val_rows, cfg),
+        Optimizer::Adam => adam(init, rows, cfg, rng),
+        Optimizer::Lbfgs => lbfgs(init, rows, cfg),
         Optimizer::AdamLbfgs => {
-            let (mlp, adam_rep) = adam(init, x, y, fit_rows, val_rows, cfg, rng);
+            let (mlp, adam_rep) = adam(init, rows, cfg, rng);
             if cfg.polish_iterations == 0 {
                 return (mlp, adam_rep);
             }
             let polish = OptimConfig { max_epochs: cfg.polish_iterations, ..cfg.clone() };
-            let (mlp, mut rep) = lbfgs(mlp, x, y, fit_rows, val_rows, &polish);
+            let (mlp, mut rep) = lbfgs(mlp, rows, &polish);
             rep.epochs += adam_rep.epochs;
             rep.best_epoch += adam_rep.epochs;
             (mlp, rep)
@@ -147,36 +157,30 @@ pub(crate) fn train(
 }
 
 /// Early stopping: the parameters of the lowest validation loss so far.
-struct Stopper {
+struct Stopper<'a> {
+    shape: Packing,
+    rows: Rows<'a>,
     best: Vec<f32>,
     best_loss: f64,
     best_epoch: usize,
     since: usize,
 }
 
-impl Stopper {
-    fn new(params: &[f32]) -> Self {
-        Stopper { best: params.to_vec(), best_loss: f64::INFINITY, best_epoch: 0, since: 0 }
+impl<'a> Stopper<'a> {
+    fn new(shape: Packing, rows: Rows<'a>, params: &[f32]) -> Self {
+        Stopper { shape, rows, best: params.to_vec(), best_loss: f64::INFINITY, best_epoch: 0, since: 0 }
     }
+
     /// Returns true when training should stop.
-    fn check(
-        &mut self,
-        shape: &Packing,
-        params: &[f32],
-        x: &[f32],
-        y: &[f32],
-        val: &[u32],
-        epoch: usize,
-        cfg: &OptimConfig,
-    ) -> bool {
+    fn check(&mut self, params: &[f32], epoch: usize, cfg: &OptimConfig) -> bool {
         let patience = cfg.patience;
-        if val.is_empty() {
+        if self.rows.val.is_empty() {
             // No validation rows: a fixed budget, the last parameters are the result.
             self.best.copy_from_slice(params);
             self.best_epoch = epoch;
             return false;
         }
-        let l = loss(shape, params, shape.batch(x, y, val));
+        let l = loss(&self.shape, params, self.rows.batch(&self.shape, self.rows.val));
         if !l.is_finite() {
             return true;
         }
@@ -191,30 +195,27 @@ impl Stopper {
         self.since >= patience
     }
 
-    /// Without validation rows, reports the fitting loss of the result.
-    fn finish(&mut self, shape: &Packing, x: &[f32], y: &[f32], val: &[u32], fit: &[u32]) {
-        if val.is_empty() {
-            self.best_loss = loss(shape, &self.best, shape.batch(x, y, fit));
-        }
+    /// The result after `epochs` epochs: the best parameters and their report (without
+    /// validation rows, the fitting loss of the result).
+    fn finish(self, epochs: usize) -> (Mlp, MemberReport) {
+        let best_val_loss = if self.rows.val.is_empty() {
+            loss(&self.shape, &self.best, self.rows.batch(&self.shape, self.rows.fit))
+        } else {
+            self.best_loss
+        };
+        let report = MemberReport { epochs, best_epoch: self.best_epoch, best_val_loss };
+        (Mlp::from_packed(self.shape, self.best), report)
     }
 }
 
-fn adam(
-    init: Mlp,
-    x: &[f32],
-    y: &[f32],
-    fit_rows: &[u32],
-    val_rows: &[u32],
-    cfg: &OptimConfig,
-    rng: &mut SplitMix64,
-) -> (Mlp, MemberReport) {
+fn adam(init: Mlp, rows: Rows, cfg: &OptimConfig, rng: &mut SplitMix64) -> (Mlp, MemberReport) {
     let shape = init.packing();
     let mut p = init.packed().to_vec();
     let np = p.len();
     let (mut m, mut v, mut g) = (vec![0f32; np], vec![0f32; np], vec![0f32; np]);
     let (b1, b2, eps) = (0.9f32, 0.999f32, 1e-8f32);
-    let mut order = fit_rows.to_vec();
-    let mut stop = Stopper::new(&p);
+    let mut order = rows.fit.to_vec();
+    let mut stop = Stopper::new(shape, rows, &p);
     let mut step = 0i32;
     let batch = cfg.batch_size.clamp(1, order.len().max(1));
     let total_steps = (cfg.max_epochs * order.len().div_ceil(batch)).max(1) as f64;
@@ -222,9 +223,9 @@ fn adam(
     for epoch in 1..=cfg.max_epochs {
         epochs = epoch;
         rng.shuffle(&mut order);
-        for rows in order.chunks(batch) {
-            let l2 = cfg.l2 * rows.len() as f32 / fit_rows.len() as f32;
-            crate::mlp::grad(&shape, &p, shape.batch(x, y, rows), l2, &mut g);
+        for chunk in order.chunks(batch) {
+            let l2 = cfg.l2 * chunk.len() as f32 / rows.fit.len() as f32;
+            crate::mlp::grad(&shape, &p, rows.batch(&shape, chunk), l2, &mut g);
             step += 1;
             let c1 = 1.0 - b1.powi(step);
             let c2 = 1.0 - b2.powi(step);
@@ -235,28 +236,29 @@ fn adam(
                 p[i] -= lr * m[i] / (v[i].sqrt() + eps);
             }
         }
-        if stop.check(&shape, &p, x, y, val_rows, epoch, cfg) {
+        if stop.check(&p, epoch, cfg) {
             break;
         }
     }
-    stop.finish(&shape, x, y, val_rows, fit_rows);
-    let report = MemberReport { epochs, best_epoch: stop.best_epoch, best_val_loss: stop.best_loss };
-    (Mlp::from_packed(shape, stop.best), report)
+    stop.finish(epochs)
 }
 
 /// The fitting rows of a bootstrap sample grouped by how often each occurs: the full-batch
 /// loss and gradient in one pass over the distinct rows (about 63 % of a bootstrap sample's),
 /// each group's sum weighted by its count: the same function as the loss and gradient of the
 /// rows with their repetitions, summed in another order.
-struct CountedRows {
+struct CountedRows<'a> {
+    /// The member's rows: the groups below are `rows.fit`'s, read from `rows.x` and `rows.y`.
+    rows: Rows<'a>,
     /// (count, the rows that occur `count` times, ascending).
     groups: Vec<(u32, Vec<u32>)>,
     n: usize,
 }
 
-impl CountedRows {
-    fn new(rows: &[u32]) -> CountedRows {
-        let mut sorted = rows.to_vec();
+impl<'a> CountedRows<'a> {
+    /// The fitting rows `rows.fit`, grouped.
+    fn new(rows: Rows<'a>) -> CountedRows<'a> {
+        let mut sorted = rows.fit.to_vec();
         sorted.sort_unstable();
         let mut groups: Vec<(u32, Vec<u32>)> = Vec::new();
         for run in sorted.chunk_by(|a, b| a == b) {
@@ -267,26 +269,16 @@ impl CountedRows {
             }
         }
         groups.sort_unstable_by_key(|(c, _)| *c);
-        CountedRows { groups, n: rows.len() }
+        CountedRows { rows, groups, n: rows.fit.len() }
     }
 
     /// The loss and gradient of the rows with their repetitions; `scratch` is a gradient-sized
     /// buffer.
-    #[allow(clippy::too_many_arguments)]
-    fn loss_grad(
-        &self,
-        pk: &Packing,
-        p: &[f32],
-        x: &[f32],
-        y: &[f32],
-        l2: f32,
-        grad: &mut [f32],
-        scratch: &mut [f32],
-    ) -> f64 {
+    fn loss_grad(&self, pk: &Packing, p: &[f32], l2: f32, grad: &mut [f32], scratch: &mut [f32]) -> f64 {
         grad.fill(0.0);
         let mut sq = 0f64;
         for (count, rows) in &self.groups {
-            sq += *count as f64 * pk.sq_error_grad(p, pk.batch(x, y, rows), scratch);
+            sq += *count as f64 * pk.sq_error_grad(p, self.rows.batch(pk, rows), scratch);
             let c = *count as f32;
             for (g, s) in grad.iter_mut().zip(scratch.iter()) {
                 *g = c.mul_add(*s, *g);
@@ -321,27 +313,20 @@ fn dot64_with(new: &[f32], old: &[f32], g_new: &[f32], g: &[f32]) -> f64 {
     (0..new.len()).map(|i| (new[i] as f64 - old[i] as f64) * (g_new[i] as f64 - g[i] as f64)).sum()
 }
 
-fn lbfgs(
-    init: Mlp,
-    x: &[f32],
-    y: &[f32],
-    fit_rows: &[u32],
-    val_rows: &[u32],
-    cfg: &OptimConfig,
-) -> (Mlp, MemberReport) {
+fn lbfgs(init: Mlp, rows: Rows, cfg: &OptimConfig) -> (Mlp, MemberReport) {
     let shape = init.packing();
     let mut p = init.packed().to_vec();
     let np = p.len();
     let mut g = vec![0f32; np];
-    let counted = CountedRows::new(fit_rows);
+    let counted = CountedRows::new(rows);
     let mut scratch = vec![0f32; np];
-    let mut eval = |p: &[f32], g: &mut [f32]| counted.loss_grad(&shape, p, x, y, cfg.l2, g, &mut scratch);
+    let mut eval = |p: &[f32], g: &mut [f32]| counted.loss_grad(&shape, p, cfg.l2, g, &mut scratch);
     let mut f = eval(&p, &mut g);
     // curvature pairs in f64: the two-loop recursion reads them 2 × memory times an iteration
     let mut s_hist: Vec<Vec<f64>> = Vec::new();
     let mut y_hist: Vec<Vec<f64>> = Vec::new();
     let mut rho: Vec<f64> = Vec::new();
-    let mut stop = Stopper::new(&p);
+    let mut stop = Stopper::new(shape, rows, &p);
     let (mut trial, mut g_new, mut dir) = (vec![0f32; np], vec![0f32; np], vec![0f32; np]);
     let mut epochs = 0;
     for iter in 1..=cfg.max_epochs {
@@ -418,13 +403,11 @@ fn lbfgs(
         std::mem::swap(&mut g, &mut g_new);
         let converged = (f - f_new).abs() <= 1e-9 * f.abs().max(1e-12);
         f = f_new;
-        if stop.check(&shape, &p, x, y, val_rows, iter, cfg) || converged {
+        if stop.check(&p, iter, cfg) || converged {
             break;
         }
     }
-    stop.finish(&shape, x, y, val_rows, fit_rows);
-    let report = MemberReport { epochs, best_epoch: stop.best_epoch, best_val_loss: stop.best_loss };
-    (Mlp::from_packed(shape, stop.best), report)
+    stop.finish(epochs)
 }
 
 #[cfg(test)]
@@ -455,7 +438,7 @@ mod tests {
             OptimConfig { optimizer: opt, max_epochs: 400, patience: 30, learning_rate: 1e-2, ..Default::default() };
         let mut rng = SplitMix64::new(1);
         let init = Mlp::init(shape, &mut rng);
-        let (mlp, rep) = train(init, &x, &y, &fit_rows, &val_rows, &cfg, &mut rng);
+        let (mlp, rep) = train(init, Rows { x: &x, y: &y, fit: &fit_rows, val: &val_rows }, &cfg, &mut rng);
         assert!(rep.best_epoch > 0);
         let pk = mlp.packing();
         loss(&pk, mlp.packed(), pk.batch(&x, &y, &val_rows))
@@ -480,7 +463,7 @@ mod tests {
                 OptimConfig { optimizer, max_epochs: 20, learning_rate: 1e-2, polish_iterations, ..Default::default() };
             let mut rng = SplitMix64::new(2);
             let init = Mlp::init(shape, &mut rng);
-            let (mlp, rep) = train(init, &x, &y, &rows, &[], &cfg, &mut rng);
+            let (mlp, rep) = train(init, Rows { x: &x, y: &y, fit: &rows, val: &[] }, &cfg, &mut rng);
             let pk = mlp.packing();
             (loss(&pk, mlp.packed(), pk.batch(&x, &y, &rows)), mlp.packed().to_vec(), rep.epochs)
         };
@@ -503,9 +486,9 @@ mod tests {
         let pk = mlp.packing();
         let (mut want, mut got, mut scratch) = (vec![0f32; pk.len()], vec![0f32; pk.len()], vec![0f32; pk.len()]);
         let f_want = crate::mlp::loss_grad(&pk, mlp.packed(), pk.batch(&x, &y, &rows), 0.3, &mut want);
-        let counted = CountedRows::new(&rows);
+        let counted = CountedRows::new(Rows { x: &x, y: &y, fit: &rows, val: &[] });
         assert!(counted.groups.len() > 2, "a bootstrap sample repeats rows");
-        let f_got = counted.loss_grad(&pk, mlp.packed(), &x, &y, 0.3, &mut got, &mut scratch);
+        let f_got = counted.loss_grad(&pk, mlp.packed(), 0.3, &mut got, &mut scratch);
         assert!((f_want - f_got).abs() < 1e-6 * f_want, "{f_want} vs {f_got}");
         for (w, g) in want.iter().zip(&got) {
             assert!((w - g).abs() < 1e-5 * (1.0 + w.abs()), "{w} vs {g}");
@@ -523,7 +506,7 @@ mod tests {
             let run = || {
                 let mut rng = SplitMix64::new(5);
                 let init = Mlp::init(shape, &mut rng);
-                train(init, &x, &y, &rows, &val, &cfg, &mut rng).0
+                train(init, Rows { x: &x, y: &y, fit: &rows, val: &val }, &cfg, &mut rng).0
             };
             assert_eq!(run().params(), run().params(), "{optimizer:?}");
         }
