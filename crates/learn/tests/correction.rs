@@ -23,17 +23,24 @@ fn track(seed: u64, frames: usize) -> TrainTrack {
         let e_x = 0.02 * v * if t % 3 == 0 { 1.0 } else { -0.5 };
         gt.push(gt[t - 1].compose(&delta));
         est.push(est[t - 1].compose(&delta.compose(&Pose2::new(e_x, 0.0, e_theta).inverse())));
-        let peak = if e_theta > 0.0 { 33 } else { 31 } * 13 + 6;
-        for c in 0..layout.len() {
-            values[t * layout.len() + c] = if c == peak { 0.5 } else { 0.5 / 844.0 } + 1e-4 * r.next_f64() as f32;
-        }
+        peaked_row(&mut values[t * layout.len()..(t + 1) * layout.len()], e_theta > 0.0, &mut r);
     }
-    TrainTrack {
-        name: format!("synthetic-{seed}"),
-        reference: gt,
-        estimate: est,
-        likelihoods: Some(Likelihoods { candidates: 845, values }),
+    with_likelihoods(format!("synthetic-{seed}"), gt, est, values)
+}
+
+/// One frame's likelihoods (`row`, 845 values): half the mass on the candidate at no position
+/// offset one heading step up (`up`) or down from the centre, the rest spread evenly, and a little
+/// noise drawn from `r`.
+fn peaked_row(row: &mut [f32], up: bool, r: &mut Rng) {
+    let peak = if up { 33 } else { 31 } * 13 + 6;
+    for (c, v) in row.iter_mut().enumerate() {
+        *v = if c == peak { 0.5 } else { 0.5 / 844.0 } + 1e-4 * r.next_f64() as f32;
     }
+}
+
+/// The training track of a reference, an estimate and their likelihoods (845 a frame).
+fn with_likelihoods(name: String, reference: Vec<Pose2>, estimate: Vec<Pose2>, values: Vec<f32>) -> TrainTrack {
+    TrainTrack { name, reference, estimate, likelihoods: Some(Likelihoods { candidates: 845, values }) }
 }
 
 fn config(features: Features) -> TrainConfig {
@@ -140,17 +147,9 @@ fn track_with_lagged_peaks(seed: u64, frames: usize) -> TrainTrack {
             gt.push(gt[t - 1].compose(&delta));
             est.push(est[t - 1].compose(&delta.compose(&Pose2::new(0.0, 0.0, 2e-3 * signs[t]).inverse())));
         }
-        let peak = if signs[t + 1] > 0.0 { 33 } else { 31 } * 13 + 6;
-        for c in 0..layout.len() {
-            values[t * layout.len() + c] = if c == peak { 0.5 } else { 0.5 / 844.0 } + 1e-4 * r.next_f64() as f32;
-        }
+        peaked_row(&mut values[t * layout.len()..(t + 1) * layout.len()], signs[t + 1] > 0.0, &mut r);
     }
-    TrainTrack {
-        name: format!("lagged-{seed}"),
-        reference: gt,
-        estimate: est,
-        likelihoods: Some(Likelihoods { candidates: 845, values }),
-    }
+    with_likelihoods(format!("lagged-{seed}"), gt, est, values)
 }
 
 #[test]
