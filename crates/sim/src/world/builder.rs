@@ -1,8 +1,10 @@
 //! What the world generators build with: the kind of world, the builder that collects obstacle
 //! segments, and the plan a generator hands back besides them.
 
+use super::graph::StreetGraph;
 use super::shapes::{Band, Material, Segment};
 use crate::error::{Error, Result};
+use crate::movers::Mover;
 
 /// The kinds of world of docs/design.md §5.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -91,4 +93,21 @@ pub fn box_corners(c: [f64; 2], yaw_rad: f64, hl: f64, hw: f64) -> [[f64; 2]; 4]
     let (s, co) = yaw_rad.sin_cos();
     let p = |u: f64, v: f64| [c[0] + co * u - s * v, c[1] + s * u + co * v];
     [p(hl, hw), p(-hl, hw), p(-hl, -hw), p(hl, -hw)]
+}
+
+/// What a world's generator plans besides the obstacles: streets, moving objects, and the
+/// centreline of the drive (in the driving lane, corners not yet rounded).
+pub struct Plan {
+    pub graph: StreetGraph,
+    pub movers: Vec<Mover>,
+    /// The drive's lane centreline, metres; at least the requested length.
+    pub route_m: Vec<[f64; 2]>,
+    /// Radius used to round the route's corners, metres.
+    pub corner_radius_m: f64,
+    /// Cruise speed a driver would choose here, m/s.
+    pub cruise_mps: f64,
+    /// Chance that the driver stops at an intersection on the route.
+    pub stop_probability: f64,
+    /// Route arc lengths (metres) of the intersections passed.
+    pub intersections_m: Vec<f64>,
 }

@@ -18,7 +18,7 @@ use crate::error::Result;
 use crate::movers::Mover;
 use crate::raycast::Geometry;
 use crate::rng::Rng;
-pub use builder::{box_corners, WorldBuilder, WorldKind};
+pub use builder::{box_corners, Plan, WorldBuilder, WorldKind};
 pub use shapes::{ArcPolyline, Band, Material, Segment};
 
 /// A generated world: static geometry (indexed for ray casts) and the plan of the drive.
@@ -28,23 +28,6 @@ pub struct World {
     pub segments: Vec<Segment>,
     pub geometry: Geometry,
     pub plan: Plan,
-}
-
-/// What a world's generator plans besides the obstacles: streets, moving objects, and the
-/// centreline of the drive (in the driving lane, corners not yet rounded).
-pub struct Plan {
-    pub graph: StreetGraph,
-    pub movers: Vec<Mover>,
-    /// The drive's lane centreline, metres; at least the requested length.
-    pub route_m: Vec<[f64; 2]>,
-    /// Radius used to round the route's corners, metres.
-    pub corner_radius_m: f64,
-    /// Cruise speed a driver would choose here, m/s.
-    pub cruise_mps: f64,
-    /// Chance that the driver stops at an intersection on the route.
-    pub stop_probability: f64,
-    /// Route arc lengths (metres) of the intersections passed.
-    pub intersections_m: Vec<f64>,
 }
 
 impl World {
