@@ -57,7 +57,7 @@ pub struct CorrectFigures {
     pub held_out_rmse: f64,
     pub online: Option<OnlineFigures>,
     /// Percentage of the test likelihoods at or above the PCA floor, and the floor.
-    pub above_floor: Option<(f64, f64)>,
+    pub above_floor: Option<(f64, f32)>,
 }
 
 /// µs per frame of `Corrector::push`.
@@ -166,7 +166,7 @@ pub fn run(bench: &CorrectBench) -> Result<Vec<CorrectFigures>> {
         let online = if bench.train_only { None } else { Some(time_online(&model, &test, bench.reps)?) };
         let above_floor = model.pca.as_ref().map(|p| {
             let above = l.values.iter().filter(|v| v.abs() >= p.floor).count();
-            (100.0 * above as f64 / l.values.len() as f64, p.floor as f64)
+            (100.0 * above as f64 / l.values.len() as f64, p.floor)
         });
         figures.push(CorrectFigures {
             features,
