@@ -22,7 +22,7 @@ for _ in $(seq "$rounds"); do
     echo -n "scikit-learn lbfgs $it: "
     "$venv/bin/python" bench/sklearn_mlp.py "$dump" lbfgs "$it" --threads 1 --reps 1 2>&1 | tail -1 | sed 's/.*frames: //'
   done
-  for e in 20 50 100 120; do echo -n "slamcorr adam cosine 2e-2, $e epochs: "; slamcorr 1 --lr 2e-2 --schedule cosine --epochs "$e"; done
+  for e in 20 50 100 120; do echo -n "slamcorr adam cosine 2e-2, $e epochs: "; slamcorr 1 --optimizer adam --lr 2e-2 --schedule cosine --epochs "$e"; done
   echo -n "slamcorr adam-lbfgs 80 + 250 (L-BFGS memory 80): "; slamcorr 1 --optimizer adam-lbfgs --lr 2e-2 --schedule cosine --epochs 80 --polish 250
   echo -n "slamcorr adam-lbfgs 80 + 250, two threads: "; slamcorr 2 --optimizer adam-lbfgs --lr 2e-2 --schedule cosine --epochs 80 --polish 250
   echo -n "slamcorr lbfgs 800 (memory 80): "; slamcorr 1 --optimizer lbfgs --epochs 800
