@@ -59,9 +59,7 @@ impl SlamInput {
         };
         Ok(SlamInput { scans: track.scans, odometry, source: dir.display().to_string(), reference: None })
     }
-}
 
-impl SlamInput {
     /// Every `n`-th scan (the first, the `n+1`-th, …) with its odometry and reference: the scan
     /// rate of a slower sensor, or of a SLAM that skips scans.
     pub fn every(self, n: usize) -> Result<SlamInput> {
