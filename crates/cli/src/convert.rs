@@ -71,6 +71,10 @@ pub struct ConvertArgs {
 }
 
 pub fn run(args: &ConvertArgs) -> Result<()> {
+    crate::input::refuse_overwrite(
+        &[Some(&args.output), args.out_times.as_deref()],
+        &[Some(&args.input), args.times.as_deref()],
+    )?;
     let is_log = match args.in_format {
         Some(f) => f == InFormat::Log,
         None => convert_log::is_log(&args.input),

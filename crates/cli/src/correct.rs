@@ -31,6 +31,10 @@ pub struct CorrectArgs {
 }
 
 pub fn run(args: &CorrectArgs) -> Result<()> {
+    let run_files = args.run.as_ref().map(|r| [r.join("trajectory.tum"), r.join("likelihoods.npy")]);
+    let mut inputs = vec![Some(args.model.as_path()), args.est.as_deref(), args.run.as_deref()];
+    inputs.extend(run_files.iter().flatten().map(|p| Some(p.as_path())));
+    crate::input::refuse_overwrite(&[Some(&args.out)], &inputs)?;
     let model = slamcorr_pipeline::model_files::load_model(&args.model)?;
     let (name, est, format, likelihoods, layout) = match (&args.est, &args.run) {
         (Some(est), None) => {

@@ -192,6 +192,16 @@ fn write_plots(
 }
 
 pub fn run(args: &EvalArgs) -> Result<()> {
+    crate::input::refuse_overwrite(
+        &[args.json.as_deref(), args.plot.as_deref()],
+        &[
+            args.gt.as_deref(),
+            Some(&args.est),
+            args.corrected.as_deref(),
+            args.times.as_deref(),
+            args.relations.as_deref(),
+        ],
+    )?;
     if !(args.t_max_diff >= 0.0 && args.t_max_diff.is_finite()) {
         bail_input!("--t-max-diff must be a non-negative number of seconds, got {}", args.t_max_diff);
     }

@@ -64,6 +64,7 @@ pub struct InfoArgs {
 }
 
 pub fn run(args: &InfoArgs) -> Result<()> {
+    crate::input::refuse_overwrite(&[args.json.as_deref()], &[Some(&args.log)])?;
     let log = LaserLog::open(&args.log, &args.input.options())?;
     let s = LogSummary::of(log)?;
     let json = serde_json::to_string_pretty(&s)? + "\n";

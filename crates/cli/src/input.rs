@@ -65,3 +65,33 @@ pub fn load(path: &Path, format: TrajectoryFormat, times: Option<&Path>) -> Resu
     let trajectory = read_trajectory(path, format, times)?;
     Ok(Loaded { path: path.to_path_buf(), format, trajectory })
 }
+
+/// `p` with `.`, `..` and links resolved: an existing path itself, a path that does not exist
+/// yet through its parent; `None` when neither resolves (its parent is missing too).
+fn resolved(p: &Path) -> Option<PathBuf> {
+    if let Ok(c) = p.canonicalize() {
+        return Some(c);
+    }
+    let name = p.file_name()?;
+    let parent = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    Some(parent.canonicalize().ok()?.join(name))
+}
+
+/// Refuses a command whose output (file or directory) is one of its inputs, however spelled
+/// (`P`, `./P`, a link): writing it would destroy the input. Checked before anything is read or
+/// written; `-` (standard output) is never an input.
+pub fn refuse_overwrite(outputs: &[Option<&Path>], inputs: &[Option<&Path>]) -> Result<()> {
+    for out in outputs.iter().flatten().filter(|o| o.as_os_str() != "-") {
+        let Some(o) = resolved(out) else { continue };
+        for input in inputs.iter().flatten() {
+            if resolved(input).as_ref() == Some(&o) {
+                bail_input!(
+                    "{}: the output is also an input ({}); nothing written, choose another output",
+                    out.display(),
+                    input.display()
+                );
+            }
+        }
+    }
+    Ok(())
+}

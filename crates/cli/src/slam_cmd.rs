@@ -76,6 +76,10 @@ fn load_config(path: Option<&Path>) -> Result<SlamConfig> {
 /// Runs the SLAM and writes its outputs; returns the summary (one line, plus a note when the
 /// input's stamps had to be sorted) for the caller to print.
 pub fn run(args: &SlamArgs) -> Result<String> {
+    crate::input::refuse_overwrite(
+        &[Some(&args.out)],
+        &[args.log.as_deref(), args.track.as_deref(), args.config.as_deref(), args.reference.as_deref()],
+    )?;
     let cfg = load_config(args.config.as_deref())?;
     let input = match (&args.log, &args.track) {
         (Some(log), None) => SlamInput::from_log(log, &args.input.options())?,

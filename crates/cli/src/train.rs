@@ -15,7 +15,7 @@ use slamcorr_learn as learn;
 use slamcorr_learn::{DriftGuard, Features, Filter, ModelKind, Optimizer, Outputs, TrainConfig};
 use slamcorr_pipeline::model_files::save_model;
 use slamcorr_pipeline::training::{load_tracks, Estimate, Pair};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -217,6 +217,11 @@ fn filter(frames: f64) -> Result<Filter> {
 }
 
 pub fn run(args: &TrainArgs) -> Result<()> {
+    let run_files: Vec<PathBuf> =
+        args.run.iter().flat_map(|r| [r.join("trajectory.tum"), r.join("likelihoods.npy")]).collect();
+    let inputs: Vec<Option<&Path>> =
+        args.gt.iter().chain(&args.est).chain(&args.run).chain(&run_files).map(|p| Some(p.as_path())).collect();
+    crate::input::refuse_overwrite(&[Some(&args.out)], &inputs)?;
     if !args.est.is_empty() && !args.run.is_empty() {
         bail_input!("give either --est or --run for every pair, not both");
     }
