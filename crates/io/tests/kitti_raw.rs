@@ -169,3 +169,14 @@ fn a_kitti_drive_directory_streams_scans_and_oxts_in_time_order() {
     assert!((data.ground_truth[0].world_from_robot.theta + 2.6087069803847).abs() < 1e-12);
     std::fs::remove_dir_all(&drive).unwrap();
 }
+
+#[test]
+fn a_missing_velodyne_file_is_no_such_file() {
+    let missing = std::env::temp_dir().join(format!("slamcorr-missing-{}.bin", std::process::id()));
+    let e = slamcorr_io::LaserLog::open(&missing, &Default::default()).err().expect("a missing .bin");
+    let msg = e.to_string();
+    assert!(msg.contains(&missing.display().to_string()) && !msg.contains("not a KITTI raw drive"), "{msg}");
+    assert!(e.is_bad_input(), "{msg}");
+    // The real scan still opens as a KITTI raw log.
+    assert!(slamcorr_io::LaserLog::open(&kitti().join("velodyne/000000.bin"), &Default::default()).is_ok());
+}

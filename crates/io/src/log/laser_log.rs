@@ -30,7 +30,12 @@ impl LogFormat {
     /// Detects the format: a directory or a `.bin` file is KITTI raw; a file starting with the
     /// bag magic `#ROSBAG V` is a bag; anything else is read as CARMEN text.
     pub fn detect(path: &Path) -> Result<LogFormat> {
-        if path.is_dir() || path.extension().is_some_and(|e| e == "bin") {
+        if path.is_dir() {
+            return Ok(LogFormat::KittiRaw);
+        }
+        if path.extension().is_some_and(|e| e == "bin") {
+            // A Velodyne scan: it must exist ("no such file", not "not a KITTI raw drive").
+            open(path)?;
             return Ok(LogFormat::KittiRaw);
         }
         let mut head = [0u8; 13];
