@@ -9,8 +9,8 @@
 //!   match whose beams all agree within 5.1 mm (half the rounding step, and float slack; a
 //!   non-finite range agrees only with a non-finite one); a reference scan that matches none is
 //!   left out and counted.
-//! - A TUM trajectory is associated by stamp: each pose with the scan of the nearest stamp within
-//!   `t_max_diff_s`, in order.
+//! - A TUM trajectory is associated by stamp (evo's nearest-timestamp rule, `metrics::associate`):
+//!   each pose with the scan of the nearest stamp within `t_max_diff_s`, kept in scan order.
 //!
 //! The run keeps the associated scans whose stamps increase (a scan stamped before the previous
 //! kept one is left out and counted). Fewer than 2 associated frames, or fewer than half of the reference's poses, is an error
@@ -104,20 +104,14 @@ pub fn associate(
             "scan content"
         }
         Reference::Tum(t) => {
-            let mut by_stamp: Vec<usize> = (0..scans.len()).collect();
-            by_stamp.sort_by(|&a, &b| scans[a].stamp_s.total_cmp(&scans[b].stamp_s));
-            for (&stamp, pose) in t.stamps().iter().zip(t.poses()) {
-                let at = by_stamp.partition_point(|&i| scans[i].stamp_s < stamp);
-                let nearest = [at.checked_sub(1), Some(at)]
-                    .into_iter()
-                    .flatten()
-                    .filter_map(|k| by_stamp.get(k).copied())
-                    .min_by(|&a, &b| (scans[a].stamp_s - stamp).abs().total_cmp(&(scans[b].stamp_s - stamp).abs()));
-                if let Some(i) = nearest.filter(|&i| (scans[i].stamp_s - stamp).abs() <= t_max_diff_s) {
-                    if ids.last().is_none_or(|&last| i > last) {
-                        ids.push(i);
-                        poses.push(*pose);
-                    }
+            // evo's nearest-timestamp rule (`metrics::associate`) against the scans' stamps.
+            let stamps =
+                Trajectory::new(scans.iter().map(|s| s.stamp_s).collect(), vec![Pose2::identity(); scans.len()]);
+            let pairs = slamcorr_metrics::associate(&stamps, t, t_max_diff_s);
+            for (&i, &k) in pairs.reference.iter().zip(&pairs.estimate) {
+                if ids.last().is_none_or(|&last| i > last) {
+                    ids.push(i);
+                    poses.push(t.poses()[k]);
                 }
             }
             "stamp"

@@ -80,3 +80,19 @@ fn every_keeps_one_scan_in_n_with_its_odometry_and_reference() {
     let e = bag("mit-csail").every(0).err().expect("every 0");
     assert!(e.is_bad_input() && e.to_string().contains("every must be at least 1"), "{e}");
 }
+
+#[test]
+fn a_tum_reference_associates_by_stamp() {
+    // The mit-csail reference poses at the bag's stamps, written as TUM: the same 406 scans.
+    let carmen = freiburg("carmen/csail-corrected.log.gz");
+    let (by_content, a) = bag("mit-csail").on_reference(&carmen, 0.01).unwrap();
+    let stamps = by_content.scans.iter().map(|s| s.stamp_s).collect();
+    let tum = std::env::temp_dir().join(format!("slamcorr-reference-{}.tum", std::process::id()));
+    let reference = slamcorr_geom::Trajectory::new(stamps, by_content.reference.clone().unwrap());
+    slamcorr_io::write_trajectory(&tum, slamcorr_io::TrajectoryFormat::Tum, &reference).unwrap();
+    let (by_stamp, b) = bag("mit-csail").on_reference(&tum, 0.01).unwrap();
+    assert_eq!((b.method, &b.scans, b.reference_poses), ("stamp", &a.scans, 406));
+    let same = by_stamp.scans.iter().zip(&by_content.scans).all(|(x, y)| x.stamp_s == y.stamp_s);
+    assert!(same && by_stamp.scans.len() == 406);
+    std::fs::remove_file(&tum).unwrap();
+}
