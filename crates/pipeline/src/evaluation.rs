@@ -170,8 +170,6 @@ pub struct EvalReport<'a> {
 impl EvalReport<'_> {
     /// Writes the report as pretty JSON (complete or absent).
     pub fn write(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string_pretty(self).map_err(|e| Error::Failed(format!("{}: {e}", path.display())))?;
-        slamcorr_io::write_bytes_atomic(path, (text + "\n").as_bytes())?;
-        Ok(())
+        crate::json::write_pretty(path, self)
     }
 }

@@ -23,6 +23,7 @@ pub mod bench;
 mod error;
 pub mod evaluation;
 pub mod experiment;
+mod json;
 pub mod model_files;
 pub mod pairs;
 mod progress;

@@ -35,9 +35,7 @@ pub fn cached(dir: &Path, key: &str) -> bool {
 /// Marks `dir`'s outputs as those of `key` (written last, after the outputs).
 pub fn mark(dir: &Path, key: &str, description: &str) -> Result<()> {
     let file = StageFile { key: key.into(), description: description.into() };
-    let text = serde_json::to_string_pretty(&file).map_err(|e| crate::Error::Failed(e.to_string()))? + "\n";
-    slamcorr_io::write_bytes_atomic(&dir.join("stage.json"), text.as_bytes())?;
-    Ok(())
+    crate::json::write_pretty(&dir.join("stage.json"), &file)
 }
 
 #[cfg(test)]

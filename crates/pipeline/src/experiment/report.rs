@@ -18,9 +18,7 @@ use crate::pairs::reference_poses;
 use crate::{bad_input, Error, Result};
 
 pub fn write_results(paths: &Paths, r: &Results) -> Result<()> {
-    let text = serde_json::to_string_pretty(r).map_err(|e| Error::Failed(e.to_string()))? + "\n";
-    write_bytes_atomic(&paths.results(), text.as_bytes())?;
-    Ok(())
+    crate::json::write_pretty(&paths.results(), r)
 }
 
 pub fn write_markdown(paths: &Paths, r: &Results) -> Result<()> {
