@@ -31,9 +31,9 @@ pub struct CorrectArgs {
 }
 
 pub fn run(args: &CorrectArgs) -> Result<()> {
-    let run_files = args.run.as_ref().map(|r| [r.join("trajectory.tum"), r.join("likelihoods.npy")]);
+    let run_files = args.run.as_deref().map(slamcorr_io::slam_run::run_files).unwrap_or_default();
     let mut inputs = vec![Some(args.model.as_path()), args.est.as_deref(), args.run.as_deref()];
-    inputs.extend(run_files.iter().flatten().map(|p| Some(p.as_path())));
+    inputs.extend(run_files.iter().map(|p| Some(p.as_path())));
     crate::input::refuse_overwrite(&[Some(&args.out)], &inputs)?;
     let model = slamcorr_pipeline::model_files::load_model(&args.model)?;
     let (name, est, format, likelihoods, layout) = match (&args.est, &args.run) {
@@ -44,7 +44,7 @@ pub fn run(args: &CorrectArgs) -> Result<()> {
         (None, Some(dir)) => {
             let r = slamcorr_io::read_slam_run(dir, model.spec.features.uses_likelihoods())?;
             (
-                dir.join("trajectory.tum"),
+                dir.join(slamcorr_io::slam_run::TRAJECTORY),
                 r.trajectory,
                 args.format.unwrap_or(TrajectoryFormat::Tum),
                 r.likelihoods,

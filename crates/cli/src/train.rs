@@ -217,8 +217,7 @@ fn filter(frames: f64) -> Result<Filter> {
 }
 
 pub fn run(args: &TrainArgs) -> Result<()> {
-    let run_files: Vec<PathBuf> =
-        args.run.iter().flat_map(|r| [r.join("trajectory.tum"), r.join("likelihoods.npy")]).collect();
+    let run_files: Vec<PathBuf> = args.run.iter().flat_map(|r| slamcorr_io::slam_run::run_files(r)).collect();
     let inputs: Vec<Option<&Path>> =
         args.gt.iter().chain(&args.est).chain(&args.run).chain(&run_files).map(|p| Some(p.as_path())).collect();
     crate::input::refuse_overwrite(&[Some(&args.out)], &inputs)?;

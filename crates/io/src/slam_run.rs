@@ -174,6 +174,12 @@ fn toml_line(text: &str, e: &toml::de::Error) -> usize {
     e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count()).unwrap_or(1)
 }
 
+/// The files of the run directory `dir` that [`read_slam_run`] reads, whether they exist or
+/// not: what a command that reads the run must not write over.
+pub fn run_files(dir: &Path) -> Vec<PathBuf> {
+    [TRAJECTORY, LIKELIHOODS, META, FRAME_STAMPS, REFERENCE].iter().map(|f| dir.join(f)).collect()
+}
+
 /// Reads a run directory: its trajectory, the candidate layout of its `slam.toml` (if any), and
 /// with `likelihoods` its distributions (which must then exist, pair one row per pose, and have
 /// the layout's number of columns).
