@@ -80,6 +80,11 @@ pub struct EvalArgs {
     /// Freiburg ground-truth relations, scored on the estimate (and the corrected one).
     #[arg(long, value_name = "FILE")]
     relations: Option<PathBuf>,
+    /// Relations: an endpoint with no pose within --t-max-diff takes the pose interpolated
+    /// between the two around it when they are at most S seconds apart (a SLAM run on every
+    /// Nth scan). 0: nearest pose only, the benchmark's rule.
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    relations_max_gap: f64,
     /// Write every number as JSON.
     #[arg(long, value_name = "OUT")]
     json: Option<PathBuf>,
@@ -205,6 +210,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     if !(args.t_max_diff >= 0.0 && args.t_max_diff.is_finite()) {
         bail_input!("--t-max-diff must be a non-negative number of seconds, got {}", args.t_max_diff);
     }
+    if !(args.relations_max_gap >= 0.0 && args.relations_max_gap.is_finite()) {
+        bail_input!("--relations-max-gap must be a non-negative number of seconds, got {}", args.relations_max_gap);
+    }
     if !(args.delta > 0.0 && args.delta.is_finite()) || (args.delta_unit == DeltaUnit::F && args.delta.fract() != 0.0) {
         bail_input!("--delta must be positive (a whole number of frames with --delta-unit f), got {}", args.delta);
     }
@@ -266,12 +274,19 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         let mut results = Vec::new();
         let targets = [Some(("SLAM", &est)), corrected.as_ref().map(|c| ("corrected", c))];
         for (name, traj) in targets.into_iter().flatten() {
-            let r = evaluation::relations(input(traj, args), &relations, rel_path, args.t_max_diff)?;
+            let r = evaluation::relations(
+                input(traj, args),
+                &relations,
+                rel_path,
+                args.t_max_diff,
+                args.relations_max_gap,
+            )?;
             println!(
-                "relations ({name}): {} of {} matched ({} unmatched); trans |e| {:.4} ± {:.4} m, rot |e| {:.4} ± {:.4} deg",
+                "relations ({name}): {} of {} matched ({} unmatched, {} interpolated); trans |e| {:.4} ± {:.4} m, rot |e| {:.4} ± {:.4} deg",
                 r.count,
                 relations.len(),
                 r.unmatched,
+                r.interpolated,
                 r.trans_abs_m.mean,
                 r.trans_abs_m.std,
                 r.rot_abs_rad.mean * DEG_PER_RAD,

@@ -70,3 +70,46 @@ fn mit_csail_relation_errors_are_pinned() {
 fn fr079_relation_errors_are_pinned() {
     slam_then_relations("fr079");
 }
+
+/// A run on every third scan of mit-csail pairs with few relations by nearest stamp (both
+/// endpoints must be processed scans); with `--relations-max-gap` every relation is scored,
+/// nearly all through an interpolated endpoint.
+#[test]
+fn a_decimated_run_is_scored_through_interpolated_endpoints() {
+    let data = shared_data().join("freiburg");
+    let bag = data.join("bags/mit-csail.orig.bag");
+    let relations = data.join("relations/mit-csail.relations");
+    assert!(bag.is_file() && relations.is_file(), "real data missing: {} or {}", bag.display(), relations.display());
+    let dir = std::env::temp_dir().join(format!("slamcorr-freiburg-every3-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let arg = OsStr::new;
+    let out = dir.join("run");
+    run(&[arg("slam"), arg("--log"), bag.as_os_str(), arg("--out"), out.as_os_str(), arg("--every"), arg("3")]);
+    let trajectory = out.join("trajectory.tum");
+    let score = |gap: &str| -> Value {
+        let json = dir.join(format!("gap-{gap}.json"));
+        run(&[
+            arg("eval"),
+            arg("--est"),
+            trajectory.as_os_str(),
+            arg("--relations"),
+            relations.as_os_str(),
+            arg("--relations-max-gap"),
+            arg(gap),
+            arg("--json"),
+            json.as_os_str(),
+        ]);
+        let e: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        e["relations"].clone()
+    };
+    let nearest = score("0");
+    assert_eq!(nearest["interpolated"].as_u64(), Some(0), "{nearest}");
+    assert!(nearest["count"].as_u64().unwrap() < 100, "nearest stamp only: few relations pair: {nearest}");
+    let interpolated = score("2");
+    assert_eq!(interpolated["count"].as_u64(), Some(1172), "{interpolated}");
+    assert!(interpolated["interpolated"].as_u64().unwrap() > 1000, "{interpolated}");
+    // 0.174 m measured with the default configuration; the published scan-matching figure is 0.106.
+    let trans = num(&interpolated, &["trans_abs_m", "mean"]);
+    assert!(trans > 0.0 && trans < 0.25, "every-3rd-scan relation error {trans} m");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -104,6 +104,14 @@ impl Pose2 {
         Pose2::new(self.x, -self.y, -self.theta)
     }
 
+    /// The pose a fraction `f` of the way from `self` to `other`: position linear, heading along
+    /// the shorter arc (`f = 0` is `self`, `f = 1` is `other`).
+    #[inline]
+    pub fn interpolate(&self, other: &Pose2, f: f64) -> Pose2 {
+        let dth = wrap_angle(other.theta - self.theta);
+        Pose2::new(self.x + f * (other.x - self.x), self.y + f * (other.y - self.y), self.theta + f * dth)
+    }
+
     /// True when every component is finite.
     #[inline]
     pub fn is_finite(&self) -> bool {

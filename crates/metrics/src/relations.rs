@@ -7,7 +7,14 @@
 //! `E = δ_gt ⊖ δ_est`. Reported as in the paper: mean ± sample standard deviation (n − 1) of
 //! `‖t(E)‖`, `‖t(E)‖²`, `|θ(E)|` and `θ(E)²`.
 //!
-//! **Unmatched endpoints**: a relation with an endpoint that has no pose within `max_diff_s` is
+//! **Interpolated endpoints**: a trajectory that skips scans (a SLAM run on every Nth scan of a
+//! log) has no pose near most relation endpoints. With `max_gap_s > 0`, an endpoint with no pose
+//! within `max_diff_s` takes the pose interpolated between the two poses around it (position
+//! linear, heading along the shorter arc), when those are at most `max_gap_s` apart; such
+//! relations are counted in [`RelationsResult::interpolated`]. `max_gap_s = 0` (the default of
+//! `slamcorr eval`) is the benchmark's rule: nearest pose only.
+//!
+//! **Unmatched endpoints**: a relation with an endpoint that has no pose this way is
 //! skipped and counted in [`RelationsResult::unmatched`]; it never contributes a zero error.
 //! When no relation matches, the result is an error. With one matched relation the standard
 //! deviations are 0.
@@ -41,8 +48,11 @@ impl MeanStd {
 pub struct RelationsResult {
     /// Relations with both endpoints matched (the ones in the statistics).
     pub count: usize,
-    /// Relations skipped because an endpoint had no pose within `max_diff_s`.
+    /// Relations skipped because an endpoint had no pose within `max_diff_s` (nor an
+    /// interpolated one).
     pub unmatched: usize,
+    /// Matched relations with at least one interpolated endpoint (0 when `max_gap_s = 0`).
+    pub interpolated: usize,
     pub trans_abs_m: MeanStd,
     pub trans_sq_m2: MeanStd,
     pub rot_abs_rad: MeanStd,
@@ -51,20 +61,37 @@ pub struct RelationsResult {
     pub errors: Vec<Pose2>,
 }
 
-/// Scores `trajectory` on ground-truth `relations`.
-pub fn relations_error(trajectory: &Trajectory, relations: &[Relation], max_diff_s: f64) -> Result<RelationsResult> {
+/// Scores `trajectory` on ground-truth `relations`; endpoints are interpolated across gaps of at
+/// most `max_gap_s` (module doc; 0: never).
+pub fn relations_error(
+    trajectory: &Trajectory,
+    relations: &[Relation],
+    max_diff_s: f64,
+    max_gap_s: f64,
+) -> Result<RelationsResult> {
     if max_diff_s.is_nan() || max_diff_s < 0.0 {
         return Err(Error::InvalidParameter { name: "max_diff_s", value: max_diff_s, why: "must be ≥ 0" });
     }
-    let (index, poses) = (StampIndex::new(trajectory.stamps()), trajectory.poses());
+    if !(max_gap_s.is_finite() && max_gap_s >= 0.0) {
+        return Err(Error::InvalidParameter { name: "max_gap_s", value: max_gap_s, why: "must be ≥ 0 and finite" });
+    }
+    let index = StampIndex::new(trajectory.stamps());
+    let pose_at = |t: f64| -> Option<(Pose2, bool)> {
+        if let Some(i) = index.nearest(t, max_diff_s) {
+            return Some((trajectory.poses()[i], false));
+        }
+        let (k, f) = index.bracket(t, max_gap_s)?;
+        Some((trajectory.poses()[k].interpolate(&trajectory.poses()[k + 1], f), true))
+    };
     let mut errors = Vec::with_capacity(relations.len());
-    let mut unmatched = 0;
+    let (mut unmatched, mut interpolated) = (0, 0);
     for rel in relations {
-        let (Some(i), Some(j)) = (index.nearest(rel.t1_s, max_diff_s), index.nearest(rel.t2_s, max_diff_s)) else {
+        let (Some((p1, i1)), Some((p2, i2))) = (pose_at(rel.t1_s), pose_at(rel.t2_s)) else {
             unmatched += 1;
             continue;
         };
-        let delta_est = poses[j].relative_to(&poses[i]);
+        interpolated += usize::from(i1 || i2);
+        let delta_est = p2.relative_to(&p1);
         errors.push(rel.delta.relative_to(&delta_est)); // E = δ_gt ⊖ δ_est
     }
     if errors.is_empty() {
@@ -76,6 +103,7 @@ pub fn relations_error(trajectory: &Trajectory, relations: &[Relation], max_diff
     Ok(RelationsResult {
         count: errors.len(),
         unmatched,
+        interpolated,
         trans_abs_m: MeanStd::of(&trans),
         trans_sq_m2: MeanStd::of(&sq(&trans)),
         rot_abs_rad: MeanStd::of(&rot),
@@ -117,7 +145,7 @@ mod tests {
             // t2 = 3.5 s has no pose within 10 ms: skipped and counted.
             Relation { t1_s: 0.0, t2_s: 3.5, delta: Pose2::new(9.0, 9.0, 0.0) },
         ];
-        let r = relations_error(&square_walk(), &relations, 0.01).unwrap();
+        let r = relations_error(&square_walk(), &relations, 0.01, 0.0).unwrap();
         assert_eq!((r.count, r.unmatched), (3, 1));
         let expected = [(0.2, 0.0, 0.0), (0.0, 0.0, 0.1), (0.4, -0.3, 0.0)];
         for (e, (x, y, t)) in r.errors.iter().zip(expected) {
@@ -142,11 +170,34 @@ mod tests {
     fn no_match_is_an_error_and_one_match_has_zero_std() {
         let rel = |t1_s, t2_s| Relation { t1_s, t2_s, delta: Pose2::new(1.0, 0.0, 0.0) };
         assert!(matches!(
-            relations_error(&square_walk(), &[rel(5.0, 6.0)], 0.01),
+            relations_error(&square_walk(), &[rel(5.0, 6.0)], 0.01, 0.0),
             Err(Error::NoMatchedRelations { total: 1, .. })
         ));
-        let r = relations_error(&square_walk(), &[rel(0.0, 1.0)], 0.01).unwrap();
+        let r = relations_error(&square_walk(), &[rel(0.0, 1.0)], 0.01, 0.0).unwrap();
         assert_eq!(r.count, 1);
         assert_eq!(r.trans_abs_m, MeanStd { mean: 0.0, std: 0.0 });
+    }
+
+    #[test]
+    fn endpoints_between_poses_are_interpolated_only_across_short_gaps() {
+        // 0.5 s is halfway between (0,0,0) and (1,0,0); 2.5 s halfway between (1,1,π/2) and
+        // (0,1,π): (0.5, 1, 3π/4). Moved, seen from (0.5,0,0): (0, 1, 3π/4).
+        let rel = Relation { t1_s: 0.5, t2_s: 2.5, delta: Pose2::new(0.0, 1.0, 0.75 * std::f64::consts::PI) };
+        assert!(matches!(relations_error(&square_walk(), &[rel], 0.01, 0.0), Err(Error::NoMatchedRelations { .. })));
+        // Gaps are 1 s: a 0.9 s limit refuses them, 1 s takes them.
+        assert!(relations_error(&square_walk(), &[rel], 0.01, 0.9).is_err());
+        let r = relations_error(&square_walk(), &[rel], 0.01, 1.0).unwrap();
+        assert_eq!((r.count, r.unmatched, r.interpolated), (1, 0, 1));
+        assert_abs_diff_eq!(r.trans_abs_m.mean, 0.0, epsilon = 1e-12);
+        assert_abs_diff_eq!(r.rot_abs_rad.mean, 0.0, epsilon = 1e-12);
+        // A matched endpoint stays the nearest pose: 1.004 → pose at 1 s, not interpolated.
+        let exact = Relation { t1_s: 1.004, t2_s: 2.5, delta: Pose2::identity() };
+        let r = relations_error(&square_walk(), &[exact], 0.01, 1.0).unwrap();
+        assert_eq!(r.interpolated, 1);
+        let e = r.errors[0];
+        // δ_est from (1,0,0) to (0.5,1,3π/4) is (−0.5, 1, 3π/4); E = δ_est⁻¹.
+        let inv = Pose2::new(-0.5, 1.0, 0.75 * std::f64::consts::PI).inverse();
+        assert_abs_diff_eq!(e.x, inv.x, epsilon = 1e-12);
+        assert_abs_diff_eq!(e.y, inv.y, epsilon = 1e-12);
     }
 }

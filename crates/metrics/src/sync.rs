@@ -103,6 +103,23 @@ impl<'a> StampIndex<'a> {
     }
 }
 
+impl StampIndex<'_> {
+    /// `(k, f)` with `stamps[k] ≤ t ≤ stamps[k + 1]`, `f` the fraction of the way, when the two
+    /// are at most `max_gap_s` apart; `None` for unsorted stamps or outside their span.
+    pub(crate) fn bracket(&self, t: f64, max_gap_s: f64) -> Option<(usize, f64)> {
+        let s = self.stamps;
+        if !self.sorted || !t.is_finite() || s.len() < 2 {
+            return None;
+        }
+        let k = s.partition_point(|&x| x <= t).checked_sub(1)?;
+        if k + 1 >= s.len() {
+            return None;
+        }
+        let gap = s[k + 1] - s[k];
+        (gap > 0.0 && gap <= max_gap_s).then(|| (k, (t - s[k]) / gap))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

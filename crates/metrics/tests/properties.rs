@@ -85,7 +85,7 @@ proptest! {
             t2_s: gt.stamps()[j],
             delta: gt.poses()[j].relative_to(&gt.poses()[i]),
         }).collect();
-        let rel = relations_error(&est, &relations, 0.01).unwrap();
+        let rel = relations_error(&est, &relations, 0.01, 0.0).unwrap();
         prop_assert_eq!((rel.count, rel.unmatched), (r.pairs.len(), 0));
         prop_assert!((rel.trans_abs_m.mean - r.trans.mean).abs() < 1e-9);
         prop_assert!((rel.rot_abs_rad.mean - r.rot.mean).abs() < 1e-12);

@@ -92,14 +92,16 @@ pub fn evaluate(a: &Associated, params: &EvalParams) -> Result<(Evaluation, Opti
     Ok((raw, corrected))
 }
 
-/// The Freiburg relation errors of `input` (docs/design.md §3).
+/// The Freiburg relation errors of `input` (docs/design.md §3); endpoints interpolated across
+/// gaps of at most `max_gap_s` (0: never).
 pub fn relations(
     input: Input,
     relations: &[Relation],
     relations_path: &Path,
     t_max_diff_s: f64,
+    max_gap_s: f64,
 ) -> Result<RelationsResult> {
-    metrics::relations_error(input.trajectory, relations, t_max_diff_s)
+    metrics::relations_error(input.trajectory, relations, t_max_diff_s, max_gap_s)
         .context(|| format!("relations {} on {}", relations_path.display(), input.path.display()))
 }
 
@@ -130,6 +132,8 @@ fn scaled(m: &MeanStd, scale: f64) -> MeanStdReport {
 pub struct RelationsReport {
     count: usize,
     unmatched: usize,
+    /// Matched relations with an interpolated endpoint (`eval --relations-max-gap`).
+    interpolated: usize,
     trans_abs_m: MeanStdReport,
     trans_sq_m2: MeanStdReport,
     rot_abs_deg: MeanStdReport,
@@ -144,6 +148,7 @@ impl RelationsReport {
         RelationsReport {
             count: r.count,
             unmatched: r.unmatched,
+            interpolated: r.interpolated,
             trans_abs_m: scaled(&r.trans_abs_m, 1.0),
             trans_sq_m2: scaled(&r.trans_sq_m2, 1.0),
             rot_abs_deg: scaled(&r.rot_abs_rad, DEG_PER_RAD),

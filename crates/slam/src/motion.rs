@@ -71,9 +71,7 @@ pub fn odometry_at(odom: &[Odometry], stamp_s: f64) -> Option<Pose2> {
     }
     let (a, b) = (&odom[i - 1], &odom[i]);
     let f = (stamp_s - a.stamp_s) / (b.stamp_s - a.stamp_s);
-    let (pa, pb) = (a.odom_from_robot, b.odom_from_robot);
-    let dth = slamcorr_geom::wrap_angle(pb.theta - pa.theta);
-    Some(Pose2::new(pa.x + f * (pb.x - pa.x), pa.y + f * (pb.y - pa.y), slamcorr_geom::wrap_angle(pa.theta + f * dth)))
+    Some(a.odom_from_robot.interpolate(&b.odom_from_robot, f))
 }
 
 #[cfg(test)]

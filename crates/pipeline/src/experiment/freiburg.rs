@@ -66,7 +66,7 @@ model is applied (no ground-truth trajectory to train on)."
             read_trajectory(&out.join("freiburg").join(name).join("trajectory.tum"), TrajectoryFormat::Tum, None)?;
         let rel_path = data.join("relations").join(format!("{name}.relations"));
         let relations = slamcorr_io::read_relations(&rel_path)?;
-        let r = slamcorr_metrics::relations_error(&traj, &relations, 0.01)
+        let r = slamcorr_metrics::relations_error(&traj, &relations, 0.01, 0.0)
             .context(|| format!("relations {}", rel_path.display()))?;
         section.relations.insert(
             name.to_string(),
