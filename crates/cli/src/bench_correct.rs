@@ -10,11 +10,12 @@ use std::path::PathBuf;
 
 #[derive(Args)]
 pub struct BenchCorrectArgs {
-    /// Training frames (split into four tracks).
-    #[arg(long, default_value_t = 17_000)]
+    /// Training frames (split into four tracks), 100 to 100000 (frames × 845 likelihoods are
+    /// made in memory: 0.34 GB at the bound).
+    #[arg(long, default_value_t = 17_000, value_parser = crate::input::count(100, 100_000))]
     frames: usize,
-    /// Timing repetitions (the median is reported).
-    #[arg(long, default_value_t = 15)]
+    /// Timing repetitions (the median is reported), 1 to 1000.
+    #[arg(long, default_value_t = 15, value_parser = crate::input::count(1, 1000))]
     reps: usize,
     #[command(flatten)]
     optim: crate::train::OptimArgs,

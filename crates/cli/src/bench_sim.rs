@@ -10,9 +10,11 @@ pub struct BenchSimArgs {
     pub world: String,
     #[arg(long, default_value = "hdl64-cut")]
     pub sensor: String,
-    #[arg(long, default_value_t = 300)]
+    /// Scans timed per run, 1 to 100000 (at most the planned track's).
+    #[arg(long, default_value_t = 300, value_parser = crate::input::count(1, 100_000))]
     pub frames: usize,
-    #[arg(long, default_value_t = 5)]
+    /// Runs (the median is reported), 1 to 1000.
+    #[arg(long, default_value_t = 5, value_parser = crate::input::count(1, 1000))]
     pub repeats: usize,
     #[arg(long, default_value_t = 7)]
     pub seed: u64,

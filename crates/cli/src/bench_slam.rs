@@ -11,8 +11,8 @@ pub struct BenchSlamArgs {
     /// Write the figures as JSON here (atomically).
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Runs per figure (the median is reported).
-    #[arg(long, default_value_t = 5)]
+    /// Runs per figure (the median is reported), 1 to 1000.
+    #[arg(long, default_value_t = 5, value_parser = crate::input::count(1, 1000))]
     pub runs: usize,
 }
 

@@ -18,8 +18,9 @@ pub struct ExperimentArgs {
     /// Redo every stage even when its cached outputs match.
     #[arg(long)]
     pub force: bool,
-    /// Tracks (or models) processed at once; the results do not depend on it.
-    #[arg(long)]
+    /// Tracks (or models) processed at once, 1 to 256 (default: the cores); the results do not
+    /// depend on it.
+    #[arg(long, value_parser = crate::input::count(1, crate::input::MAX_THREADS))]
     pub jobs: Option<usize>,
     /// The shared real data (KITTI, Freiburg) for the real-data sections.
     #[arg(long, default_value = "../shared/data")]

@@ -95,3 +95,13 @@ pub fn refuse_overwrite(outputs: &[Option<&Path>], inputs: &[Option<&Path>]) -> 
     }
     Ok(())
 }
+
+/// Most threads (or jobs) a command starts: more than this is a typo, not a machine (each thread
+/// is an OS thread with its own stack; the results never depend on the count).
+pub const MAX_THREADS: u64 = 256;
+
+/// Parser of a count argument in `min..=max`: anything else is a usage error (exit 2) naming the
+/// flag and the range, before any work starts.
+pub fn count(min: u64, max: u64) -> clap::builder::RangedU64ValueParser<usize> {
+    clap::builder::RangedU64ValueParser::<usize>::new().range(min..=max)
+}

@@ -37,8 +37,8 @@ pub struct SimulateArgs {
     /// Output directory (a track directory, or the protocol's root).
     #[arg(long)]
     pub out: PathBuf,
-    /// Tracks simulated at once (protocol only); the output does not depend on it.
-    #[arg(long, default_value_t = 1)]
+    /// Tracks simulated at once (protocol only), 1 to 256; the output does not depend on it.
+    #[arg(long, default_value_t = 1, value_parser = crate::input::count(1, crate::input::MAX_THREADS))]
     pub jobs: usize,
     /// Protocol only: simulate just this split (train, test, validation).
     #[arg(long)]

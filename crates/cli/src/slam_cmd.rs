@@ -29,7 +29,7 @@ pub struct SlamArgs {
     #[arg(long, value_name = "FILE", requires = "log")]
     pub reference: Option<PathBuf>,
     /// Keep every N-th scan of the input (after --reference): the scan rate of a slower sensor.
-    #[arg(long, value_name = "N", default_value_t = 1)]
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = crate::input::count(1, u64::MAX))]
     pub every: usize,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR")]
@@ -37,12 +37,12 @@ pub struct SlamArgs {
     /// SLAM configuration (TOML, the `[config]` table layout of `slam.toml`); default: built in.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Threads for scoring the headings (results are identical for any count).
-    #[arg(long, default_value_t = 1)]
+    /// Threads for scoring the headings (results are identical for any count), 1 to 256.
+    #[arg(long, default_value_t = 1, value_parser = crate::input::count(1, crate::input::MAX_THREADS))]
     pub threads: usize,
     /// Replay the input this many times in a row (odometry and stamps continued): long runs for
-    /// the memory figures.
-    #[arg(long, default_value_t = 1)]
+    /// the memory figures. Scans × replays is at most 1000000 frames.
+    #[arg(long, default_value_t = 1, value_parser = crate::input::count(1, MAX_FRAMES as u64))]
     pub repeat: usize,
     /// Spill the map tiles that leave the in-memory window to files under OUT/.tiles (removed at
     /// the end) instead of keeping them compressed in memory: memory flat on unbounded drives.
@@ -51,8 +51,8 @@ pub struct SlamArgs {
     /// Use only the first N scans of the input.
     #[arg(long, value_name = "N")]
     pub max_scans: Option<usize>,
-    /// Longest side of map.png, pixels (the map is downsampled to fit).
-    #[arg(long, default_value_t = 4000)]
+    /// Longest side of map.png, pixels (the map is downsampled to fit), 16 to 8192.
+    #[arg(long, default_value_t = 4000, value_parser = crate::input::count(16, 8192))]
     pub map_max_px: usize,
     /// Do not draw a progress bar.
     #[arg(long)]
@@ -61,11 +61,22 @@ pub struct SlamArgs {
     pub input: LogInputArgs,
 }
 
+/// Most frames (scans × `--repeat`) a run may have. Each frame keeps its pose, stamp and odometry
+/// in memory until `trajectory.tum` is written sorted (≈ 64 bytes, twice while sorting) and
+/// writes a row of `likelihoods.npy` (845 × 4 bytes by default): 10⁶ frames are ≈ 0.2 GB of
+/// memory, 3.4 GB of disk and, at the §9 target of 1500 scans/s, about 11 minutes; an absurd
+/// `--repeat` is refused before anything is allocated.
+pub const MAX_FRAMES: usize = 1_000_000;
+
 fn load_config(path: Option<&Path>) -> Result<SlamConfig> {
     let Some(path) = path else { return Ok(SlamConfig::default()) };
     let text = slamcorr_io::read_text(path)?;
     match toml::from_str::<SlamConfig>(&text) {
-        Ok(cfg) => Ok(cfg),
+        // Checked here, before the input is read: a refused configuration costs nothing.
+        Ok(cfg) => match cfg.validate() {
+            Ok(()) => Ok(cfg),
+            Err(e) => bail_input!("{}: {e}", path.display()),
+        },
         Err(e) => {
             let line = e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count()).unwrap_or(1);
             bail_input!("{}:{line}: {}", path.display(), e.message())
@@ -94,6 +105,14 @@ pub fn run(args: &SlamArgs) -> Result<String> {
         None => (input, None),
     };
     let input = input.every(args.every)?;
+    let scans = args.max_scans.map_or(input.scans.len(), |m| m.min(input.scans.len()));
+    if scans.checked_mul(args.repeat).is_none_or(|frames| frames > MAX_FRAMES) {
+        bail_input!(
+            "--repeat {}: {scans} scans × {} replays is more than {MAX_FRAMES} frames (each keeps its pose in memory and a row of likelihoods on disk)",
+            args.repeat,
+            args.repeat
+        );
+    }
     let opts = SlamRunOptions {
         threads: args.threads,
         repeat: args.repeat,

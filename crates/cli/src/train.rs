@@ -92,20 +92,20 @@ pub struct OptimArgs {
     /// `--epochs`.
     #[arg(long, value_enum, default_value_t = ScheduleArg::of(defaults().schedule))]
     schedule: ScheduleArg,
-    /// Adam minibatch size.
-    #[arg(long, default_value_t = defaults().batch_size)]
+    /// Adam minibatch size, 1 to 1048576.
+    #[arg(long, default_value_t = defaults().batch_size, value_parser = crate::input::count(1, 1 << 20))]
     batch: usize,
-    /// Epochs (Adam) or iterations (L-BFGS) at most.
-    #[arg(long, default_value_t = defaults().max_epochs)]
+    /// Epochs (Adam) or iterations (L-BFGS) at most, 1 to 100000.
+    #[arg(long, default_value_t = defaults().max_epochs, value_parser = crate::input::count(1, 100_000))]
     epochs: usize,
     /// Early-stopping tolerance on the validation loss (standardised units).
     #[arg(long, default_value_t = defaults().tol)]
     tol: f64,
-    /// L-BFGS history length.
-    #[arg(long, default_value_t = defaults().lbfgs_memory)]
+    /// L-BFGS history length, 1 to 1000.
+    #[arg(long, default_value_t = defaults().lbfgs_memory, value_parser = crate::input::count(1, 1000))]
     lbfgs_memory: usize,
-    /// L-BFGS iterations after Adam's epochs (adam-lbfgs).
-    #[arg(long, value_name = "N", default_value_t = defaults().polish_iterations)]
+    /// L-BFGS iterations after Adam's epochs (adam-lbfgs), 0 to 100000.
+    #[arg(long, value_name = "N", default_value_t = defaults().polish_iterations, value_parser = crate::input::count(0, 100_000))]
     polish: usize,
 }
 
@@ -187,8 +187,8 @@ pub struct TrainArgs {
     /// Hidden units λ (default: 8 for ds, the paper's 9 / 25 for ml / dsml).
     #[arg(long, value_name = "L")]
     hidden: Option<usize>,
-    /// Ensemble size ξ.
-    #[arg(long, value_name = "X", default_value_t = 5)]
+    /// Ensemble size ξ, 1 to 64.
+    #[arg(long, value_name = "X", default_value_t = 5, value_parser = crate::input::count(1, 64))]
     members: usize,
     /// Predict (ε.x, ε.y, ε.θ) instead of the paper's (ε.x, ε.θ).
     #[arg(long)]

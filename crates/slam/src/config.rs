@@ -217,8 +217,77 @@ fn odd_count(field: &'static str, value: u32) -> Result<(), ConfigError> {
     }
 }
 
+/// Largest in-memory window of the grid accepted, bytes. The window holds `W × W` cells in five
+/// flat arrays (`grid.rs`): log-odds `i16` and field `u32`, their spares for moving the window
+/// (`i16` + `u32`) and a `u32` mark, 16 bytes a cell, every one written at construction (resident
+/// from the first scan). `W = (2N + 1) · T` with `T = grid.tile_cells` and
+/// `N = ceil((max_range_m + window_margin_m) / (cell_size_m · T)) + 1` tiles (`Grid::with_store`). The default (5 cm
+/// cells, 32 m reach, 64-cell tiles) is a 1472-cell window, 35 MB. 1 GiB leaves room under the
+/// 2 GB a command may use for the scans, the compressed tiles that left the window and
+/// `map.png`; the per-scan map update (at most `W` cells a beam) and a window move (one copy of
+/// the window) are bounded with it.
+pub const MAX_WINDOW_BYTES: u64 = 1 << 30;
+
+/// Bytes of the window per cell (see [`MAX_WINDOW_BYTES`]).
+const WINDOW_BYTES_PER_CELL: u64 = 16;
+
+/// Most candidates (positions × headings) of one stage, fine or coarse. Scoring a scan costs
+/// candidates × beams field lookups: the default is 845 fine + 1519 coarse on every 2nd beam
+/// (≈ 1600 a beam), which the §9 target scores 300 times a second at 4000 beams (`hdl64-cut`),
+/// ≈ 2·10⁹ lookups/s; at this bound a stage is 8·10⁷ lookups a scan, about 0.04 s. The arrays
+/// per candidate (scores `f64`, likelihoods `f32`, prior terms, the layout's offsets) are a few
+/// hundred kB at this bound, and each frame's row of `likelihoods.npy` 80 kB.
+pub const MAX_CANDIDATES: u64 = 20_000;
+
+/// The window's side in cells for `g` (f64: a huge reach must not overflow before it is refused).
+fn window_side_cells(g: &GridConfig) -> f64 {
+    let tile = f64::from(g.tile_cells);
+    let half_tiles = ((g.max_range_m + g.window_margin_m) / (g.cell_size_m * tile)).ceil() + 1.0;
+    (2.0 * half_tiles + 1.0) * tile
+}
+
+fn window_fits(g: &GridConfig) -> Result<(), ConfigError> {
+    let side = window_side_cells(g);
+    let bytes = side * side * WINDOW_BYTES_PER_CELL as f64;
+    if bytes <= MAX_WINDOW_BYTES as f64 {
+        return Ok(());
+    }
+    // Name the field that makes the window large: the cell when the reach is modest.
+    let field = if g.window_margin_m > g.max_range_m {
+        "grid.window_margin_m"
+    } else if g.cell_size_m < 0.01 {
+        "grid.cell_size_m"
+    } else {
+        "grid.max_range_m"
+    };
+    Err(ConfigError::new(
+        field,
+        format!(
+            "the in-memory map window would be {side:.0} × {side:.0} cells ({:.1} GB: (max_range_m + window_margin_m) / cell_size_m = {:.0} cells each way), more than the {} GB accepted; use larger cells, a shorter max_range_m or a smaller window_margin_m",
+            bytes / 1e9,
+            (g.max_range_m + g.window_margin_m) / g.cell_size_m,
+            MAX_WINDOW_BYTES as f64 / 1e9
+        ),
+    ))
+}
+
+fn candidates_fit(field: &'static str, positions: u64, headings: u32) -> Result<(), ConfigError> {
+    let n = positions.saturating_mul(u64::from(headings));
+    if n <= MAX_CANDIDATES {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            field,
+            format!(
+                "{positions} positions × {headings} headings = {n} candidates, more than the {MAX_CANDIDATES} accepted (each is scored on every beam of every scan)"
+            ),
+        ))
+    }
+}
+
 impl SlamConfig {
-    /// Checks every field; the first problem is returned, naming the field.
+    /// Checks every field, and that the memory and work it implies are bounded
+    /// ([`MAX_WINDOW_BYTES`], [`MAX_CANDIDATES`]); the first problem is returned, naming the field.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let g = &self.grid;
         positive("grid.cell_size_m", g.cell_size_m)?;
@@ -253,9 +322,7 @@ impl SlamConfig {
         if !(g.window_margin_m.is_finite() && g.window_margin_m >= 0.0) {
             return Err(ConfigError::new("grid.window_margin_m", format!("must be ≥ 0, got {}", g.window_margin_m)));
         }
-        if g.max_range_m / g.cell_size_m > 20_000.0 {
-            return Err(ConfigError::new("grid.max_range_m", "more than 20000 cells: window too large"));
-        }
+        window_fits(g)?;
         positive("grid.log_odds_hit", g.log_odds_hit)?;
         if !(g.log_odds_miss.is_finite() && g.log_odds_miss < 0.0) {
             return Err(ConfigError::new("grid.log_odds_miss", format!("must be negative, got {}", g.log_odds_miss)));
@@ -298,6 +365,17 @@ impl SlamConfig {
         if c.heading_step_deg * f64::from(c.heading_count) >= 360.0 {
             return Err(ConfigError::new("candidates.heading_count", "headings span 360° or more"));
         }
+        if cells.round() > f64::from(g.tile_cells) {
+            return Err(ConfigError::new(
+                "candidates.position_step_m",
+                format!("must be at most one tile ({} cells), got {} cells", g.tile_cells, cells.round()),
+            ));
+        }
+        let positions = match c.layout {
+            PositionLayout::Diamond => 2 * u64::from(c.radius) * u64::from(c.radius + 1) + 1,
+            PositionLayout::Square => (2 * u64::from(c.radius) + 1).pow(2),
+        };
+        candidates_fit("candidates.heading_count", positions, c.heading_count)?;
 
         let m = &self.motion;
         if !(m.prior_sigma_m.is_finite() && m.prior_sigma_m >= 0.0) {
@@ -321,10 +399,76 @@ impl SlamConfig {
             if k.heading_step_deg * f64::from(k.heading_count) >= 360.0 {
                 return Err(ConfigError::new("coarse.heading_count", "headings span 360° or more"));
             }
+            candidates_fit("coarse.heading_count", (2 * u64::from(k.radius) + 1).pow(2), k.heading_count)?;
             if k.beam_stride == 0 {
                 return Err(ConfigError::new("coarse.beam_stride", "must be at least 1, got 0"));
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn refused(cfg: &SlamConfig) -> ConfigError {
+        cfg.validate().expect_err("config should be refused")
+    }
+
+    #[test]
+    fn the_default_window_is_a_few_tens_of_megabytes() {
+        let g = GridConfig::default();
+        assert_eq!(window_side_cells(&g), 1472.0);
+        SlamConfig::default().validate().unwrap();
+    }
+
+    #[test]
+    fn windows_beyond_a_gigabyte_are_refused_naming_the_field() {
+        let mut cfg = SlamConfig::default();
+        cfg.grid.cell_size_m = 0.001;
+        cfg.candidates.position_step_m = 0.001;
+        cfg.field.sigma_m = 0.002;
+        assert_eq!(refused(&cfg).field, "grid.cell_size_m");
+        let mut cfg = SlamConfig::default();
+        cfg.grid.window_margin_m = 1e300;
+        let e = refused(&cfg);
+        assert_eq!(e.field, "grid.window_margin_m");
+        assert!(e.msg.contains("GB"), "{e}");
+        let mut cfg = SlamConfig::default();
+        cfg.grid.max_range_m = 1000.0;
+        assert_eq!(refused(&cfg).field, "grid.max_range_m");
+        // 5 cm cells, 64-cell tiles: 190 m (+ 2 m margin) is 2 · (60 + 1) + 1 = 123 tiles a side,
+        // 7872 cells, 0.92 GiB, accepted; 200 m is 131 tiles, 8384 cells, 1.05 GiB, refused.
+        cfg.grid.max_range_m = 190.0;
+        cfg.validate().unwrap();
+        assert_eq!(window_side_cells(&cfg.grid), 7872.0);
+        cfg.grid.max_range_m = 200.0;
+        assert_eq!(refused(&cfg).field, "grid.max_range_m");
+    }
+
+    #[test]
+    fn candidate_sets_beyond_the_bound_are_refused() {
+        let mut cfg = SlamConfig::default();
+        cfg.coarse.radius = 50;
+        cfg.coarse.heading_count = 719;
+        cfg.coarse.heading_step_deg = 0.5;
+        let e = refused(&cfg);
+        assert_eq!(e.field, "coarse.heading_count");
+        assert!(e.msg.contains("7334519 candidates"), "{e}");
+        let mut cfg = SlamConfig::default();
+        cfg.candidates.layout = PositionLayout::Square;
+        cfg.candidates.radius = 8;
+        cfg.candidates.heading_count = 71;
+        assert_eq!(refused(&cfg).field, "candidates.heading_count");
+        cfg.candidates.heading_count = 69; // 289 × 69 = 19941
+        cfg.validate().unwrap();
+    }
+
+    #[test]
+    fn a_position_step_longer_than_a_tile_is_refused() {
+        let mut cfg = SlamConfig::default();
+        cfg.candidates.position_step_m = 0.05 * 65.0;
+        assert_eq!(refused(&cfg).field, "candidates.position_step_m");
     }
 }

@@ -48,6 +48,7 @@ pub mod tiles;
 pub use candidates::{lattice as candidate_lattice, layout as candidate_layout};
 pub use config::{
     CandidateConfig, CoarseConfig, FieldConfig, GridConfig, MotionConfig, MotionModel, PositionLayout, SlamConfig,
+    MAX_CANDIDATES, MAX_WINDOW_BYTES,
 };
 pub use error::{ConfigError, Error, Result};
 pub use grid::MapExport;
