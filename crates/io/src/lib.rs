@@ -11,7 +11,8 @@
 //!   `odometry.tum`) the simulator writes and the SLAM reads; [`npy`]: `.npy` arrays.
 //! - [`slam_run`]: the SLAM run directory (`trajectory.tum`, `likelihoods.npy`, `slam.toml`, ...),
 //!   [`read_slam_run`] and [`SlamRunWriter`].
-//! - [`write_atomic`]: every output is written to a temporary file and renamed.
+//! - [`write_atomic`]: every output is written to a temporary file and renamed; [`file_name`]:
+//!   a name read from an input that becomes part of an output path is one plain file name.
 //!
 //! Every error names the file, and for text formats the 1-based line and the field:
 //!
@@ -26,6 +27,7 @@
 
 mod atomic;
 mod error;
+mod file_name;
 pub mod log;
 pub mod npy;
 pub mod relations;
@@ -37,6 +39,7 @@ pub mod trajectory;
 
 pub use atomic::{read_text, write_atomic, write_bytes_atomic};
 pub use error::{Error, Result};
+pub use file_name::{file_name, MAX_NAME_LEN};
 pub use log::{
     read_carmen_reference, read_log, CarmenReference, GroundTruth, LaserLog, LogData, LogFormat, LogOptions, LogRecord,
     LogSummary,

@@ -33,7 +33,15 @@ pub fn read_results(dir: &Path) -> Result<Results> {
         bad_input!("{}: missing; run slamcorr experiment --out {} first", path.display(), dir.display());
     }
     let text = slamcorr_io::read_text(&path)?;
-    serde_json::from_str(&text).map_err(|e| Error::BadInput(format!("{}:{}: {e}", path.display(), e.line())))
+    let r: Results =
+        serde_json::from_str(&text).map_err(|e| Error::BadInput(format!("{}:{}: {e}", path.display(), e.line())))?;
+    // The track names and splits become paths (`tracks/<split>/<name>`, `figures/<name>-*.png`):
+    // each must be one plain file name, or a crafted file would read and write outside `dir`.
+    for (name, info) in &r.track_info {
+        slamcorr_io::file_name(&path, "track_info key", name)?;
+        slamcorr_io::file_name(&path, &format!("track_info.{name}.split"), &info.split)?;
+    }
+    Ok(r)
 }
 
 fn points(t: &Trajectory) -> Vec<(f64, f64)> {
