@@ -33,8 +33,12 @@ use std::path::{Path, PathBuf};
 pub const MAGIC: &[u8] = b"#ROSBAG V2.0\n";
 /// Largest record header accepted (real headers are under 100 bytes; this bounds allocations).
 const MAX_HEADER_LEN: u32 = 1 << 20;
-/// Largest decompressed chunk accepted (rosbag writes 768 KiB chunks by default).
-const MAX_CHUNK_SIZE: u32 = 1 << 30;
+/// Largest decompressed chunk accepted, bytes: 64 MiB. rosbag writes 768 KiB chunks by default
+/// (`--chunksize`), so a real chunk is far below; the reader holds one decompressed chunk and its
+/// decoded messages at a time, so this bounds a bag's memory whatever its headers claim.
+/// Decompression itself stops at the chunk's declared `size` (+1 byte to tell "more"), so a
+/// small chunk that inflates to gigabytes (a decompression bomb) is refused after `size` bytes.
+pub const MAX_CHUNK_SIZE: u32 = 64 << 20;
 
 /// Which topics to read. `None`: every connection of the message type; `Some(topic)`: that topic
 /// only, which must have the message type (a wrong type is an error).
@@ -539,7 +543,10 @@ impl<R: Read> BagLog<R> {
 
     fn decode_chunk(&mut self, at: u64, compression: Compression, size: u32) -> Result<()> {
         if size > MAX_CHUNK_SIZE {
-            return Err(self.err(at, format!("chunk size {size} exceeds {MAX_CHUNK_SIZE}")));
+            return Err(self.err(
+                at,
+                format!("chunk size {size} exceeds {MAX_CHUNK_SIZE} bytes (64 MiB; rosbag writes 768 KiB chunks)"),
+            ));
         }
         let mut chunk = std::mem::take(&mut self.chunk_buf);
         chunk.clear();
@@ -633,7 +640,8 @@ fn record_name(r: &Record) -> &'static str {
 pub fn decompress(compression: Compression, data: &[u8], size: u32, out: &mut Vec<u8>) -> Result<(), String> {
     let size = size as usize;
     // Never trust `size` for the allocation beyond a bound: a corrupt header must not OOM.
-    out.reserve(size.min(64 << 20));
+    out.reserve(size.min(MAX_CHUNK_SIZE as usize));
+    // Inflate at most one byte past the declared size: a bomb stops here, not at its end.
     let limit = size as u64 + 1;
     let got = match compression {
         Compression::None => {

@@ -25,7 +25,7 @@ use super::record::{GroundTruth, LogRecord};
 use crate::{Error, Result};
 use slamcorr_geom::{Odometry, Pose2, Scan};
 use std::collections::VecDeque;
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read, Write};
 use std::path::{Path, PathBuf};
 
 /// Which odometry a CARMEN log yields.
@@ -241,6 +241,27 @@ pub struct CarmenLog {
     done: bool,
 }
 
+/// Longest line accepted, bytes: 16 MiB. A `ROBOTLASER1` line of 4000 beams with remissions is
+/// under 100 kB; the bound keeps a gzip file that inflates to one endless line (a decompression
+/// bomb) from filling memory: reading stops one byte past it.
+pub const MAX_LINE_BYTES: u64 = 16 << 20;
+
+/// Reads one line (at most [`MAX_LINE_BYTES`] + 1 bytes) into `buf`; `line` is its 1-based number.
+fn read_line(reader: &mut dyn BufRead, buf: &mut Vec<u8>, path: &Path, line: usize) -> Result<usize> {
+    let n = reader
+        .take(MAX_LINE_BYTES + 1)
+        .read_until(b'\n', buf)
+        .map_err(|e| Error::line(path, line, format!("cannot read (corrupt gzip?): {e}")))?;
+    if n as u64 > MAX_LINE_BYTES {
+        return Err(Error::line(
+            path,
+            line,
+            format!("line longer than {MAX_LINE_BYTES} bytes (16 MiB): not a CARMEN log"),
+        ));
+    }
+    Ok(n)
+}
+
 /// Opens a CARMEN file as lines, through gzip when it starts with the gzip magic.
 fn open_lines(path: &Path) -> Result<Box<dyn BufRead + Send>> {
     let mut reader = open_buffered(path)?;
@@ -273,10 +294,7 @@ impl CarmenLog {
 
     fn next_line(&mut self) -> Result<bool> {
         self.buf.clear();
-        let n = self
-            .reader
-            .read_until(b'\n', &mut self.buf)
-            .map_err(|e| Error::line(&self.path, self.line_no + 1, format!("cannot read (corrupt gzip?): {e}")))?;
+        let n = read_line(&mut self.reader, &mut self.buf, &self.path, self.line_no + 1)?;
         if n == 0 {
             return Ok(false);
         }
@@ -313,9 +331,7 @@ fn has_odom_lines(path: &Path) -> Result<bool> {
     loop {
         buf.clear();
         line += 1;
-        let n = reader
-            .read_until(b'\n', &mut buf)
-            .map_err(|e| Error::line(path, line, format!("cannot read (corrupt gzip?): {e}")))?;
+        let n = read_line(&mut reader, &mut buf, path, line)?;
         if n == 0 {
             return Ok(false);
         }
