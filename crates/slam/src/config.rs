@@ -232,9 +232,10 @@ pub const MAX_WINDOW_BYTES: u64 = 1 << 30;
 const WINDOW_BYTES_PER_CELL: u64 = 16;
 
 /// Most candidates (positions × headings) of one stage, fine or coarse. Scoring a scan costs
-/// candidates × beams field lookups: the default is 845 fine + 1519 coarse on every 2nd beam
-/// (≈ 1600 a beam), which the §9 target scores 300 times a second at 4000 beams (`hdl64-cut`),
-/// ≈ 2·10⁹ lookups/s; at this bound a stage is 8·10⁷ lookups a scan, about 0.04 s. The arrays
+/// candidates × beams field lookups: the default is 845 fine + 1519 coarse on every 2nd beam.
+/// Measured on the mit-csail bag (first 100 scans, 2-core machine under load): the default 917
+/// scans/s; a fine square of radius 8 × 69 headings (19941) with a coarse square of radius 50
+/// (10201), both stages near this bound, 7 scans/s, 0.15 s a scan: slow, not minutes a scan. The arrays
 /// per candidate (scores `f64`, likelihoods `f32`, prior terms, the layout's offsets) are a few
 /// hundred kB at this bound, and each frame's row of `likelihoods.npy` 80 kB.
 pub const MAX_CANDIDATES: u64 = 20_000;
