@@ -43,15 +43,6 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     write_atomic(path, |w| w.write_all(bytes))
 }
 
-/// Reads a whole file as UTF-8 text, naming the file on failure.
-pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = fs::read(path).map_err(|source| Error::Read { path: path.to_path_buf(), cause: source })?;
-    String::from_utf8(bytes).map_err(|e| {
-        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()].iter().filter(|&&b| b == b'\n').count();
-        Error::line(path, line, "not valid UTF-8 text")
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -26,6 +26,7 @@
 //! ```
 
 mod atomic;
+pub mod bounds;
 mod error;
 mod file_name;
 pub mod log;
@@ -37,7 +38,7 @@ pub mod tile_dir;
 pub mod track;
 pub mod trajectory;
 
-pub use atomic::{read_text, write_atomic, write_bytes_atomic};
+pub use atomic::{write_atomic, write_bytes_atomic};
 pub use error::{Error, Result};
 pub use file_name::{file_name, MAX_NAME_LEN};
 pub use log::{
@@ -46,5 +47,6 @@ pub use log::{
 };
 pub use relations::{read_relations, write_relations};
 pub use slam_run::{read_slam_run, SlamRun, SlamRunWriter};
+pub use text::read_text;
 pub use track::{read_track, track_from_log, write_track, Track, TrackMeta};
 pub use trajectory::{parse_trajectory, read_times, read_trajectory, write_times, write_trajectory, TrajectoryFormat};

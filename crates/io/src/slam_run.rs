@@ -4,7 +4,7 @@
 //! | file | content |
 //! |---|---|
 //! | `trajectory.tum` | the estimated pose of every frame (TUM; sorted by stamp, see below) |
-//! | `likelihoods.npy` | f32, frames × candidates: each frame's distribution, in the order of `slam.toml` |
+//! | `likelihoods.npy` | f32, frames × candidates: each frame's distribution, in the order of `slam.toml` (the reader checks each row: finite, ≥ 0, sum 1 within 1e-3) |
 //! | `slam.toml` | `format_version`, `input`, `frames`, `[candidates]` (the layout), `[config]` (the SLAM's) |
 //! | `odometry.tum` | the odometry pose paired with each frame, when every frame has one |
 //! | `reference.tum` | the reference pose of each frame, when the SLAM ran on the scans of a reference (`slam --reference`) |
@@ -244,8 +244,40 @@ pub fn read_slam_run(dir: &Path, likelihoods: bool) -> Result<SlamRun> {
             format!("{cols} columns, but {} lists {} candidates", meta_path.display(), layout.len()),
         ));
     }
+    check_distributions(&l_path, cols, &values)?;
     run.likelihoods = Some(Likelihoods { candidates: cols, values });
     Ok(run)
+}
+
+/// Tolerance on the sum of a likelihood row: f32 rounding over thousands of candidates stays
+/// far below it.
+const ROW_SUM_TOL: f64 = 1e-3;
+
+/// Each row of `likelihoods.npy` is a distribution over the candidates (`slam.toml`'s
+/// `distribution`): finite, non-negative values summing to 1 within [`ROW_SUM_TOL`]. The error
+/// names the row, the column and the byte of the offending value.
+fn check_distributions(path: &Path, cols: usize, values: &[f32]) -> Result<()> {
+    let file_len = std::fs::metadata(path).map_err(|cause| Error::Read { path: path.to_path_buf(), cause })?.len();
+    let byte = |k: usize| file_len - 4 * (values.len() - k) as u64;
+    for (row, p) in values.chunks_exact(cols).enumerate() {
+        if let Some(c) = p.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
+            let k = row * cols + c;
+            return Err(Error::offset(
+                path,
+                byte(k),
+                format!("row {row}, column {c}: {} is not a probability (finite, ≥ 0)", p[c]),
+            ));
+        }
+        let sum: f64 = p.iter().map(|&v| f64::from(v)).sum();
+        if (sum - 1.0).abs() > ROW_SUM_TOL {
+            return Err(Error::offset(
+                path,
+                byte(row * cols),
+                format!("row {row} sums to {sum}, not 1 (tolerance {ROW_SUM_TOL}): not a distribution"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Writes a run directory frame by frame ([`SlamRunWriter::push`]); the files appear at

@@ -1,4 +1,9 @@
-//! Line-oriented numeric text, shared by the trajectory, relations and times readers.
+//! Text input: [`read_text`], which every text reader of slamcorr goes through (the CARMEN
+//! reader, which streams, uses [`strip_bom`] on its first line), and line-oriented numeric text,
+//! shared by the trajectory, relations and times readers.
+//!
+//! A leading UTF-8 byte-order mark (`EF BB BF`, which some Windows editors write) is accepted and
+//! skipped by every text reader, so a file reads the same with or without one.
 //!
 //! Hand-written rather than through the `csv` crate: every format here is a few numbers per line,
 //! and what matters is the error message (`FILE:LINE: field 3 (y): not a number: "abc"`), which is
@@ -6,6 +11,28 @@
 
 use crate::{Error, Result};
 use std::path::Path;
+
+/// The UTF-8 byte-order mark.
+const BOM: char = '\u{feff}';
+
+/// `text` without a leading byte-order mark.
+pub(crate) fn strip_bom(text: &str) -> &str {
+    text.strip_prefix(BOM).unwrap_or(text)
+}
+
+/// Reads a whole file as UTF-8 text, naming the file (and the line of the first invalid byte)
+/// on failure; a leading byte-order mark is dropped.
+pub fn read_text(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Read { path: path.to_path_buf(), cause: source })?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()].iter().filter(|&&b| b == b'\n').count();
+        Error::line(path, line, "not valid UTF-8 text")
+    })?;
+    Ok(match text.strip_prefix(BOM) {
+        Some(rest) => rest.to_string(),
+        None => text,
+    })
+}
 
 /// A data line: its 1-based number and its fields.
 pub(crate) struct Row<'a> {
@@ -16,7 +43,7 @@ pub(crate) struct Row<'a> {
 /// Splits text into data rows: empty lines and lines starting with `#` are skipped; fields are
 /// separated by `sep` (None: any whitespace).
 pub(crate) fn rows<'a>(text: &'a str, sep: Option<char>) -> impl Iterator<Item = Row<'a>> {
-    text.lines().enumerate().filter_map(move |(i, raw)| {
+    strip_bom(text).lines().enumerate().filter_map(move |(i, raw)| {
         let trimmed = raw.trim();
         if trimmed.is_empty() || trimmed.starts_with('#') {
             return None;

@@ -13,12 +13,14 @@
 //! odometry.tum           odometry poses (when the source has them)
 //! ```
 //!
-//! Every scan of a track shares one geometry (angles, range limits, mounting). `numpy.load`
+//! Every scan of a track shares one geometry (angles, range limits, mounting), which the reader
+//! checks like every log reader does ([`crate::bounds`]: a non-zero angle step, `0 ≤ range_min <
+//! range_max`, no negative range), with a finite `rate_hz` in [0, 1e6]. `numpy.load`
 //! reads the arrays (`np.load("scans.npy").shape == (frames, beams)`). Each file is written
 //! atomically and `track.toml` last, so a directory without it is an interrupted write.
 
 use crate::trajectory::{read_times, read_trajectory, write_times, write_trajectory, TrajectoryFormat};
-use crate::{npy, Error, Result};
+use crate::{bounds, npy, Error, Result};
 use serde::{Deserialize, Serialize};
 use slamcorr_geom::{Pose2, Scan, Trajectory};
 use std::collections::BTreeMap;
@@ -174,6 +176,41 @@ pub fn write_track(dir: &Path, track: &Track) -> Result<()> {
     crate::write_bytes_atomic(&toml_path, text.as_bytes())
 }
 
+/// The 1-based line of `key = ...` in a TOML text (1 when not found).
+fn key_line(text: &str, key: &str) -> usize {
+    text.lines()
+        .position(|l| l.trim_start().strip_prefix(key).is_some_and(|r| r.trim_start().starts_with('=')))
+        .map_or(1, |i| i + 1)
+}
+
+/// The plausibility of `track.toml`'s numbers ([`crate::bounds`]), each error at its key's line.
+fn check_meta(doc: &TrackToml, text: &str, path: &Path) -> Result<()> {
+    let at = |key: &str, msg: String| Error::line(path, key_line(text, key), msg);
+    let t = &doc.track;
+    if !(t.rate_hz.is_finite() && (0.0..=1e6).contains(&t.rate_hz)) {
+        return Err(at("rate_hz", format!("track.rate_hz {}: must be a finite rate in [0, 1e6] Hz", t.rate_hz)));
+    }
+    if t.frames == 0 || t.beams == 0 {
+        return Err(at(
+            "frames",
+            format!("track.frames {} × beams {}: a track has scans and beams", t.frames, t.beams),
+        ));
+    }
+    let s = &doc.scan;
+    bounds::check_scan_geometry(s.angle_min_rad, s.angle_increment_rad, t.beams, s.range_min_m, s.range_max_m)
+        .map_err(|m| {
+            let key = ["angle_min", "angle_increment", "range_min", "range_max"]
+                .into_iter()
+                .find(|k| m.starts_with(k))
+                .map_or("angle_increment_rad".to_string(), |k| {
+                    format!("{k}_{}", if k.starts_with("angle") { "rad" } else { "m" })
+                });
+            at(&key, format!("scan: {m}"))
+        })?;
+    let [x, y, theta] = s.robot_from_sensor;
+    bounds::check_xy_theta("robot_from_sensor", x, y, theta).map_err(|m| at("robot_from_sensor", format!("scan: {m}")))
+}
+
 /// Reads a track directory, checking every file against `track.toml`.
 pub fn read_track(dir: &Path) -> Result<Track> {
     let toml_path = dir.join(TRACK_TOML);
@@ -189,6 +226,7 @@ pub fn read_track(dir: &Path) -> Result<Track> {
             format!("track format_version {}, this slamcorr reads {FORMAT_VERSION}", t.format_version),
         ));
     }
+    check_meta(&doc, &text, &toml_path)?;
     let (frames, beams) = (t.frames, t.beams);
     let load = |name: &str| -> Result<Vec<f32>> {
         let path = dir.join(name);
@@ -199,6 +237,17 @@ pub fn read_track(dir: &Path) -> Result<Track> {
         Ok(data)
     };
     let ranges = load(SCANS_NPY)?;
+    if let Some(k) = ranges.iter().position(|r| r.is_finite() && *r < 0.0) {
+        return Err(Error::file(
+            &dir.join(SCANS_NPY),
+            format!(
+                "frame {}, beam {}: range {} is negative; a range is never negative",
+                k / beams,
+                k % beams,
+                ranges[k]
+            ),
+        ));
+    }
     let offsets = if dir.join(TIME_OFFSETS_NPY).exists() { Some(load(TIME_OFFSETS_NPY)?) } else { None };
     let times_path = dir.join(TIMES_TXT);
     let stamps = read_times(&times_path)?;

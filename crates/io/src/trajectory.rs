@@ -12,12 +12,15 @@
 //!   (0, 1, 2, … seconds).
 //! - **CSV** `t,x,y,theta` (θ in radians), with that header line; the header is optional on input.
 //!
-//! Empty lines and lines starting with `#` are skipped in every format. TUM and CSV timestamps must
+//! Every value must be plausible ([`crate::bounds`]): positions within 10 000 km, a KITTI
+//! rotation orthonormal with determinant +1 and a TUM quaternion of unit norm (both within 1e-3),
+//! timestamps finite. Empty lines and lines starting with `#` are skipped in every format, and
+//! a leading UTF-8 byte-order mark is skipped (as by every text reader of slamcorr). TUM and CSV timestamps must
 //! strictly increase. Numbers are written in Rust's shortest round-trip form, so a write-read
 //! cycle returns the same `f64` values.
 
 use crate::text::{check_increasing, rows};
-use crate::{atomic, Error, Result};
+use crate::{atomic, bounds, Error, Result};
 use slamcorr_geom::{Pose2, Trajectory};
 use std::io::Write;
 use std::path::Path;
@@ -82,7 +85,7 @@ const CSV_FIELDS: [&str; 4] = ["t", "x", "y", "theta"];
 
 /// Reads a trajectory file. `times` (KITTI only) gives one timestamp per pose.
 pub fn read_trajectory(path: &Path, format: TrajectoryFormat, times: Option<&Path>) -> Result<Trajectory> {
-    let text = atomic::read_text(path)?;
+    let text = crate::read_text(path)?;
     let mut traj = parse_trajectory(&text, path, format)?;
     if let Some(times_path) = times {
         if format.has_stamps() {
@@ -112,9 +115,13 @@ pub fn parse_trajectory(text: &str, path: &Path, format: TrajectoryFormat) -> Re
             for row in rows(text, None) {
                 let v = row.numbers(path, &TUM_FIELDS)?;
                 let (qx, qy, qz, qw) = (v[4], v[5], v[6], v[7]);
-                if qx * qx + qy * qy + qz * qz + qw * qw < 1e-12 {
-                    return Err(Error::line(path, row.line, "quaternion qx qy qz qw is zero"));
-                }
+                check_row(path, row.line, || {
+                    bounds::check_stamp(v[0])?;
+                    for (name, value) in [("x", v[1]), ("y", v[2]), ("z", v[3])] {
+                        bounds::check_bounded(name, value, bounds::MAX_ABS_M)?;
+                    }
+                    bounds::check_quaternion([qx, qy, qz, qw])
+                })?;
                 let yaw = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
                 traj.push(v[0], Pose2::new(v[1], v[2], yaw));
                 lines.push(row.line);
@@ -123,6 +130,12 @@ pub fn parse_trajectory(text: &str, path: &Path, format: TrajectoryFormat) -> Re
         TrajectoryFormat::Kitti => {
             for row in rows(text, None) {
                 let m = row.numbers(path, &KITTI_FIELDS)?;
+                check_row(path, row.line, || {
+                    for (name, value) in [("tx", m[3]), ("ty", m[7]), ("tz", m[11])] {
+                        bounds::check_bounded(name, value, bounds::MAX_ABS_M)?;
+                    }
+                    bounds::check_rotation(&[[m[0], m[1], m[2]], [m[4], m[5], m[6]], [m[8], m[9], m[10]]])
+                })?;
                 // ../shared/data/README.md: (X, Y) = (t_z, −t_x), yaw = atan2(−R[0][2], R[2][2]).
                 let yaw = (-m[2]).atan2(m[10]);
                 let index = traj.len() as f64;
@@ -136,6 +149,10 @@ pub fn parse_trajectory(text: &str, path: &Path, format: TrajectoryFormat) -> Re
                     continue;
                 }
                 let v = row.numbers(path, &CSV_FIELDS)?;
+                check_row(path, row.line, || {
+                    bounds::check_stamp(v[0])?;
+                    bounds::check_xy_theta("pose", v[1], v[2], v[3])
+                })?;
                 traj.push(v[0], Pose2::new(v[1], v[2], v[3]));
                 lines.push(row.line);
             }
@@ -150,17 +167,24 @@ pub fn parse_trajectory(text: &str, path: &Path, format: TrajectoryFormat) -> Re
     Ok(traj)
 }
 
+/// Runs the plausibility checks of one line, naming the file and the line on failure.
+fn check_row(path: &Path, line: usize, check: impl FnOnce() -> Result<(), String>) -> Result<()> {
+    check().map_err(|msg| Error::line(path, line, msg))
+}
+
 fn is_csv_header(fields: &[&str]) -> bool {
     fields.len() == CSV_FIELDS.len() && fields.iter().zip(CSV_FIELDS).all(|(f, n)| f.eq_ignore_ascii_case(n))
 }
 
 /// Reads a times file: one timestamp (seconds) a line, strictly increasing.
 pub fn read_times(path: &Path) -> Result<Vec<f64>> {
-    let text = atomic::read_text(path)?;
+    let text = crate::read_text(path)?;
     let mut stamps = Vec::new();
     let mut lines = Vec::new();
     for row in rows(&text, None) {
-        stamps.push(row.numbers(path, &["t"])?[0]);
+        let t = row.numbers(path, &["t"])?[0];
+        check_row(path, row.line, || bounds::check_stamp(t))?;
+        stamps.push(t);
         lines.push(row.line);
     }
     if stamps.is_empty() {

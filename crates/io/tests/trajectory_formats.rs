@@ -165,7 +165,14 @@ fn bad_input_names_file_line_and_field() {
         parse_err("t,x,y,theta\n1,0,0,0\n1,0,0,0\n", Csv),
         "in.traj:3: timestamp 1 duplicate: previous (line 2) is 1; timestamps must strictly increase"
     );
-    assert_eq!(parse_err("0 1 2 0 0 0 0 0\n", Tum), "in.traj:1: quaternion qx qy qz qw is zero");
+    assert_eq!(
+        parse_err("0 1 2 0 0 0 0 0\n", Tum),
+        "in.traj:1: quaternion qx qy qz qw has norm 0, expected 1 (tolerance 0.001)"
+    );
+    assert_eq!(
+        parse_err("0 1 0 0 1 0 0 0 0 0 0 3\n", Kitti),
+        "in.traj:1: the 3×3 part is not a rotation: row 3 · row 3 = 0, expected 1 (tolerance 0.001)"
+    );
     assert_eq!(
         parse_err("1 0 0 0 0 1 0 0 0 0 1\n", Kitti),
         "in.traj:1: expected 12 fields (r00 r01 r02 tx r10 r11 r12 ty r20 r21 r22 tz), found 11"

@@ -13,7 +13,12 @@
 //!   forward_safety side_safety turn_axis`.
 //! - `ODOM x y θ tv rv accel`, `TRUEPOS true_x true_y true_θ odom_x odom_y odom_θ`.
 //!
-//! Other messages (`PARAM`, `NEFF`, `RLASER`, `SYNC`, …) and `#` comments are skipped. A laser
+//! Other messages (`PARAM`, `NEFF`, `RLASER`, `SYNC`, …) and `#` comments are skipped; a file in
+//! which no line has the shape of a CARMEN message (an upper-case name, then fields ending in
+//! `ipc_timestamp ipc_hostname logger_timestamp`) is "not a CARMEN log", and an empty file is an
+//! error too. Every number must be plausible ([`crate::bounds`]: no negative range, a positive
+//! angle step, `range_min < range_max`, poses within 10 000 km); a leading byte-order mark is
+//! skipped. A laser
 //! line's `x y θ` is the laser pose and `odom_*` (FLASER) or `robot_*` (ROBOTLASER1) the robot
 //! pose, so the mounting is `robot_from_sensor = laser ⊖ robot`. Which odometry is emitted is
 //! [`CarmenOdometry`]: by default the `ODOM` lines when the log has any, otherwise the robot pose
@@ -22,7 +27,8 @@
 
 use super::reading::{open_buffered, read_err};
 use super::record::{GroundTruth, LogRecord};
-use crate::{Error, Result};
+use crate::text::strip_bom;
+use crate::{bounds, Error, Result};
 use slamcorr_geom::{Odometry, Pose2, Scan};
 use std::collections::VecDeque;
 use std::io::{BufRead, Read, Write};
@@ -96,9 +102,23 @@ impl<'a> Fields<'a> {
         let raw = self.f.get(i).ok_or_else(|| format!("field {} ({name}): missing", i + 1))?;
         raw.parse::<usize>().map_err(|_| format!("field {} ({name}): not a count: {raw:?}", i + 1))
     }
+    /// A pose of plausible size ([`crate::bounds`]), checked before [`Pose2::new`] wraps θ.
     fn pose(&self, i: usize, what: &str) -> Result<Pose2, String> {
         let n = |k: &'static str| move || format!("{what}_{k}");
-        Ok(Pose2::new(self.num(i, &n("x"))?, self.num(i + 1, &n("y"))?, self.num(i + 2, &n("theta"))?))
+        let (x, y, theta) = (self.num(i, &n("x"))?, self.num(i + 1, &n("y"))?, self.num(i + 2, &n("theta"))?);
+        bounds::check_xy_theta(what, x, y, theta).map_err(|m| format!("fields {}..{}: {m}", i + 1, i + 3))?;
+        Ok(Pose2::new(x, y, theta))
+    }
+    fn stamp(&self, i: usize) -> Result<f64, String> {
+        let t = self.num(i, &|| "timestamp".into())?;
+        bounds::check_stamp(t).map_err(|m| format!("field {}: {m}", i + 1))?;
+        Ok(t)
+    }
+    /// A velocity field, finite and below [`bounds::MAX_ABS_M`] per second.
+    fn speed(&self, i: usize, name: &str) -> Result<f64, String> {
+        let v = self.num(i, &|| name.into())?;
+        bounds::check_bounded(name, v, bounds::MAX_ABS_M).map_err(|m| format!("field {}: {m}", i + 1))?;
+        Ok(v)
     }
     fn ranges(&self, start: usize, n: usize) -> Result<Vec<f32>, String> {
         (0..n)
@@ -111,6 +131,13 @@ impl<'a> Fields<'a> {
                         start + k + 1,
                         k + 1,
                         self.f[start + k]
+                    ));
+                }
+                if r < 0.0 {
+                    return Err(format!(
+                        "field {} (range {}): {r} is negative; a range is never negative",
+                        start + k + 1,
+                        k + 1
                     ));
                 }
                 Ok(r)
@@ -144,8 +171,16 @@ pub fn parse_line(line: &str, options: &CarmenOptions) -> Result<CarmenMessage, 
             let ranges = f.ranges(2, n)?;
             let laser = f.pose(2 + n, "laser")?;
             let robot = f.pose(5 + n, "odom")?;
-            let stamp_s = f.num(8 + n, &|| "timestamp".into())?;
+            let stamp_s = f.stamp(8 + n)?;
             let (angle_min_rad, angle_increment_rad) = flaser_angles(n);
+            bounds::check_scan_geometry(
+                angle_min_rad,
+                angle_increment_rad,
+                n,
+                options.flaser_range_min_m,
+                options.flaser_range_max_m,
+            )
+            .map_err(|m| format!("FLASER: {m}"))?;
             let scan = Scan {
                 stamp_s,
                 angle_min_rad,
@@ -182,9 +217,13 @@ pub fn parse_line(line: &str, options: &CarmenOptions) -> Result<CarmenMessage, 
                     }
                 )
             })?;
-            if res <= 0.0 || max_range <= 0.0 || fov < 0.0 || !(max_range as f32).is_finite() {
-                return Err(format!("{kind}: angular_resolution {res} and maximum_range {max_range} must be positive (and maximum_range a finite f32)"));
+            if res <= 0.0 || fov < 0.0 {
+                return Err(format!(
+                    "{kind}: angular_resolution {res} must be positive, field_of_view {fov} not negative"
+                ));
             }
+            bounds::check_scan_geometry(start, res, n, options.flaser_range_min_m, max_range as f32)
+                .map_err(|m| format!("{kind}: {m}"))?;
             let ranges = f.ranges(9, n)?;
             let (mounting, robot) = if robot_laser {
                 let laser = f.pose(after, "laser")?;
@@ -193,7 +232,7 @@ pub fn parse_line(line: &str, options: &CarmenOptions) -> Result<CarmenMessage, 
             } else {
                 (Pose2::identity(), None)
             };
-            let stamp_s = f.num(after + trailing, &|| "timestamp".into())?;
+            let stamp_s = f.stamp(after + trailing)?;
             let scan = Scan {
                 stamp_s,
                 angle_min_rad: start,
@@ -210,9 +249,9 @@ pub fn parse_line(line: &str, options: &CarmenOptions) -> Result<CarmenMessage, 
             f.expect_len(7 + TAIL, &|| "ODOM x y theta tv rv accel timestamp host logger_timestamp".into())?;
             Ok(CarmenMessage::Odom(Odometry {
                 odom_from_robot: f.pose(1, "odom")?,
-                linear_mps: Some(f.num(4, &|| "tv".into())?),
-                angular_radps: Some(f.num(5, &|| "rv".into())?),
-                stamp_s: f.num(7, &|| "timestamp".into())?,
+                linear_mps: Some(f.speed(4, "tv")?),
+                angular_radps: Some(f.speed(5, "rv")?),
+                stamp_s: f.stamp(7)?,
             }))
         }
         "TRUEPOS" => {
@@ -220,10 +259,7 @@ pub fn parse_line(line: &str, options: &CarmenOptions) -> Result<CarmenMessage, 
                 "TRUEPOS true_x true_y true_theta odom_x odom_y odom_theta timestamp host logger_timestamp".into()
             })?;
             f.pose(4, "odom")?;
-            Ok(CarmenMessage::TruePos(GroundTruth {
-                world_from_robot: f.pose(1, "true")?,
-                stamp_s: f.num(7, &|| "timestamp".into())?,
-            }))
+            Ok(CarmenMessage::TruePos(GroundTruth { world_from_robot: f.pose(1, "true")?, stamp_s: f.stamp(7)? }))
         }
         _ => Ok(CarmenMessage::Skipped),
     }
@@ -236,6 +272,8 @@ pub struct CarmenLog {
     options: CarmenOptions,
     use_odom_lines: bool,
     line_no: usize,
+    /// Lines that have the shape of a CARMEN message ([`is_message`]), read or skipped.
+    messages: u64,
     buf: Vec<u8>,
     pending: VecDeque<LogRecord>,
     done: bool,
@@ -262,6 +300,19 @@ fn read_line(reader: &mut dyn BufRead, buf: &mut Vec<u8>, path: &Path, line: usi
     Ok(n)
 }
 
+/// Whether a line has the shape every CARMEN message has: an upper-case message name, then
+/// fields ending in `ipc_timestamp ipc_hostname logger_timestamp`. Text without a single such
+/// line (a README, a CSV) is not a CARMEN log, however many `#` comments it has.
+fn is_message(line: &str) -> bool {
+    let f: Vec<&str> = line.split_whitespace().collect();
+    let name_ok = f.first().is_some_and(|n| {
+        n.len() >= 3
+            && n.starts_with(|c: char| c.is_ascii_uppercase())
+            && n.chars().all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
+    });
+    name_ok && f.len() >= 4 && f[f.len() - 1].parse::<f64>().is_ok() && f[f.len() - 3].parse::<f64>().is_ok()
+}
+
 /// Opens a CARMEN file as lines, through gzip when it starts with the gzip magic.
 fn open_lines(path: &Path) -> Result<Box<dyn BufRead + Send>> {
     let mut reader = open_buffered(path)?;
@@ -286,6 +337,7 @@ impl CarmenLog {
             options: options.clone(),
             use_odom_lines,
             line_no: 0,
+            messages: 0,
             buf: Vec::new(),
             pending: VecDeque::new(),
             done: false,
@@ -296,11 +348,29 @@ impl CarmenLog {
         self.buf.clear();
         let n = read_line(&mut self.reader, &mut self.buf, &self.path, self.line_no + 1)?;
         if n == 0 {
-            return Ok(false);
+            return match (self.line_no, self.messages) {
+                (0, _) => Err(Error::file(&self.path, "the file is empty: not a laser log")),
+                (_, 0) => Err(Error::file(
+                    &self.path,
+                    format!(
+                        "not a CARMEN log: none of its {} lines is a CARMEN message \
+                         (NAME fields… ipc_timestamp ipc_hostname logger_timestamp)",
+                        self.line_no
+                    ),
+                )),
+                _ => Ok(false),
+            };
         }
         self.line_no += 1;
         let line = std::str::from_utf8(&self.buf)
             .map_err(|_| Error::line(&self.path, self.line_no, "not valid UTF-8 text"))?;
+        if let Some(b) = line.bytes().find(|&b| b < 0x20 && !matches!(b, b'\t' | b'\r' | b'\n')) {
+            return Err(Error::line(&self.path, self.line_no, format!("control byte {b:#04x}: not a text line")));
+        }
+        let line = if self.line_no == 1 { strip_bom(line) } else { line };
+        if is_message(line) {
+            self.messages += 1;
+        }
         let msg = parse_line(line, &self.options).map_err(|m| Error::line(&self.path, self.line_no, m))?;
         match msg {
             CarmenMessage::Laser { scan, odom_from_robot } => {
@@ -335,7 +405,8 @@ fn has_odom_lines(path: &Path) -> Result<bool> {
         if n == 0 {
             return Ok(false);
         }
-        if buf.starts_with(b"ODOM ") || buf.starts_with(b"ODOM\t") {
+        let text = if line == 1 { buf.strip_prefix("\u{feff}".as_bytes()).unwrap_or(&buf) } else { &buf[..] };
+        if text.starts_with(b"ODOM ") || text.starts_with(b"ODOM\t") {
             return Ok(true);
         }
     }

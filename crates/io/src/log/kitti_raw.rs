@@ -225,6 +225,17 @@ pub fn parse_oxts(text: &str, path: &Path) -> Result<OxtsPacket> {
         ));
     };
     let v = row.numbers(path, &OXTS_NAMES)?;
+    let plausible = || -> std::result::Result<(), String> {
+        if !(v[0].abs() <= 90.0 && v[1].abs() <= 180.0) {
+            return Err(format!("lat {} lon {}: outside [-90, 90] × [-180, 180] degrees", v[0], v[1]));
+        }
+        for (i, name) in OXTS_NAMES.iter().enumerate().skip(2) {
+            let max = if (3..6).contains(&i) { 2.0 * std::f64::consts::TAU } else { crate::bounds::MAX_ABS_M };
+            crate::bounds::check_bounded(name, v[i], max).map_err(|m| format!("field {}: {m}", i + 1))?;
+        }
+        Ok(())
+    };
+    plausible().map_err(|m| Error::line(path, row.line, m))?;
     let mut fields = [0.0; 30];
     fields.copy_from_slice(&v);
     Ok(OxtsPacket {

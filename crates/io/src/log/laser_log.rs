@@ -3,7 +3,7 @@
 use super::reading::{open, read_err, read_up_to};
 use super::record::{GroundTruth, LogRecord};
 use super::{bag, carmen, kitti_raw};
-use crate::Result;
+use crate::{Error, Result};
 use slamcorr_geom::{Odometry, Scan, Trajectory};
 use std::path::{Path, PathBuf};
 
@@ -28,7 +28,8 @@ impl LogFormat {
     }
 
     /// Detects the format: a directory or a `.bin` file is KITTI raw; a file starting with the
-    /// bag magic `#ROSBAG V` is a bag; anything else is read as CARMEN text.
+    /// bag magic `#ROSBAG V` is a bag; an empty file, or a `.bag` without the magic, is an error;
+    /// anything else is read as CARMEN text.
     pub fn detect(path: &Path) -> Result<LogFormat> {
         if path.is_dir() {
             return Ok(LogFormat::KittiRaw);
@@ -43,6 +44,12 @@ impl LogFormat {
         let n = read_up_to(&mut file, &mut head).map_err(|source| read_err(path, source))?;
         if head[..n].starts_with(b"#ROSBAG V") {
             return Ok(LogFormat::RosBag);
+        }
+        if n == 0 {
+            return Err(Error::file(path, "the file is empty (0 bytes): not a laser log"));
+        }
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("bag")) {
+            return Err(Error::offset(path, 0, "not a ROS bag: the file does not start with \"#ROSBAG V\""));
         }
         Ok(LogFormat::Carmen)
     }
@@ -63,10 +70,14 @@ pub struct LogOptions {
 }
 
 /// A streaming laser log: an iterator over its records, in file order.
+/// The stream ends with an error when it held no scan: a log without one is unusable to every
+/// command, and an empty result would hide a wrong file or topic.
 pub struct LaserLog {
     format: LogFormat,
     path: PathBuf,
     inner: Box<dyn Iterator<Item = Result<LogRecord>> + Send>,
+    scans: u64,
+    done: bool,
 }
 
 impl LaserLog {
@@ -78,7 +89,7 @@ impl LaserLog {
             LogFormat::Carmen => Box::new(carmen::CarmenLog::open(path, &options.carmen)?),
             LogFormat::KittiRaw => Box::new(kitti_raw::KittiRawLog::open(path, &options.kitti)?),
         };
-        Ok(LaserLog { format, path: path.to_path_buf(), inner })
+        Ok(LaserLog { format, path: path.to_path_buf(), inner, scans: 0, done: false })
     }
 
     pub fn format(&self) -> LogFormat {
@@ -106,7 +117,25 @@ impl LaserLog {
 impl Iterator for LaserLog {
     type Item = Result<LogRecord>;
     fn next(&mut self) -> Option<Self::Item> {
-        self.inner.next()
+        if self.done {
+            return None;
+        }
+        match self.inner.next() {
+            Some(Ok(record)) => {
+                self.scans += matches!(record, LogRecord::Scan(_)) as u64;
+                Some(Ok(record))
+            }
+            Some(Err(e)) => {
+                self.done = true;
+                Some(Err(e))
+            }
+            None => {
+                self.done = true;
+                (self.scans == 0).then(|| {
+                    Err(Error::file(&self.path, format!("no scans: the {} log holds no laser scan", self.format)))
+                })
+            }
+        }
     }
 }
 

@@ -5,7 +5,9 @@
 //! [`LaserLog`] is an iterator that holds one line (CARMEN) or one chunk (bag) in memory at a
 //! time, so a 100k-scan log is never loaded whole unless [`LaserLog::read_all`] is asked for.
 //! Each item is a `Result`: the first error (naming the file and the line or byte offset) ends the
-//! stream.
+//! stream, and a log that held no scan ends with an error. Every record is checked for
+//! plausibility ([`crate::bounds`]): no negative range, a non-zero angle step, `0 ≤ range_min <
+//! range_max`, poses and stamps finite and bounded.
 //!
 //! ```no_run
 //! use slamcorr_io::log::{LaserLog, LogOptions, LogRecord};

@@ -134,11 +134,9 @@ pub fn decode_laser_scan_in_frame(data: &[u8]) -> Result<(Scan, String), MsgErro
             msg: "LaserScan with no beams (docs/design.md §8: a scan needs beams)".into(),
         });
     }
-    for (name, v) in [("angle_min", angle_min), ("angle_increment", angle_increment), ("range_max", range_max)] {
-        if !v.is_finite() {
-            return Err(MsgError { offset: 0, msg: format!("LaserScan {name} is not finite: {v}") });
-        }
-    }
+    crate::bounds::check_scan_geometry(angle_min as f64, angle_increment as f64, ranges.len(), range_min, range_max)
+        .and_then(|()| crate::bounds::check_ranges(&ranges))
+        .map_err(|m| MsgError { offset: 0, msg: format!("LaserScan {m}") })?;
     let time_offsets_s = (time_increment != 0.0 && time_increment.is_finite())
         .then(|| (0..ranges.len()).map(|i| i as f32 * time_increment).collect());
     let scan = Scan {
@@ -214,13 +212,14 @@ pub fn decode_odometry(data: &[u8]) -> Result<Odometry, MsgError> {
         c.f64("twist.covariance")?;
     }
     c.finish(MsgKind::Odometry)?;
-    let [x, y, _z, qx, qy, qz, qw] = p;
-    if p.iter().any(|v| !v.is_finite()) || qx * qx + qy * qy + qz * qz + qw * qw < 1e-12 {
-        return Err(MsgError {
-            offset: 0,
-            msg: format!("Odometry pose is not finite or its quaternion is zero: {p:?}"),
-        });
-    }
+    let [x, y, z, qx, qy, qz, qw] = p;
+    let plausible = || -> Result<(), String> {
+        for (name, v) in [("x", x), ("y", y), ("z", z), ("twist.linear.x", t[0]), ("twist.angular.z", t[5])] {
+            crate::bounds::check_bounded(name, v, crate::bounds::MAX_ABS_M)?;
+        }
+        crate::bounds::check_quaternion([qx, qy, qz, qw])
+    };
+    plausible().map_err(|m| MsgError { offset: 0, msg: format!("Odometry pose {p:?}: {m}") })?;
     let yaw = (2.0 * (qw * qz + qx * qy)).atan2(1.0 - 2.0 * (qy * qy + qz * qz));
     Ok(Odometry { stamp_s, odom_from_robot: Pose2::new(x, y, yaw), linear_mps: Some(t[0]), angular_radps: Some(t[5]) })
 }
