@@ -18,9 +18,27 @@ use std::collections::HashMap;
 /// Format name in the header.
 pub(crate) const FORMAT: &str = "slamcorr-correction-model";
 /// Current format version (2: the out-of-fold `gain` tensor; 3: `spec.ml_frames`; 4:
-/// `spec.ml_axes`). Loading reads 2 to 4 (a version-2 file is a model over one distribution,
-/// files before version 4 have map-axes ML features) and refuses any other.
-pub(crate) const VERSION: u32 = 4;
+/// `spec.ml_axes`; 5: the `checksum` tensor). Loading reads 2 to 5 (a version-2 file is a model
+/// over one distribution, files before version 4 have map-axes ML features, files before
+/// version 5 carry no checksum) and refuses any other.
+pub(crate) const VERSION: u32 = 5;
+/// The first version whose files carry the `checksum` tensor.
+const FIRST_WITH_CHECKSUM: u32 = 5;
+/// Name of the checksum tensor.
+const CHECKSUM: &str = "checksum";
+
+/// 64-bit FNV-1a (Fowler–Noll–Vo, offset basis 0xcbf29ce484222325, prime 0x100000001b3) over
+/// `parts` in order: the model file's checksum ([`Model::to_bytes`]).
+fn fnv1a64<'a>(parts: impl IntoIterator<Item = &'a [u8]>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for part in parts {
+        for &b in part {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}
 /// The oldest version loading still reads.
 pub(crate) const OLDEST_READ: u32 = 2;
 
@@ -62,7 +80,7 @@ impl Model {
     /// It is a [safetensors](https://github.com/huggingface/safetensors) file: the tensors are
     /// the numbers (f32 weights and PCA basis, f64 scalers), and its `__metadata__` holds a single
     /// key, `slamcorr`, whose value is a JSON document: format name
-    /// (`slamcorr-correction-model`) and version (4), feature spec, outputs, predictor kind and
+    /// (`slamcorr-correction-model`) and version (5), feature spec, outputs, predictor kind and
     /// sizes, candidate layout, PCA variances and floor, drift guard, and provenance
     /// ([`TrainInfo`]). Tensors:
     ///
@@ -73,6 +91,14 @@ impl Model {
     /// | `pca_mean` / `pca_basis` (ML features) | F32 | `[D]` / `[k, D]` |
     /// | `member{m}_w1`, `_b1`, `_w2`, `_b2` (ensemble) | F32 | `[I, λ]`, `[λ]`, `[λ, O]`, `[O]` |
     /// | `ridge_weights` (ridge) | F64 | `[O, I + 1]` (intercept last) |
+    /// | `checksum` | U64 | `[1]` |
+    ///
+    /// `checksum` is the 64-bit FNV-1a hash of the UTF-8 bytes of the `slamcorr` metadata value
+    /// followed by the data bytes of every other tensor in name order (Python:
+    /// `sorted(names)`), so that a flipped bit anywhere in the numbers or the metadata is found
+    /// on loading. Every number must be finite: a model with a NaN or infinite parameter is
+    /// refused here (nothing is written) and on loading; the bytes are loaded back before they
+    /// are returned, so a file this writes is a file [`Model::from_bytes`] accepts.
     pub fn to_bytes(&self) -> Result<Vec<u8>> {
         let no = self.outputs.count();
         let (members, hidden) = match &self.predictor {
@@ -139,20 +165,32 @@ impl Model {
             }
             Predictor::Bias => {}
         }
+        if let Some((name, _, _, _)) = owned.iter().find(|(_, d, _, b)| !all_finite(*d, b)) {
+            return Err(Error::Model(format!(
+                "tensor {name} has a NaN or infinite value: refusing to write the model"
+            )));
+        }
+        let json = serde_json::to_string(&header).map_err(|e| Error::Model(e.to_string()))?;
+        owned.sort_by(|a, b| a.0.cmp(&b.0));
+        let sum = fnv1a64(std::iter::once(json.as_bytes()).chain(owned.iter().map(|t| t.3.as_slice())));
+        owned.push((CHECKSUM.into(), Dtype::U64, vec![1], sum.to_le_bytes().to_vec()));
         let views: Vec<(String, TensorView<'_>)> = owned
             .iter()
             .map(|(n, d, s, b)| {
                 Ok((n.clone(), TensorView::new(*d, s.clone(), b).map_err(|e| Error::Model(format!("{n}: {e}")))?))
             })
             .collect::<Result<_>>()?;
-        let json = serde_json::to_string(&header).map_err(|e| Error::Model(e.to_string()))?;
         let meta = HashMap::from([("slamcorr".to_string(), json)]); // one key: deterministic order
-        safetensors::tensor::serialize(views, Some(meta)).map_err(|e| Error::Model(e.to_string()))
+        let bytes = safetensors::tensor::serialize(views, Some(meta)).map_err(|e| Error::Model(e.to_string()))?;
+        Model::from_bytes(&bytes)
+            .map_err(|e| Error::Model(format!("refusing to write a model that would not load back: {e}")))?;
+        Ok(bytes)
     }
 
-    /// Parses the bytes of a model file, checking the format, the version (2 to 4: a version-2
-    /// file is a model over one distribution, files before version 4 have map-axes ML features)
-    /// and the shape of every tensor against the header; [`Model::check_compatible`] then
+    /// Parses the bytes of a model file, checking the format, the version (2 to 5: a version-2
+    /// file is a model over one distribution, files before version 4 have map-axes ML features,
+    /// files from version 5 on must match their checksum), the shape of every tensor against the
+    /// header and that every number is finite; [`Model::check_compatible`] then
     /// refuses a model for other features or another candidate layout.
     pub fn from_bytes(bytes: &[u8]) -> Result<Model> {
         let st = SafeTensors::deserialize(bytes)
@@ -162,6 +200,9 @@ impl Model {
             Error::Model("no \"slamcorr\" metadata: a safetensors file, but not a slamcorr model".into())
         })?;
         let h: Header = serde_json::from_str(json).map_err(|e| Error::Model(format!("metadata: {e}")))?;
+        if h.version >= FIRST_WITH_CHECKSUM {
+            verify_checksum(&st, json)?;
+        }
         if h.format != FORMAT {
             return Err(Error::Model(format!("format {:?}, expected {FORMAT:?}", h.format)));
         }
@@ -189,18 +230,30 @@ impl Model {
             }
             Ok(t.data().to_vec())
         };
+        let not_finite = |name: &str, i: usize| Error::Model(format!("tensor {name}: value {i} is NaN or infinite"));
         let f64s = |name: &str, shape: &[usize]| -> Result<Vec<f64>> {
-            Ok(get(name, Dtype::F64, shape)?
+            let v: Vec<f64> = get(name, Dtype::F64, shape)?
                 .chunks_exact(8)
                 .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-                .collect())
+                .collect();
+            match v.iter().position(|x| !x.is_finite()) {
+                Some(i) => Err(not_finite(name, i)),
+                None => Ok(v),
+            }
         };
         let f32s = |name: &str, shape: &[usize]| -> Result<Vec<f32>> {
-            Ok(get(name, Dtype::F32, shape)?
+            let v: Vec<f32> = get(name, Dtype::F32, shape)?
                 .chunks_exact(4)
                 .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))
-                .collect())
+                .collect();
+            match v.iter().position(|x| !x.is_finite()) {
+                Some(i) => Err(not_finite(name, i)),
+                None => Ok(v),
+            }
         };
+        if !(h.pca_explained.is_finite() && h.pca_variances.iter().all(|v| v.is_finite())) {
+            return Err(Error::Model("pca_explained or pca_variances is NaN or infinite".into()));
+        }
         let x_scaler = Scaler { mean: f64s("x_mean", &[ni])?, std: f64s("x_std", &[ni])? };
         let y_scaler = Scaler { mean: f64s("y_mean", &[no])?, std: f64s("y_std", &[no])? };
         if x_scaler.std.iter().chain(&y_scaler.std).any(|s| !(*s > 0.0 && s.is_finite())) {
@@ -280,7 +333,39 @@ impl Model {
             info: h.info,
         })
     }
+}
 
+/// Whether every value of a little-endian F32 or F64 tensor is finite (other dtypes: true).
+fn all_finite(dtype: Dtype, bytes: &[u8]) -> bool {
+    match dtype {
+        Dtype::F32 => bytes.chunks_exact(4).all(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")).is_finite()),
+        Dtype::F64 => bytes.chunks_exact(8).all(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")).is_finite()),
+        _ => true,
+    }
+}
+
+/// Checks the `checksum` tensor against the metadata `json` and the other tensors.
+fn verify_checksum(st: &SafeTensors<'_>, json: &str) -> Result<()> {
+    let stored = st
+        .tensor(CHECKSUM)
+        .ok()
+        .filter(|t| t.dtype() == Dtype::U64 && t.shape() == [1])
+        .and_then(|t| t.data().try_into().ok().map(u64::from_le_bytes))
+        .ok_or_else(|| Error::Model(format!("the {CHECKSUM} tensor (U64 [1]) is missing or malformed")))?;
+    let mut names: Vec<&str> = st.names().into_iter().filter(|n| *n != CHECKSUM).collect();
+    names.sort_unstable();
+    let tensors: Vec<TensorView<'_>> = names.iter().filter_map(|n| st.tensor(n).ok()).collect();
+    let computed = fnv1a64(std::iter::once(json.as_bytes()).chain(tensors.iter().map(|t| t.data())));
+    if computed != stored {
+        return Err(Error::Model(format!(
+            "checksum mismatch (stored {stored:016x}, computed {computed:016x}): the file is corrupt; \
+             copy it again or retrain"
+        )));
+    }
+    Ok(())
+}
+
+impl Model {
     /// Refuses to use the model on data of other features or another candidate layout.
     pub fn check_compatible(&self, features: Features, layout: Option<&CandidateLayout>) -> Result<()> {
         if features != self.spec.features {

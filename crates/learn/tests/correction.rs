@@ -239,6 +239,12 @@ fn bad_model_files_and_inputs_are_refused_with_a_message() {
     let mut tampered = bytes.clone();
     tampered[at..at + to.len()].copy_from_slice(to);
     let err = Model::from_bytes(&tampered).unwrap_err().to_string();
+    assert!(err.contains("checksum mismatch"), "{err}");
+    // the shape check on its own: the same tampering in a version-4 file (no checksum)
+    let (from, to) = (br#"\"version\":5"#, br#"\"version\":4"#);
+    let at = tampered.windows(from.len()).position(|w| w == from).expect("the header holds the version");
+    tampered[at..at + to.len()].copy_from_slice(to);
+    let err = Model::from_bytes(&tampered).unwrap_err().to_string();
     assert!(err.contains("tensor member0_w1: F32 [12, 25], expected F32 [12, 24]"), "{err}");
     // invalid configs
     let mut cfg = config(Features::ML);
@@ -280,7 +286,7 @@ fn a_version_3_file_reads_as_map_axes_and_a_vehicle_model_round_trips() {
     // The same file as version 3 wrote it: no `ml_axes` in the spec.
     let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
     let header = std::str::from_utf8(&bytes[8..8 + n]).unwrap();
-    let v3_header = header.replace(r#"\"version\":4"#, r#"\"version\":3"#).replace(r#",\"ml_axes\":\"Map\""#, "");
+    let v3_header = header.replace(r#"\"version\":5"#, r#"\"version\":3"#).replace(r#",\"ml_axes\":\"Map\""#, "");
     assert_eq!(v3_header.len() + r#",\"ml_axes\":\"Map\""#.len(), header.len(), "{header}");
     let mut v3 = (v3_header.len() as u64).to_le_bytes().to_vec();
     v3.extend_from_slice(v3_header.as_bytes());
