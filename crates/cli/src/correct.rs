@@ -65,6 +65,13 @@ pub fn run(args: &CorrectArgs) -> Result<()> {
         .map_err(|e| BadInput(format!("{}: {e} (input {})", args.model.display(), name.display())))?;
     let out = learn::correct(&model, &name.display().to_string(), est.poses(), likelihoods.as_ref())
         .map_err(|e| BadInput(e.to_string()))?;
+    if let Some(t) = out.iter().position(|c| !c.pose.is_finite()) {
+        bail_input!(
+            "{}: the correction of frame {t} is not finite (model {}); nothing written",
+            name.display(),
+            args.model.display()
+        );
+    }
     let corrected = Trajectory::new(est.stamps().to_vec(), out.iter().map(|c| c.pose).collect());
     write_trajectory(&args.out, format, &corrected)?;
     let n = out.iter().filter(|c| c.corrected).count();

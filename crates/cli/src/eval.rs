@@ -5,7 +5,7 @@
 
 use crate::bail_input;
 use crate::input::{load, resolve_format, Loaded};
-use anyhow::Result;
+use anyhow::{Context as _, Result};
 use clap::{Args, ValueEnum};
 use slamcorr_geom::units::DEG_PER_RAD;
 use slamcorr_geom::Trajectory;
@@ -216,6 +216,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     if !(args.delta > 0.0 && args.delta.is_finite()) || (args.delta_unit == DeltaUnit::F && args.delta.fract() != 0.0) {
         bail_input!("--delta must be positive (a whole number of frames with --delta-unit f), got {}", args.delta);
     }
+    if !(args.delta_tol >= 0.0 && args.delta_tol.is_finite()) {
+        bail_input!("--delta-tol must be a finite relative tolerance ≥ 0, got {}", args.delta_tol);
+    }
     let est_format = resolve_format(&args.est, args.est_format, args.format, "--est-format or --format")?;
     let est = load(&args.est, est_format, args.times.as_deref())?;
     let corrected = match &args.corrected {
@@ -254,7 +257,11 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             gt.trajectory.len(),
             assoc.method
         );
-        let (raw, corr) = evaluation::evaluate(&assoc, &params)?;
+        let (raw, corr) = evaluation::evaluate(&assoc, &params).with_context(|| {
+            let corrected =
+                args.corrected.as_ref().map(|c| format!(" (corrected {})", c.display())).unwrap_or_default();
+            format!("{} against the ground truth {}{corrected}", args.est.display(), gt.path.display())
+        })?;
         print!("{}", render_table(&raw, corr.as_ref()));
         println!();
         print!("{}", render_trajectory_block(args, &raw, corr.as_ref()));

@@ -120,6 +120,9 @@ impl OptimArgs {
         if !(self.lr.is_finite() && self.lr > 0.0) {
             bail_input!("--lr {}: expected a positive step size", self.lr);
         }
+        if !(self.tol.is_finite() && self.tol >= 0.0) {
+            bail_input!("--tol {}: expected a finite tolerance ≥ 0", self.tol);
+        }
         if self.batch == 0 || self.epochs == 0 || self.lbfgs_memory == 0 {
             bail_input!("--batch, --epochs and --lbfgs-memory must be at least 1");
         }
@@ -206,13 +209,13 @@ pub struct TrainArgs {
     guard_rot: f64,
 }
 
-fn filter(frames: f64) -> Result<Filter> {
+fn filter(flag: &str, frames: f64) -> Result<Filter> {
     if frames == 0.0 {
         Ok(Filter::Off)
     } else if frames >= 1.0 && frames.is_finite() {
         Ok(Filter::HighPass { frames })
     } else {
-        bail_input!("drift guard time constant {frames}: 0 (off) or ≥ 1 frame")
+        bail_input!("{flag} {frames}: the drift guard time constant is 0 (off) or ≥ 1 frame")
     }
 }
 
@@ -267,7 +270,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         KindArg::Ridge => ModelKind::Ridge,
     };
     args.optim.apply(&mut cfg.ensemble.optim)?;
-    cfg.guard = DriftGuard { lin: filter(args.guard_lin)?, rot: filter(args.guard_rot)? };
+    cfg.guard = DriftGuard { lin: filter("--guard-lin", args.guard_lin)?, rot: filter("--guard-rot", args.guard_rot)? };
 
     let pairs = args
         .gt

@@ -238,7 +238,12 @@ fn an_rpe_without_pairs_is_bad_input_named_once() {
     let (code, stderr) =
         eval_in_scratch("rpe", &files, &["--gt", "gt.tum", "--est", "est.tum", "--delta", "50", "--delta-unit", "m"]);
     assert_eq!(code, Some(2), "{stderr}");
-    assert!(stderr.contains("error: RPE: delta = 50 m produced no pose pair among 3 poses"), "{stderr}");
+    assert!(
+        stderr.contains(
+            "error: est.tum against the ground truth gt.tum: RPE: delta = 50 m produced no pose pair among 3 poses"
+        ),
+        "{stderr}"
+    );
     assert!(!stderr.contains("RPE: RPE:"), "{stderr}");
 }
 

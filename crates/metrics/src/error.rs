@@ -18,10 +18,9 @@ pub enum Error {
     /// The positions do not determine a rotation (all points coincide).
     #[error("SE(2) Umeyama alignment: degenerate point sets (the positions of one trajectory all coincide)")]
     DegenerateAlignment,
-    /// No relation had both endpoints matched to a trajectory pose.
-    #[error(
-        "relations: none of the {total} relations has both endpoints within {max_diff_s} s of a trajectory timestamp"
-    )]
+    /// No relation had both endpoints matched to a trajectory pose. (No "relations:" prefix: the
+    /// caller names the relations file and the trajectory.)
+    #[error("none of the {total} relations has both endpoints within {max_diff_s} s of a trajectory timestamp")]
     NoMatchedRelations { total: usize, max_diff_s: f64 },
     /// Pairing by index: the two sides differ in length. The caller names the files.
     #[error("{estimate} poses, but the reference has {reference}; without timestamps poses pair by index, so the lengths must agree")]

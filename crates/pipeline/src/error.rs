@@ -25,9 +25,10 @@ pub enum Error {
     /// An output could not be written, or an internal step failed.
     #[error("{0}")]
     Failed(String),
-    /// `what` failed because of `source`.
-    #[error("{what}: {source}")]
-    Context { what: String, source: Box<Error> },
+    /// `what` failed because of `cause`. The cause is part of the message and deliberately not
+    /// an error `source`: a chain printer (`anyhow`'s `{:#}`) would print it a second time.
+    #[error("{what}: {cause}")]
+    Context { what: String, cause: Box<Error> },
 }
 
 impl Error {
@@ -39,7 +40,7 @@ impl Error {
             Error::Sim(_) | Error::Learn(_) | Error::Metrics(_) | Error::BadInput(_) => true,
             Error::Slam(e) => !matches!(e, slamcorr_slam::Error::BadTile { .. }),
             Error::Report(_) | Error::Failed(_) => false,
-            Error::Context { source, .. } => source.is_bad_input(),
+            Error::Context { cause, .. } => cause.is_bad_input(),
         }
     }
 }
@@ -51,7 +52,7 @@ pub trait Context<T> {
 
 impl<T, E: Into<Error>> Context<T> for std::result::Result<T, E> {
     fn context<S: fmt::Display>(self, what: impl FnOnce() -> S) -> Result<T> {
-        self.map_err(|e| Error::Context { what: what().to_string(), source: Box::new(e.into()) })
+        self.map_err(|e| Error::Context { what: what().to_string(), cause: Box::new(e.into()) })
     }
 }
 
