@@ -24,25 +24,49 @@ pub struct MotionState {
     pub odometry_fallbacks: u64,
 }
 
+/// The motion model's prediction for a scan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prediction {
+    pub pose: Pose2,
+    /// A second hypothesis, for the scans to decide (`slam.rs` scores the coarse stage around
+    /// it too when it lies outside half the coarse window):
+    /// - beside an odometry prediction, constant velocity: odometry can be wrong by more than
+    ///   the window between scans far apart (fr079 reports forward motion while the robot
+    ///   reverses, 0.8 m a frame apart with every fourth scan; its relations say backward);
+    /// - beside constant velocity scaled by a time ratio far from 1, the last displacement
+    ///   unscaled: the stamps of the original Freiburg logs are disordered (intel: 631 backward
+    ///   steps), and with every third scan of intel a scan without odometry after a 0.17 s step
+    ///   was predicted 40° off.
+    pub alternative: Option<Pose2>,
+}
+
 impl MotionState {
     /// The predicted pose at `stamp_s` (`None` before the first estimate).
-    pub fn predict(&mut self, model: MotionModel, stamp_s: f64, odom_from_robot: Option<&Pose2>) -> Option<Pose2> {
+    pub fn predict(&mut self, model: MotionModel, stamp_s: f64, odom_from_robot: Option<&Pose2>) -> Option<Prediction> {
         let (t1, x1) = self.last?;
+        let constant_velocity = |r: Option<f64>| -> (Pose2, f64) {
+            let Some((t0, x0)) = self.prev else { return (x1, 1.0) };
+            let delta = x1.relative_to(&x0);
+            let (dt_prev, dt_now) = (t1 - t0, stamp_s - t1);
+            // Scale the last displacement by the time ratio, when both are sane.
+            let ratio = if dt_prev > 1e-6 && dt_now >= 0.0 { (dt_now / dt_prev).min(3.0) } else { 1.0 };
+            let r = r.unwrap_or(ratio);
+            (x1.compose(&Pose2::new(delta.x * r, delta.y * r, delta.theta * r)), ratio)
+        };
         if model == MotionModel::Odometry {
             if let (Some(o_now), Some((x_a, o_a))) = (odom_from_robot, self.anchor.as_ref()) {
                 if o_now != o_a {
                     // x̂_t = x_a ⊕ (o_t ⊖ o_a)
-                    return Some(x_a.compose(&o_now.relative_to(o_a)));
+                    let pose = x_a.compose(&o_now.relative_to(o_a));
+                    let alternative = self.prev.map(|_| constant_velocity(None).0);
+                    return Some(Prediction { pose, alternative });
                 }
             }
             self.odometry_fallbacks += 1;
         }
-        let Some((t0, x0)) = self.prev else { return Some(x1) };
-        let delta = x1.relative_to(&x0);
-        let (dt_prev, dt_now) = (t1 - t0, stamp_s - t1);
-        // Constant velocity: scale the last displacement by the time ratio, when both are sane.
-        let ratio = if dt_prev > 1e-6 && dt_now >= 0.0 { (dt_now / dt_prev).min(3.0) } else { 1.0 };
-        Some(x1.compose(&Pose2::new(delta.x * ratio, delta.y * ratio, delta.theta * ratio)))
+        let (pose, ratio) = constant_velocity(None);
+        let alternative = (!(0.8..=1.25).contains(&ratio)).then(|| constant_velocity(Some(1.0)).0);
+        Some(Prediction { pose, alternative })
     }
 
     /// Records the estimate (and the odometry) of the scan just processed.
@@ -84,6 +108,8 @@ mod tests {
         assert!(m.predict(MotionModel::Odometry, 0.0, None).is_none());
         m.update(0.0, Pose2::new(1.0, 1.0, std::f64::consts::FRAC_PI_2), Some(&Pose2::new(5.0, 0.0, 0.0)));
         let p = m.predict(MotionModel::Odometry, 0.1, Some(&Pose2::new(5.5, 0.0, 0.1))).unwrap();
+        assert_eq!(p.alternative, None, "one estimate: no constant velocity yet");
+        let p = p.pose;
         assert!((p.x - 1.0).abs() < 1e-12 && (p.y - 1.5).abs() < 1e-12);
         assert!((p.theta - (std::f64::consts::FRAC_PI_2 + 0.1)).abs() < 1e-12);
     }
@@ -94,7 +120,11 @@ mod tests {
         m.update(0.0, Pose2::new(0.0, 0.0, 0.0), None);
         m.update(0.1, Pose2::new(0.2, 0.0, 0.0), None);
         let p = m.predict(MotionModel::ConstantVelocity, 0.3, None).unwrap();
-        assert!((p.x - 0.6).abs() < 1e-12, "{p:?}");
+        assert!((p.pose.x - 0.6).abs() < 1e-12, "{p:?}");
+        // A time ratio of 2: the unscaled displacement is the second hypothesis.
+        assert!((p.alternative.unwrap().x - 0.4).abs() < 1e-12, "{p:?}");
+        let p = m.predict(MotionModel::ConstantVelocity, 0.2, None).unwrap();
+        assert!((p.pose.x - 0.4).abs() < 1e-12 && p.alternative.is_none(), "ratio 1: one hypothesis, {p:?}");
         // Odometry model without odometry falls back and counts it.
         let _ = m.predict(MotionModel::Odometry, 0.3, None);
         assert_eq!(m.odometry_fallbacks, 1);
@@ -108,14 +138,14 @@ mod tests {
         // Odometry stalls for two scans while the SLAM (by scan matching) moves 0.1 m each.
         for k in 1..=2 {
             let p = m.predict(MotionModel::Odometry, 0.1 * k as f64, Some(&o0)).unwrap();
-            assert!(p.x.abs() < 1e-12 || k == 2, "first stalled scan: constant velocity from rest");
+            assert!(p.pose.x.abs() < 1e-12 || k == 2, "first stalled scan: constant velocity from rest");
             m.update(0.1 * k as f64, Pose2::new(0.1 * k as f64, 0.0, 0.0), Some(&o0));
         }
         assert_eq!(m.odometry_fallbacks, 2);
         // Then it reports the whole 0.3 m at once: the prediction is 0.3 m from the anchor, not
         // 0.3 m on top of the 0.2 m already matched.
         let p = m.predict(MotionModel::Odometry, 0.3, Some(&Pose2::new(0.3, 0.0, 0.0))).unwrap();
-        assert!((p.x - 0.3).abs() < 1e-12, "{p:?}");
+        assert!((p.pose.x - 0.3).abs() < 1e-12, "{p:?}");
     }
 
     #[test]

@@ -14,6 +14,14 @@ use crate::motion::MotionState;
 use crate::tiles::TileStore;
 use slamcorr_geom::CandidateLayout;
 
+/// How much better (in log-likelihood units of the reported distribution, `(s − s')/(τ n)`) the
+/// best coarse candidate around the motion model's second hypothesis must score to replace the
+/// first. Measured on the four Freiburg logs at every scan and every 3rd and 4th (relation
+/// errors, `BENCHMARKS.md`): 0 lets a corridor's look-alike win (intel at full rate 0.275 m, fr079
+/// every 4th 1.51 m), 10 keeps wrong odometry too often (fr079 every 3rd 0.293 m); 3 is the best
+/// of the three.
+const ALTERNATIVE_MARGIN_NATS: f64 = 3.0;
+
 /// What the SLAM says about one scan.
 #[derive(Debug)]
 pub struct Frame<'a> {
@@ -184,8 +192,8 @@ impl Slam {
         }
         self.collect_beams(scan);
 
-        let predicted =
-            self.motion.predict(self.cfg.motion.model, scan.stamp_s, odom_from_robot).unwrap_or_else(Pose2::identity);
+        let prediction = self.motion.predict(self.cfg.motion.model, scan.stamp_s, odom_from_robot);
+        let mut predicted = prediction.map_or_else(Pose2::identity, |p| p.pose);
         let (mut centre, mut pose, mut best, mut best_score) = (
             predicted,
             predicted,
@@ -199,31 +207,22 @@ impl Slam {
             self.likelihoods.fill(1.0 / self.fine.len() as f32);
         } else {
             self.grid.recentre(predicted.x, predicted.y)?;
-            let view = self.grid.field_view();
-            if let Some(coarse) = &self.coarse {
-                let c = Centre { x_m: predicted.x, y_m: predicted.y, theta_rad: predicted.theta };
-                score(
-                    Backend::best(),
-                    &view,
-                    coarse,
-                    self.coarse_cells_per_step,
-                    &self.coarse_points,
-                    c,
-                    &mut self.coarse_scores,
-                    self.pool.as_ref(),
-                );
-                let k = argmax_with_prior(
-                    &self.coarse_scores,
-                    coarse,
-                    &predicted,
-                    &predicted,
-                    self.coarse_points.len(),
-                    &self.cfg,
-                    &mut self.prior_terms,
-                );
-                let (dx, dy, dth) = coarse.offset(k);
-                centre = Pose2::new(predicted.x + dx, predicted.y + dy, predicted.theta + dth);
+            if self.coarse.is_some() {
+                // Two hypotheses (motion.rs): the coarse stage around each; the alternative is
+                // the prediction when its best coarse candidate scores higher by the margin.
+                let (c, s) = self.coarse_stage(&predicted);
+                centre = c;
+                let alternative =
+                    prediction.and_then(|p| p.alternative).filter(|a| self.outside_half_coarse(a, &predicted));
+                if let Some(a) = alternative {
+                    let margin = ALTERNATIVE_MARGIN_NATS * self.cfg.field.temperature * self.coarse_points.len() as f64;
+                    let (c_alt, s_alt) = self.coarse_stage(&a);
+                    if f64::from(s_alt) > f64::from(s) + margin {
+                        (centre, predicted) = (c_alt, a);
+                    }
+                }
             }
+            let view = self.grid.field_view();
             let c = Centre { x_m: centre.x, y_m: centre.y, theta_rad: centre.theta };
             score(
                 Backend::best(),
@@ -283,6 +282,45 @@ impl Slam {
             beams_scored: self.points.len(),
             likelihoods: &self.likelihoods,
         })
+    }
+
+    /// Whether `a` lies outside half the coarse window around `b` (in position or heading): then
+    /// a coarse stage around `b` alone could miss it.
+    fn outside_half_coarse(&self, a: &Pose2, b: &Pose2) -> bool {
+        let k = &self.cfg.coarse;
+        let d = a.relative_to(b);
+        let half_m = 0.5 * f64::from(k.radius) * k.position_step_m;
+        let half_rad = 0.25 * f64::from(k.heading_count - 1) * k.heading_step_deg.to_radians();
+        d.x.abs().max(d.y.abs()) > half_m || d.theta.abs() > half_rad
+    }
+
+    /// The coarse stage around `predicted`: the centre of the fine set (its best candidate, motion
+    /// prior included) and that candidate's score.
+    fn coarse_stage(&mut self, predicted: &Pose2) -> (Pose2, f32) {
+        let Some(coarse) = &self.coarse else { return (*predicted, 0.0) };
+        let view = self.grid.field_view();
+        let c = Centre { x_m: predicted.x, y_m: predicted.y, theta_rad: predicted.theta };
+        score(
+            Backend::best(),
+            &view,
+            coarse,
+            self.coarse_cells_per_step,
+            &self.coarse_points,
+            c,
+            &mut self.coarse_scores,
+            self.pool.as_ref(),
+        );
+        let k = argmax_with_prior(
+            &self.coarse_scores,
+            coarse,
+            predicted,
+            predicted,
+            self.coarse_points.len(),
+            &self.cfg,
+            &mut self.prior_terms,
+        );
+        let (dx, dy, dth) = coarse.offset(k);
+        (Pose2::new(predicted.x + dx, predicted.y + dy, predicted.theta + dth), self.coarse_scores[k])
     }
 
     /// Fills the scoring points (hits within `max_range_m`, robot frame) and the map-update beams.

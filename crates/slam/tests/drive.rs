@@ -144,3 +144,36 @@ fn the_map_manager_evicts_and_reloads_tiles_on_an_out_and_back_drive() {
     let map = slam.export_map(4).unwrap();
     assert!(map.width * 4 >= 200 * 20, "the export covers the whole street: {} cells", map.width);
 }
+
+/// Odometry that reports forward motion while the robot reverses (fr079 does, for seconds), at
+/// 0.25 m a frame: the odometry prediction is 0.5 m off, outside the coarse window, and only the
+/// constant-velocity hypothesis beside it (`motion::Prediction::alternative`) keeps the track.
+#[test]
+fn odometry_with_the_wrong_sign_is_overruled_by_the_scans() {
+    let mut truth = vec![Pose2::new(-8.013, -5.017, 0.0)];
+    for k in 0..120 {
+        let step = if (40..60).contains(&k) { -0.25 } else { 0.25 };
+        let last = *truth.last().unwrap();
+        truth.push(last.compose(&Pose2::new(step, 0.0, if k < 30 { 0.0 } else { 0.3f64.to_radians() })));
+    }
+    let hall = Scene::hall();
+    let mut slam = Slam::new(SlamConfig::default()).unwrap();
+    let mut odom = Pose2::identity();
+    let (mut max_err, mut odom_err) = (0.0f64, 0.0f64);
+    for (k, t) in truth.iter().enumerate() {
+        if k > 0 {
+            let d = t.relative_to(&truth[k - 1]);
+            odom = odom.compose(&Pose2::new(d.x.abs(), d.y, d.theta)); // always forward
+        }
+        let scan = hall.scan(t, 0.1 * k as f64, 360, 270f64.to_radians(), 30.0);
+        let f = slam.process(&scan, Some(&odom)).unwrap();
+        let truth_in_map = t.relative_to(&truth[0]);
+        max_err = max_err.max(f.world_from_robot.relative_to(&truth_in_map).translation_norm());
+        odom_err = odom_err.max(odom.relative_to(&truth_in_map).translation_norm());
+    }
+    println!("SLAM max error {max_err:.3} m, odometry {odom_err:.3} m");
+    assert!(odom_err > 5.0, "the odometry must be wrong for this test to mean anything: {odom_err}");
+    // 0.103 m measured (at the switches, where both hypotheses are 0.5 m off); 2.39 m with the
+    // second hypothesis never taken.
+    assert!(max_err < 0.2, "SLAM max translation error {max_err} m");
+}

@@ -28,16 +28,18 @@ pub struct FreiburgRow {
     pub rot_std_deg: &'static str,
 }
 
-/// README at b176b05, "SLAM on the Freiburg benchmark": log, relations, trans |e| m and rot |e| deg
-/// (mean ± std).
+/// The SLAM on the Freiburg benchmark with the default configuration: log, relations, trans |e| m
+/// and rot |e| deg (mean ± std). Measured when the motion model gained its second hypothesis
+/// (`slam::motion::Prediction::alternative`); before it (README at b176b05): intel 0.069 ± 0.067,
+/// aces 0.120 ± 0.413, mit-csail 0.036 ± 0.036, fr079 0.216 ± 0.572 m.
 pub const FREIBURG: [FreiburgRow; 4] = [
     FreiburgRow {
         log: "intel",
         relations: 2984,
-        trans_mean_m: "0.069",
-        trans_std_m: "0.067",
-        rot_mean_deg: "0.46",
-        rot_std_deg: "0.47",
+        trans_mean_m: "0.090",
+        trans_std_m: "0.138",
+        rot_mean_deg: "0.56",
+        rot_std_deg: "0.63",
     },
     FreiburgRow {
         log: "aces",
@@ -50,18 +52,18 @@ pub const FREIBURG: [FreiburgRow; 4] = [
     FreiburgRow {
         log: "mit-csail",
         relations: 1172,
-        trans_mean_m: "0.036",
-        trans_std_m: "0.036",
-        rot_mean_deg: "0.54",
-        rot_std_deg: "0.89",
+        trans_mean_m: "0.035",
+        trans_std_m: "0.031",
+        rot_mean_deg: "0.43",
+        rot_std_deg: "0.41",
     },
     FreiburgRow {
         log: "fr079",
         relations: 1685,
-        trans_mean_m: "0.216",
-        trans_std_m: "0.572",
-        rot_mean_deg: "2.34",
-        rot_std_deg: "4.96",
+        trans_mean_m: "0.058",
+        trans_std_m: "0.042",
+        rot_mean_deg: "0.60",
+        rot_std_deg: "0.62",
     },
 ];
 
