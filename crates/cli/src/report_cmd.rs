@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use slamcorr_pipeline::experiment::{read_results, write_figures, write_markdown, Paths};
+use slamcorr_pipeline::experiment::{rewrite_report, Paths};
 
 #[derive(clap::Args, Debug)]
 pub struct ReportArgs {
@@ -15,9 +15,7 @@ pub struct ReportArgs {
 
 pub fn run(args: &ReportArgs) -> Result<()> {
     let paths = Paths::new(&args.dir);
-    let mut results = read_results(&args.dir)?;
-    write_figures(&paths, &mut results)?;
-    write_markdown(&paths, &results)?;
+    let results = rewrite_report(&args.dir)?;
     println!("report regenerated: {} ({} figures)", paths.report().display(), results.figures.len());
     Ok(())
 }

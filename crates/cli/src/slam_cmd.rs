@@ -31,7 +31,8 @@ pub struct SlamArgs {
     /// Keep every N-th scan of the input (after --reference): the scan rate of a slower sensor.
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = crate::input::count(1, u64::MAX))]
     pub every: usize,
-    /// Output directory (created if missing).
+    /// Output directory: written whole beside it (.DIR.tmp-PID) and renamed into place at the
+    /// end, replacing a previous run directory only then.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// SLAM configuration (TOML, the `[config]` table layout of `slam.toml`); default: built in.
@@ -44,8 +45,9 @@ pub struct SlamArgs {
     /// the memory figures. Scans × replays is at most 1000000 frames.
     #[arg(long, default_value_t = 1, value_parser = crate::input::count(1, MAX_FRAMES as u64))]
     pub repeat: usize,
-    /// Spill the map tiles that leave the in-memory window to files under OUT/.tiles (removed at
-    /// the end) instead of keeping them compressed in memory: memory flat on unbounded drives.
+    /// Spill the map tiles that leave the in-memory window to files (under .tiles of the run
+    /// directory being written, removed before it is renamed to OUT) instead of keeping them
+    /// compressed in memory: memory flat on unbounded drives.
     #[arg(long)]
     pub spill_tiles: bool,
     /// Use only the first N scans of the input.

@@ -4,6 +4,10 @@
 //! input's bytes unchanged. The inputs are generated here from small valid fixtures (written by
 //! this test, then turned into a track, a SLAM run and models by the binary itself), from the
 //! files under `tests/corpus/`, and from the real mit-csail bag mutated in memory.
+//!
+//! A mutated track, run or experiment directory gets a `manifest.toml` that matches its files, so
+//! that what refuses it is the reader of the bad file; the `stale` cases keep the manifest it was
+//! written with (or break the manifest itself) and expect the directory called incomplete.
 
 use std::collections::BTreeMap;
 use std::ffi::OsString;
@@ -26,6 +30,9 @@ struct Case {
     expect: Vec<String>,
 }
 
+/// A file of a directory and its new bytes (None: removed).
+type Edit<'a> = (&'a str, Option<Vec<u8>>);
+
 struct Corpus {
     dir: PathBuf,
     cases: Vec<Case>,
@@ -47,8 +54,18 @@ impl Corpus {
         p
     }
 
-    /// A copy of directory `src` with `edits` applied (None removes the file).
-    fn dir_with(&mut self, src: &Path, edits: &[(&str, Option<Vec<u8>>)]) -> PathBuf {
+    /// A copy of directory `src` with `edits` applied (None removes the file), its
+    /// `manifest.toml` rewritten to match them: a directory whose files agree with its manifest,
+    /// so that what refuses it is the reader of the edited file.
+    fn dir_with(&mut self, src: &Path, edits: &[Edit]) -> PathBuf {
+        let d = self.dir_stale(src, edits);
+        write_manifest(&d);
+        d
+    }
+
+    /// A copy of directory `src` with `edits` applied and `src`'s `manifest.toml` kept as it was
+    /// (unless an edit is to it): a directory changed after it was written.
+    fn dir_stale(&mut self, src: &Path, edits: &[Edit]) -> PathBuf {
         self.n += 1;
         let d = self.dir.join(format!("c{:04}", self.n)).join(src.file_name().unwrap());
         std::fs::create_dir_all(&d).unwrap();
@@ -126,6 +143,23 @@ fn snapshot(p: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
         out.insert(p.to_path_buf(), b);
     }
     out
+}
+
+/// Writes `dir/manifest.toml` by hand (format of docs/design.md §8): every other file of `dir`
+/// and its size.
+fn write_manifest(dir: &Path) {
+    let mut files: Vec<(String, u64)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| e.file_type().unwrap().is_file() && e.file_name() != "manifest.toml")
+        .map(|e| (e.file_name().to_string_lossy().into_owned(), e.metadata().unwrap().len()))
+        .collect();
+    files.sort();
+    let mut text = String::from("format = \"slamcorr-manifest\"\nversion = 1\n\n[files]\n");
+    for (name, size) in files {
+        text.push_str(&format!("\"{name}\" = {size}\n"));
+    }
+    std::fs::write(dir.join("manifest.toml"), text).unwrap();
 }
 
 /// Runs a case; returns the failure, if any.
@@ -765,6 +799,56 @@ fn track_dirs(c: &mut Corpus, track: &Path) {
             &[&at],
         );
     }
+    // The manifest: a file changed or removed after the track was written, or a bad manifest.
+    let manifest = std::fs::read_to_string(track.join("manifest.toml")).unwrap();
+    let stale: Vec<(&str, Edit, &str, &str)> = vec![
+        ("scans truncated", ("scans.npy", Some(scans[..scans.len() - 3].to_vec())), "scans.npy", "incomplete"),
+        ("times edited", ("times.txt", Some(b"1\n2\n".to_vec())), "times.txt", "incomplete"),
+        ("track.toml missing", ("track.toml", None), "track.toml", "missing"),
+        ("scans missing", ("scans.npy", None), "scans.npy", "missing"),
+        ("manifest garbage", ("manifest.toml", Some(b"[files\n".to_vec())), "manifest.toml:1:", ""),
+        (
+            "manifest other format",
+            ("manifest.toml", Some(manifest.replace("slamcorr-manifest", "other").into_bytes())),
+            "manifest.toml",
+            "slamcorr-manifest",
+        ),
+        (
+            "manifest negative size",
+            ("manifest.toml", Some(manifest.replace("\"times.txt\" = ", "\"times.txt\" = -").into_bytes())),
+            "manifest.toml:",
+            "",
+        ),
+        (
+            "manifest lists an absent file",
+            ("manifest.toml", Some(format!("{manifest}\"extra.npy\" = 10\n").into_bytes())),
+            "extra.npy",
+            "missing",
+        ),
+    ];
+    for (name, edit, named, what) in stale {
+        let d = c.dir_stale(track, &[edit]);
+        let out = c.out("run");
+        c.case(
+            format!("slam --track stale {name}"),
+            &[&"slam", &"--track", &d, &"--out", &out, &"--quiet"],
+            &[&d],
+            2,
+            &[&s(&d.join(named)), what],
+        );
+    }
+    // The temporary directory of an unfinished write is never read as a track.
+    let d = c.dir_stale(track, &[]);
+    let tmp = d.with_file_name(".track.tmp-4194304");
+    std::fs::rename(&d, &tmp).unwrap();
+    let out = c.out("run");
+    c.case(
+        "slam --track temporary directory",
+        &[&"slam", &"--track", &tmp, &"--out", &out, &"--quiet"],
+        &[&tmp],
+        2,
+        &[&s(&tmp), "incomplete"],
+    );
 }
 
 /// SLAM run directories with bad likelihoods, slam.toml or trajectory, through correct and train.
@@ -850,6 +934,34 @@ fn runs(c: &mut Corpus, run: &Path, gt: &Path, dsml: &Path) {
             &[&d, gt],
             2,
             &[&at],
+        );
+    }
+    // A file changed or removed after the run was written: the manifest no longer matches.
+    let stale: Vec<(&str, &str, Option<Vec<u8>>, &str)> = vec![
+        ("likelihoods truncated", "likelihoods.npy", Some(l[..l.len() - 1].to_vec()), "incomplete"),
+        ("likelihoods missing", "likelihoods.npy", None, "missing"),
+        ("slam.toml garbage", "slam.toml", Some(b"format_version = [".to_vec()), "incomplete"),
+        ("trajectory missing", "trajectory.tum", None, "missing"),
+        ("manifest garbage", "manifest.toml", Some(b"version = [".to_vec()), ""),
+    ];
+    for (name, file, bytes, what) in stale {
+        let d = c.dir_stale(run, &[(file, bytes)]);
+        let at = if file == "manifest.toml" { format!("{}:1:", s(&d.join(file))) } else { s(&d.join(file)) };
+        let out = c.out("c.tum");
+        c.case(
+            format!("correct --run stale {name}"),
+            &[&"correct", &"--model", &dsml, &"--run", &d, &"--out", &out],
+            &[&d, dsml],
+            2,
+            &[&at, what],
+        );
+        let out = c.out("m.model");
+        c.case(
+            format!("train --run stale {name}"),
+            &[&"train", &"--features", &"dsml", &"--gt", &gt, &"--run", &d, &"--k", &"2", &"--out", &out],
+            &[&d, gt],
+            2,
+            &[&at, what],
         );
     }
 }
@@ -1025,12 +1137,24 @@ fn arguments(c: &mut Corpus, gt: &Path, est: &Path, model: &Path, log: &Path, tr
     let empty = c.dir.join("empty-experiment");
     std::fs::create_dir_all(&empty).unwrap();
     c.case("report empty dir", &[&"report", &empty], &[&empty], 2, &[&s(&empty)]);
+    // A results.json that its manifest lists (the experiment finished), but that is not one.
     let garbage = c.file("results.json", "{ not json");
     let gdir = garbage.parent().unwrap().to_path_buf();
-    c.case("report garbage results.json", &[&"report", &gdir], &[&garbage], 2, &[&s(&garbage)]);
+    write_manifest(&gdir);
+    c.case("report garbage results.json", &[&"report", &gdir], &[&gdir], 2, &[&format!("{}:1:", s(&garbage))]);
     let wrong = c.file("results.json", "{\"format_version\": 99}");
     let wdir = wrong.parent().unwrap().to_path_buf();
-    c.case("report wrong results.json", &[&"report", &wdir], &[&wrong], 2, &[&s(&wrong)]);
+    write_manifest(&wdir);
+    c.case("report wrong results.json", &[&"report", &wdir], &[&wdir], 2, &[&s(&wrong)]);
+    // Without a manifest the experiment did not finish; with a stale one it was changed.
+    let bare = c.file("results.json", "{ not json");
+    let bdir = bare.parent().unwrap().to_path_buf();
+    c.case("report no manifest", &[&"report", &bdir], &[&bdir], 2, &[&s(&bdir), "incomplete"]);
+    let stale = c.file("results.json", "{ not json");
+    let sdir = stale.parent().unwrap().to_path_buf();
+    write_manifest(&sdir);
+    std::fs::write(&stale, "{ not json, longer }").unwrap();
+    c.case("report stale manifest", &[&"report", &sdir], &[&sdir], 2, &[&s(&stale), "incomplete"]);
 }
 
 /// The malformed files committed under `tests/corpus/`: each named `<stem>.<ext>` is given to

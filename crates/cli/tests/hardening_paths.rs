@@ -62,6 +62,12 @@ fn experiment(case: &str, name: &str, split: &str) -> (PathBuf, PathBuf) {
         ..Results::default()
     };
     write(&exp.join("results.json"), &serde_json::to_string_pretty(&results).unwrap());
+    // A finished experiment: its manifest.toml (written by hand) lists results.json with its size.
+    let size = std::fs::metadata(exp.join("results.json")).unwrap().len();
+    write(
+        &exp.join("manifest.toml"),
+        &format!("format = \"slamcorr-manifest\"\nversion = 1\n\n[files]\n\"results.json\" = {size}\n"),
+    );
     (root, exp)
 }
 

@@ -44,7 +44,6 @@ fn run_dir(dir: &Path, frames: usize, likelihoods: bool) -> PathBuf {
         tum.push_str(&format!("{t} {} {} 0 0 0 {qz} {qw}\n", i as f64 + wobble, 0.1 * i as f64));
         gt.push_str(&format!("{t} {} {} 0 0 0 {qz} {qw}\n", i as f64, 0.1 * i as f64));
     }
-    std::fs::write(dir.join("gt.tum"), gt).unwrap();
     if likelihoods {
         // A run directory as `slamcorr slam` writes it (slamcorr_io's writer), with a peaked
         // distribution over the paper's 845 candidates at every frame.
@@ -57,8 +56,11 @@ fn run_dir(dir: &Path, frames: usize, likelihoods: bool) -> PathBuf {
         }
         w.finish("a test run", &std::collections::BTreeMap::<String, String>::new(), b"").unwrap();
     }
-    // The trajectory as written above (the writer rounds poses as TUM does).
+    std::fs::write(dir.join("gt.tum"), gt).unwrap();
+    // The trajectory as written above (the writer rounds poses as TUM does): the directory is
+    // then assembled by hand, so it goes without the writer's manifest.
     std::fs::write(dir.join("trajectory.tum"), tum).unwrap();
+    let _ = std::fs::remove_file(dir.join(slamcorr_io::MANIFEST));
     dir.to_path_buf()
 }
 

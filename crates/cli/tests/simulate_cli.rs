@@ -42,7 +42,16 @@ fn same_command_twice_gives_identical_bytes_and_the_track_round_trips() {
     let names: Vec<&str> = fa.iter().map(|f| f.0.as_str()).collect();
     assert_eq!(
         names,
-        ["groundtruth.tum", "odometry.tum", "scans.npy", "time_offsets.npy", "times.txt", "track.toml", "world.png"]
+        [
+            "groundtruth.tum",
+            "manifest.toml",
+            "odometry.tum",
+            "scans.npy",
+            "time_offsets.npy",
+            "times.txt",
+            "track.toml",
+            "world.png"
+        ]
     );
     assert_eq!(fa, fb, "two runs of the same command differ");
 

@@ -11,8 +11,10 @@
 //!   `odometry.tum`) the simulator writes and the SLAM reads; [`npy`]: `.npy` arrays.
 //! - [`slam_run`]: the SLAM run directory (`trajectory.tum`, `likelihoods.npy`, `slam.toml`, ...),
 //!   [`read_slam_run`] and [`SlamRunWriter`].
-//! - [`write_atomic`]: every output is written to a temporary file and renamed; [`file_name`]:
-//!   a name read from an input that becomes part of an output path is one plain file name.
+//! - [`write_atomic`], [`OutputDir`]: every output file, and every output directory with its
+//!   `manifest.toml`, is written under a temporary name and renamed into place; readers check
+//!   a directory's manifest ([`check_manifest`]). [`file_name`]: a name read from an input that
+//!   becomes part of an output path is one plain file name.
 //!
 //! Every error names the file, and for text formats the 1-based line and the field:
 //!
@@ -38,7 +40,9 @@ pub mod tile_dir;
 pub mod track;
 pub mod trajectory;
 
-pub use atomic::{write_atomic, write_bytes_atomic};
+pub use atomic::{
+    check_manifest, remove_stale_temporaries, write_atomic, write_bytes_atomic, write_manifest, OutputDir, MANIFEST,
+};
 pub use error::{Error, Result};
 pub use file_name::{file_name, MAX_NAME_LEN};
 pub use log::{
@@ -48,5 +52,5 @@ pub use log::{
 pub use relations::{read_relations, write_relations};
 pub use slam_run::{read_slam_run, SlamRun, SlamRunWriter};
 pub use text::read_text;
-pub use track::{read_track, track_from_log, write_track, Track, TrackMeta};
+pub use track::{read_track, track_from_log, write_track, write_track_with, Track, TrackMeta};
 pub use trajectory::{parse_trajectory, read_times, read_trajectory, write_times, write_trajectory, TrajectoryFormat};

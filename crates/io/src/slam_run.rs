@@ -19,8 +19,11 @@
 //! TUM needs strictly increasing stamps: when the input's are not, `trajectory.tum` is written
 //! sorted by stamp (the first of equal stamps kept) and `frame_stamps.txt` keeps the input order
 //! of the likelihood rows; such a run cannot be paired frame by frame with its likelihoods, and
-//! the reader says so when they are asked for. Every file is written atomically (the likelihoods
-//! streamed to a temporary file), so memory stays flat however long the run.
+//! the reader says so when they are asked for. The directory is written whole into a temporary
+//! sibling (`.NAME.tmp-PID`, the likelihoods streamed, so memory stays flat however long the run)
+//! and renamed into place with its `manifest.toml` ([`crate::OutputDir`]): a killed run leaves no
+//! run directory, or the previous complete one; the reader refuses one whose files do not match
+//! its manifest, naming the missing or wrong file.
 
 use std::path::{Path, PathBuf};
 
@@ -29,7 +32,7 @@ use slamcorr_geom::{CandidateLayout, CandidateOrder, Likelihoods, Pose2, Traject
 
 use crate::npy::StreamWriter;
 use crate::trajectory::{read_trajectory, write_trajectory, TrajectoryFormat};
-use crate::{read_text, write_bytes_atomic, Error, Result};
+use crate::{check_manifest, read_text, write_bytes_atomic, Error, OutputDir, Result};
 
 pub const TRAJECTORY: &str = "trajectory.tum";
 pub const LIKELIHOODS: &str = "likelihoods.npy";
@@ -39,6 +42,12 @@ pub const REFERENCE: &str = "reference.tum";
 pub const FRAME_STAMPS: &str = "frame_stamps.txt";
 pub const MAP: &str = "map.png";
 pub const MEMORY: &str = "memory.csv";
+
+/// Every name a run directory may hold: its files, the tiles a `--spill-tiles` run spills while it
+/// runs, and the experiment's stage mark. An existing directory holding anything else is not
+/// replaced.
+const KNOWN: [&str; 10] =
+    [TRAJECTORY, LIKELIHOODS, META, ODOMETRY, REFERENCE, FRAME_STAMPS, MAP, MEMORY, ".tiles", "stage.json"];
 
 /// What [`read_slam_run`] returns.
 #[derive(Clone, Debug, PartialEq)]
@@ -183,7 +192,9 @@ pub fn run_files(dir: &Path) -> Vec<PathBuf> {
 /// Reads a run directory: its trajectory, the candidate layout of its `slam.toml` (if any), and
 /// with `likelihoods` its distributions (which must then exist, pair one row per pose, and have
 /// the layout's number of columns).
+/// A directory with a `manifest.toml` (every directory `slamcorr slam` writes) must match it.
 pub fn read_slam_run(dir: &Path, likelihoods: bool) -> Result<SlamRun> {
+    check_manifest(dir)?;
     let traj_path = dir.join(TRAJECTORY);
     let trajectory = read_trajectory(&traj_path, TrajectoryFormat::Tum, None)?;
     let meta_path = dir.join(META);
@@ -280,10 +291,11 @@ fn check_distributions(path: &Path, cols: usize, values: &[f32]) -> Result<()> {
     Ok(())
 }
 
-/// Writes a run directory frame by frame ([`SlamRunWriter::push`]); the files appear at
-/// [`SlamRunWriter::finish`] (the likelihoods stream to a temporary file until then).
+/// Writes a run directory frame by frame ([`SlamRunWriter::push`]); the directory appears whole
+/// at [`SlamRunWriter::finish`] (until then it is a temporary sibling, removed if the writer is
+/// dropped unfinished).
 pub struct SlamRunWriter {
-    dir: PathBuf,
+    out: OutputDir,
     layout: CandidateLayout,
     frames: usize,
     likelihoods: StreamWriter<f32>,
@@ -304,14 +316,17 @@ pub struct Finished {
 }
 
 impl SlamRunWriter {
-    /// Starts a run of `frames` frames over `layout` in `dir` (created if missing).
+    /// Starts a run of `frames` frames over `layout` that will become `dir` (its parents are
+    /// created). An existing `dir` is replaced at the finish, and only when it holds nothing but a
+    /// run directory's files.
     pub fn create(dir: &Path, frames: usize, layout: &CandidateLayout) -> Result<SlamRunWriter> {
-        std::fs::create_dir_all(dir).map_err(|cause| Error::Write { path: dir.to_path_buf(), cause })?;
+        let out = OutputDir::begin(dir, &KNOWN)?;
+        let likelihoods = StreamWriter::create(&out.path().join(LIKELIHOODS), frames, layout.len())?;
         Ok(SlamRunWriter {
-            dir: dir.to_path_buf(),
+            out,
             layout: layout.clone(),
             frames,
-            likelihoods: StreamWriter::create(&dir.join(LIKELIHOODS), frames, layout.len())?,
+            likelihoods,
             trajectory: Trajectory::with_capacity(frames),
             odometry: Trajectory::with_capacity(frames),
             reference: Trajectory::with_capacity(0),
@@ -343,14 +358,22 @@ impl SlamRunWriter {
         self.memory.push_str(&format!("{frame},{rss_kb},{map_bytes}\n"));
     }
 
+    /// The temporary directory the run is written into until the finish: scratch space that
+    /// goes with it (the SLAM's spilled tiles), which must be emptied of subdirectories before.
+    pub fn scratch_dir(&self) -> &Path {
+        self.out.path()
+    }
+
     /// The poses pushed so far, in input order.
     pub fn trajectory(&self) -> &Trajectory {
         &self.trajectory
     }
 
     /// Writes every file: `input` and `config` (any serde value, the SLAM's configuration) go to
-    /// `slam.toml`, `map_png` to `map.png`.
+    /// `slam.toml`, `map_png` to `map.png`; then the manifest, and the directory is renamed into
+    /// place.
     pub fn finish(self, input: &str, config: &impl Serialize, map_png: &[u8]) -> Result<Finished> {
+        let dir = self.out.path().to_path_buf();
         let frames = self.trajectory.len();
         assert_eq!(frames, self.frames, "run closed after {frames} of {} frames", self.frames);
         self.likelihoods.finish()?;
@@ -358,14 +381,14 @@ impl SlamRunWriter {
         let resorted = duplicate_stamps > 0 || sorted.stamps() != self.trajectory.stamps();
         if resorted {
             let text: String = self.trajectory.stamps().iter().map(|t| format!("{t:.6}\n")).collect();
-            write_bytes_atomic(&self.dir.join(FRAME_STAMPS), text.as_bytes())?;
+            write_bytes_atomic(&dir.join(FRAME_STAMPS), text.as_bytes())?;
         }
-        write_trajectory(&self.dir.join(TRAJECTORY), TrajectoryFormat::Tum, &sorted)?;
+        write_trajectory(&dir.join(TRAJECTORY), TrajectoryFormat::Tum, &sorted)?;
         if self.odometry.len() == frames {
-            write_trajectory(&self.dir.join(ODOMETRY), TrajectoryFormat::Tum, &by_stamp(&self.odometry).0)?;
+            write_trajectory(&dir.join(ODOMETRY), TrajectoryFormat::Tum, &by_stamp(&self.odometry).0)?;
         }
         if self.reference.len() == frames {
-            write_trajectory(&self.dir.join(REFERENCE), TrajectoryFormat::Tum, &by_stamp(&self.reference).0)?;
+            write_trajectory(&dir.join(REFERENCE), TrajectoryFormat::Tum, &by_stamp(&self.reference).0)?;
         }
         let meta = MetaToml {
             format_version: 1,
@@ -375,10 +398,11 @@ impl SlamRunWriter {
             config,
         };
         let text = toml::to_string(&meta)
-            .map_err(|e| Error::Write { path: self.dir.join(META), cause: std::io::Error::other(e.to_string()) })?;
-        write_bytes_atomic(&self.dir.join(META), text.as_bytes())?;
-        write_bytes_atomic(&self.dir.join(MEMORY), self.memory.as_bytes())?;
-        write_bytes_atomic(&self.dir.join(MAP), map_png)?;
+            .map_err(|e| Error::Write { path: dir.join(META), cause: std::io::Error::other(e.to_string()) })?;
+        write_bytes_atomic(&dir.join(META), text.as_bytes())?;
+        write_bytes_atomic(&dir.join(MEMORY), self.memory.as_bytes())?;
+        write_bytes_atomic(&dir.join(MAP), map_png)?;
+        self.out.commit()?;
         Ok(Finished { resorted, duplicate_stamps })
     }
 }

@@ -1,19 +1,26 @@
 //! A directory of spilled map tiles: one `TX_TY.lz4` file of opaque bytes per tile (the SLAM's
 //! compressed tile format), written atomically; what `slamcorr slam --spill-tiles` keeps under
-//! `OUT/.tiles` while it runs.
+//! `.tiles` of the run directory being written (itself a temporary directory, removed with it
+//! when the run is killed). The directory starts empty, so tiles of an earlier run are never read
+//! as this one's, and a tile that should be there and is not is an error saying so.
 
 use std::path::{Path, PathBuf};
 
-use crate::{write_bytes_atomic, Error, Result};
+use crate::atomic::write_atomic_with;
+use crate::{Error, Result};
 
 pub struct TileDir {
     dir: PathBuf,
 }
 
 impl TileDir {
-    /// Creates (if missing) and uses `dir`.
+    /// Creates `dir` empty (removing what an earlier run left there) and uses it.
     pub fn create(dir: &Path) -> Result<TileDir> {
-        std::fs::create_dir_all(dir).map_err(|cause| Error::Write { path: dir.to_path_buf(), cause })?;
+        let err = |cause| Error::Write { path: dir.to_path_buf(), cause };
+        if dir.exists() {
+            std::fs::remove_dir_all(dir).map_err(err)?;
+        }
+        std::fs::create_dir_all(dir).map_err(err)?;
         Ok(TileDir { dir: dir.to_path_buf() })
     }
 
@@ -22,12 +29,23 @@ impl TileDir {
     }
 
     pub fn put(&self, tx: i32, ty: i32, bytes: &[u8]) -> Result<()> {
-        write_bytes_atomic(&self.path(tx, ty), bytes)
+        // A fresh directory of this process: no stale temporaries to look for.
+        write_atomic_with(&self.path(tx, ty), |w| w.write_all(bytes), false)
     }
 
+    /// A tile put before: its absence means the directory is incomplete (removed under the run).
     pub fn get(&self, tx: i32, ty: i32) -> Result<Vec<u8>> {
         let path = self.path(tx, ty);
-        std::fs::read(&path).map_err(|cause| Error::Read { path, cause })
+        std::fs::read(&path).map_err(|cause| match cause.kind() {
+            std::io::ErrorKind::NotFound => Error::file(
+                &path,
+                format!(
+                    "missing: the tile directory {} is incomplete (removed while the SLAM ran?)",
+                    self.dir.display()
+                ),
+            ),
+            _ => Error::Read { path: path.clone(), cause },
+        })
     }
 
     pub fn remove(&self, tx: i32, ty: i32) -> Result<()> {
@@ -53,7 +71,11 @@ mod tests {
         assert_eq!(tiles.get(-3, 7).unwrap(), b"tile bytes");
         assert!(root.join(".tiles/-3_7.lz4").is_file());
         tiles.remove(-3, 7).unwrap();
-        assert!(tiles.get(-3, 7).unwrap_err().to_string().contains("-3_7.lz4"));
+        let e = tiles.get(-3, 7).unwrap_err().to_string();
+        assert!(e.contains("-3_7.lz4: missing") && e.contains("incomplete"), "{e}");
+        tiles.put(1, 1, b"left by a killed run").unwrap();
+        let tiles = TileDir::create(&root.join(".tiles")).unwrap();
+        assert!(tiles.get(1, 1).is_err(), "a new tile directory starts empty");
         tiles.remove_all().unwrap();
         assert!(!root.join(".tiles").exists());
         std::fs::remove_dir_all(&root).unwrap();

@@ -11,13 +11,18 @@
 //! times.txt              one stamp a frame, seconds, strictly increasing
 //! groundtruth.tum        ground-truth poses (when known)
 //! odometry.tum           odometry poses (when the source has them)
+//! world.png              a picture of the world and the route (simulated tracks)
+//! manifest.toml          every file above and its size in bytes, written last
 //! ```
 //!
 //! Every scan of a track shares one geometry (angles, range limits, mounting), which the reader
 //! checks like every log reader does ([`crate::bounds`]: a non-zero angle step, `0 ≤ range_min <
 //! range_max`, no negative range), with a finite `rate_hz` in [0, 1e6]. `numpy.load`
-//! reads the arrays (`np.load("scans.npy").shape == (frames, beams)`). Each file is written
-//! atomically and `track.toml` last, so a directory without it is an interrupted write.
+//! reads the arrays (`np.load("scans.npy").shape == (frames, beams)`). The directory is written
+//! whole into a temporary sibling and renamed into place with its manifest
+//! ([`crate::OutputDir`]), replacing a previous track only then: a killed `simulate` or `convert`
+//! leaves no track, or the previous one whole, never new scans beside an old `track.toml`; the
+//! reader refuses a directory whose files do not match its manifest.
 
 use crate::trajectory::{read_times, read_trajectory, write_times, write_trajectory, TrajectoryFormat};
 use crate::{bounds, npy, Error, Result};
@@ -33,6 +38,12 @@ pub const TIME_OFFSETS_NPY: &str = "time_offsets.npy";
 pub const TIMES_TXT: &str = "times.txt";
 pub const GROUNDTRUTH_TUM: &str = "groundtruth.tum";
 pub const ODOMETRY_TUM: &str = "odometry.tum";
+pub const WORLD_PNG: &str = "world.png";
+
+/// Every name a track directory may hold (with the experiment's stage mark): an existing
+/// directory holding anything else is not replaced.
+const KNOWN: [&str; 8] =
+    [TRACK_TOML, SCANS_NPY, TIME_OFFSETS_NPY, TIMES_TXT, GROUNDTRUTH_TUM, ODOMETRY_TUM, WORLD_PNG, "stage.json"];
 
 /// What produced a track.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -98,8 +109,14 @@ fn same_geometry(a: &Scan, b: &Scan) -> bool {
         && a.time_offsets_s.is_some() == b.time_offsets_s.is_some()
 }
 
-/// Writes a track directory (created if missing).
+/// Writes a track directory (its parents created if missing), replacing a previous one whole.
 pub fn write_track(dir: &Path, track: &Track) -> Result<()> {
+    write_track_with(dir, track, &[])
+}
+
+/// [`write_track`] with `extra` files (name, bytes) of [`KNOWN`]'s names in the directory
+/// (`world.png`).
+pub fn write_track_with(dir: &Path, track: &Track, extra: &[(&str, &[u8])]) -> Result<()> {
     let toml_path = dir.join(TRACK_TOML);
     let Some(first) = track.scans.first() else {
         return Err(Error::file(&toml_path, "a track needs at least one scan"));
@@ -135,22 +152,24 @@ pub fn write_track(dir: &Path, track: &Track) -> Result<()> {
             offsets.extend_from_slice(t);
         }
     }
-    npy::write(&dir.join(SCANS_NPY), &[frames, beams], &ranges)?;
+    for (name, _) in extra {
+        assert!(KNOWN.contains(name), "{name} is not a file of a track directory");
+    }
+    let out = crate::OutputDir::begin(dir, &KNOWN)?;
+    let staging = out.path();
+    npy::write(&staging.join(SCANS_NPY), &[frames, beams], &ranges)?;
     if first.time_offsets_s.is_some() {
-        npy::write(&dir.join(TIME_OFFSETS_NPY), &[frames, beams], &offsets)?;
+        npy::write(&staging.join(TIME_OFFSETS_NPY), &[frames, beams], &offsets)?;
     }
     let stamps: Vec<f64> = track.scans.iter().map(|s| s.stamp_s).collect();
-    write_times(&dir.join(TIMES_TXT), &stamps)?;
+    write_times(&staging.join(TIMES_TXT), &stamps)?;
     for (name, traj) in [(GROUNDTRUTH_TUM, &track.ground_truth), (ODOMETRY_TUM, &track.odometry)] {
-        let path = dir.join(name);
-        match traj {
-            Some(t) => write_trajectory(&path, TrajectoryFormat::Tum, t)?,
-            // A stale file from an earlier write must not be read as this track's poses.
-            None if path.exists() => {
-                std::fs::remove_file(&path).map_err(|source| Error::Write { path, cause: source })?
-            }
-            None => {}
+        if let Some(t) = traj {
+            write_trajectory(&staging.join(name), TrajectoryFormat::Tum, t)?;
         }
+    }
+    for (name, bytes) in extra {
+        crate::write_bytes_atomic(&staging.join(name), bytes)?;
     }
     let m = first.robot_from_sensor;
     let doc = TrackToml {
@@ -173,7 +192,8 @@ pub fn write_track(dir: &Path, track: &Track) -> Result<()> {
         extra: track.meta.extra.clone(),
     };
     let text = toml::to_string(&doc).map_err(|e| Error::file(&toml_path, format!("cannot encode: {e}")))?;
-    crate::write_bytes_atomic(&toml_path, text.as_bytes())
+    crate::write_bytes_atomic(&staging.join(TRACK_TOML), text.as_bytes())?;
+    out.commit()
 }
 
 /// The 1-based line of `key = ...` in a TOML text (1 when not found).
@@ -211,8 +231,10 @@ fn check_meta(doc: &TrackToml, text: &str, path: &Path) -> Result<()> {
     bounds::check_xy_theta("robot_from_sensor", x, y, theta).map_err(|m| at("robot_from_sensor", format!("scan: {m}")))
 }
 
-/// Reads a track directory, checking every file against `track.toml`.
+/// Reads a track directory, checking it against its manifest (when it has one: every directory
+/// slamcorr writes) and every file against `track.toml`.
 pub fn read_track(dir: &Path) -> Result<Track> {
+    crate::check_manifest(dir)?;
     let toml_path = dir.join(TRACK_TOML);
     let text = crate::read_text(&toml_path)?;
     let doc: TrackToml = toml::from_str(&text).map_err(|e| {

@@ -90,6 +90,20 @@ fn unsorted_stamps_sort_the_trajectory_and_refuse_the_likelihood_pairing() {
 fn bad_directories_name_the_file() {
     let dir = scratch("bad");
     write_run(&dir, [1.0, 2.0, 3.0]);
+    // A truncated file: the manifest names it and says the directory is incomplete.
+    let l = std::fs::read(dir.join("likelihoods.npy")).unwrap();
+    std::fs::write(dir.join("likelihoods.npy"), &l[..l.len() - 4]).unwrap();
+    let err = read_slam_run(&dir, false).unwrap_err().to_string();
+    assert!(
+        err.contains("likelihoods.npy") && err.contains("manifest.toml lists") && err.contains("incomplete"),
+        "{err}"
+    );
+    std::fs::remove_file(dir.join("map.png")).unwrap();
+    std::fs::write(dir.join("likelihoods.npy"), &l).unwrap();
+    let err = read_slam_run(&dir, false).unwrap_err().to_string();
+    assert!(err.contains("map.png: missing") && err.contains("incomplete"), "{err}");
+    // Without a manifest (made by hand), each file is checked against the others.
+    std::fs::remove_file(dir.join("manifest.toml")).unwrap();
     let meta = std::fs::read_to_string(dir.join("slam.toml")).unwrap();
     let cases = [
         ("order = \"heading_major\"", "order = \"diagonal\"", "candidates.order \"diagonal\""),

@@ -77,6 +77,11 @@ fn read_checks_shapes_and_counts() {
     let dir = tmp("bad");
     write_track(&dir, &track(4, 3, false)).unwrap();
     std::fs::write(dir.join("times.txt"), "1\n2\n3\n").unwrap();
+    // The manifest says first that the directory is not what was written.
+    let e = read_track(&dir).unwrap_err().to_string();
+    assert!(e.contains("times.txt: 6 bytes, manifest.toml lists") && e.contains("incomplete"), "{e}");
+    // Without one (a directory made by hand), the files are checked against each other.
+    std::fs::remove_file(dir.join("manifest.toml")).unwrap();
     let e = read_track(&dir).unwrap_err().to_string();
     assert!(e.ends_with("times.txt: 3 stamps for the 4 frames of track.toml"), "{e}");
     slamcorr_io::npy::write(&dir.join("scans.npy"), &[4, 2], &[0f32; 8]).unwrap();
@@ -85,6 +90,29 @@ fn read_checks_shapes_and_counts() {
     std::fs::write(dir.join("track.toml"), "[track]\nformat_version = 1\nsensor = 3\n").unwrap();
     let e = read_track(&dir).unwrap_err().to_string();
     assert!(e.contains("track.toml:3: "), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_rewrite_replaces_the_whole_directory() {
+    let dir = tmp("rewrite");
+    write_track(&dir, &track(5, 7, true)).unwrap();
+    assert!(dir.join("odometry.tum").exists() && dir.join("time_offsets.npy").exists());
+    let mut t = track(4, 3, false);
+    t.odometry = None;
+    write_track(&dir, &t).unwrap();
+    assert!(!dir.join("odometry.tum").exists() && !dir.join("time_offsets.npy").exists());
+    assert_eq!(read_track(&dir).unwrap().scans.len(), 4);
+    let parent: Vec<_> = std::fs::read_dir(dir.parent().unwrap())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.contains(&*dir.file_name().unwrap().to_string_lossy()) && n.starts_with('.'))
+        .collect();
+    assert!(parent.is_empty(), "temporaries left: {parent:?}");
+    // A directory holding something else is not replaced.
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    let e = write_track(&dir, &t).unwrap_err().to_string();
+    assert!(e.contains("notes.txt") && e.contains("nothing written"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -54,20 +54,27 @@ pub fn simulate_track(
         odometry: Some(odom),
     };
     let png = render_png(&world, io_track.ground_truth.as_ref().unwrap_or(&Trajectory::default()), 1600)?;
-    slamcorr_io::write_bytes_atomic(&dir.join("world.png"), &png)?;
-    slamcorr_io::write_track(dir, &io_track)?;
+    slamcorr_io::write_track_with(dir, &io_track, &[(slamcorr_io::track::WORLD_PNG, &png)])?;
     Ok(track.meta)
 }
 
 /// Every track of a protocol into `out/<split>/<name>` on `jobs` threads (`on_scan` after every
 /// scan of any track), then `out/protocol.csv`: one line per track (split, name, world, sensor,
-/// seed, frames, length, duration).
+/// seed, frames, length, duration). Each track directory appears whole (`slamcorr_io::OutputDir`);
+/// `protocol.csv`, written last, says that the protocol is complete: an earlier one is removed
+/// first, so a killed run leaves none.
 pub fn simulate_protocol(
     tracks: &[slamcorr_sim::ProtocolTrack],
     out: &Path,
     jobs: usize,
     on_scan: &(dyn Fn() + Sync),
 ) -> Result<()> {
+    let csv_path = out.join("protocol.csv");
+    slamcorr_io::remove_stale_temporaries(out, 2)?;
+    if csv_path.exists() {
+        std::fs::remove_file(&csv_path)
+            .map_err(|e| crate::Error::Failed(format!("removing {}: {e}", csv_path.display())))?;
+    }
     let metas: Vec<std::sync::Mutex<Option<TrackMeta>>> = tracks.iter().map(|_| Default::default()).collect();
     crate::experiment::jobs::parallel(tracks.len(), jobs, &|i| {
         let t = &tracks[i];
@@ -96,6 +103,6 @@ pub fn simulate_protocol(
             m.duration_s
         ));
     }
-    slamcorr_io::write_bytes_atomic(&out.join("protocol.csv"), csv.as_bytes())?;
+    slamcorr_io::write_bytes_atomic(&csv_path, csv.as_bytes())?;
     Ok(())
 }

@@ -102,8 +102,9 @@ fn pair_odometry(odom: &[Odometry], n: usize, t: f64) -> Option<Pose2> {
 pub struct SlamRunOptions {
     pub threads: usize,
     pub repeat: usize,
-    /// Spill the tiles that leave the in-memory window to files under `OUT/.tiles` (removed at
-    /// the end) instead of keeping them compressed in memory.
+    /// Spill the tiles that leave the in-memory window to files under `.tiles` of the run
+    /// directory being written (removed before it is renamed into place) instead of keeping them
+    /// compressed in memory.
     pub spill_tiles: bool,
     pub max_scans: Option<usize>,
     /// Longest side of `map.png`, pixels.
@@ -175,7 +176,8 @@ pub fn rss_kb() -> Option<u64> {
     Some(pages * 4)
 }
 
-/// Runs the SLAM over `input` and writes the run directory `out` (created if missing).
+/// Runs the SLAM over `input` and writes the run directory `out`: whole, or not at all (it is
+/// written into a temporary sibling and renamed into place at the end, see `slamcorr_io::OutputDir`).
 /// `config_name` names the configuration's origin in error messages (a file, or "built-in config").
 pub fn run_slam(
     mut input: SlamInput,
@@ -208,8 +210,10 @@ pub fn run_slam(
     let Some(frames) = n.checked_mul(opts.repeat) else {
         bad_input!("{} scans repeated {} times: too many frames", n, opts.repeat);
     };
-    std::fs::create_dir_all(out).map_err(|e| crate::Error::Failed(format!("creating {}: {e}", out.display())))?;
-    let spill_dir = out.join(".tiles");
+    cfg.validate().map_err(|e| crate::Error::BadInput(format!("{config_name}: {e}")))?;
+    let layout = slamcorr_slam::candidate_layout(&cfg.candidates);
+    let mut run = SlamRunWriter::create(out, frames, &layout)?;
+    let spill_dir = run.scratch_dir().join(".tiles");
     let built = if opts.spill_tiles {
         let tiles = TileDir::create(&spill_dir)?;
         Slam::with_store(cfg, opts.threads, Box::new(DirStore { tiles, keys: Default::default() }))
@@ -217,8 +221,7 @@ pub fn run_slam(
         Slam::with_threads(cfg, opts.threads)
     };
     let mut slam = built.map_err(|e| crate::Error::BadInput(format!("{config_name}: {e}")))?;
-
-    let mut run = SlamRunWriter::create(out, frames, slam.candidates())?;
+    assert_eq!(slam.candidates(), &layout, "the run's layout is the SLAM's");
     progress.start("slam", frames);
     // Replays continue the odometry and the clock where the previous pass ended.
     let first_odom = input.odometry.iter().flatten().next().copied();
@@ -253,10 +256,10 @@ pub fn run_slam(
     progress.finish();
     let elapsed_s = started.elapsed().as_secs_f64();
     let png = map_png(&mut slam, run.trajectory(), opts.map_max_px.max(16))?;
-    let done = run.finish(&input.source, slam.config(), &png)?;
     if opts.spill_tiles {
         TileDir::create(&spill_dir)?.remove_all()?;
     }
+    let done = run.finish(&input.source, slam.config(), &png)?;
     Ok(SlamSummary {
         frames,
         elapsed_s,

@@ -8,7 +8,7 @@ use slamcorr_io::{read_trajectory, TrajectoryFormat};
 use slamcorr_report::Section;
 use slamcorr_slam::SlamConfig;
 
-use super::cache::{cached, key_of, mark};
+use super::cache::{cached, key_of, mark, unmark};
 use super::jobs::parallel;
 use crate::progress::Quiet;
 use crate::slam_run::{run_slam, SlamInput};
@@ -54,6 +54,7 @@ model is applied (no ground-truth trajectory to train on)."
         let size = std::fs::metadata(&bag).map(|m| m.len()).unwrap_or(0);
         let key = key_of(&format!("freiburg slam v1 {name} {size} {cfg}"));
         if force || !cached(&dir, &key) {
+            unmark(&dir)?;
             let input = SlamInput::from_log(&bag, &Default::default())?;
             run_slam(input, SlamConfig::default(), "built-in config", &super::slam::options(), &dir, &Quiet)
                 .context(|| format!("SLAM on {}", bag.display()))?;

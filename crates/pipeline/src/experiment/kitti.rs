@@ -15,7 +15,7 @@ use slamcorr_io::{read_trajectory, write_bytes_atomic, write_trajectory, Traject
 use slamcorr_learn::{self as learn, ModelKind, TrainConfig, TrainTrack};
 use slamcorr_report::{path_figure, Module, PathSeries, Section, TrackInfo};
 
-use super::cache::{cached, key_of, mark};
+use super::cache::{cached, key_of, mark, unmark};
 use super::evaluate::{corrected, score};
 use crate::model_files::{load_model, save_model};
 use crate::{bad_input, Context, Error, Result};
@@ -78,6 +78,7 @@ No likelihoods exist for these estimates, so there are no +ML / +dSML rows. The 
         let key = key_of(&format!("kitti train v1 {files} {cfg_json}"));
         let path = dir.join("model.safetensors");
         if force || !cached(&dir, &key) {
+            unmark(&dir)?;
             if tracks.is_none() {
                 let mut v = Vec::new();
                 for s in TRAIN {

@@ -6,7 +6,9 @@
 //!
 //! Stages 1–3 and the real-data models and runs are cached ([`cache`]) under a key of their
 //! inputs and configuration; a rerun redoes only what changed (or everything with `force`).
-//! Correction, scoring and the report are redone every time (seconds). Tracks and models run in
+//! Correction, scoring and the report are redone every time (seconds). Every stage directory is
+//! complete or not current ([`cache`]); the directory as a whole is complete once its
+//! `manifest.toml` is written, last (`report`). Tracks and models run in
 //! parallel on `jobs` threads ([`jobs`]); the results do not depend on it.
 
 pub mod cache;
@@ -29,7 +31,7 @@ use slamcorr_report::{Module, Results};
 use slamcorr_sim::Split;
 
 pub use paths::Paths;
-pub use report::{read_results, write_figures, write_markdown};
+pub use report::{read_results, rewrite_report, write_figures, write_markdown};
 pub use scale::Scale;
 
 use crate::progress::Progress;
@@ -77,6 +79,9 @@ pub fn run(cfg: &ExperimentConfig, progress: &dyn Progress) -> Result<Outcome> {
     let paths = Paths::new(&cfg.out);
     std::fs::create_dir_all(&paths.root)
         .map_err(|e| Error::Failed(format!("creating {}: {e}", paths.root.display())))?;
+    // Temporaries of a killed run go; until its products are closed the directory is incomplete.
+    slamcorr_io::remove_stale_temporaries(&paths.root, 4)?;
+    report::begin_products(&paths)?;
     let mut clock = Clock::default();
 
     let t = Instant::now();
@@ -127,6 +132,7 @@ pub fn run(cfg: &ExperimentConfig, progress: &dyn Progress) -> Result<Outcome> {
     results.stage_seconds.insert("6 report".to_string(), t.elapsed().as_secs_f64());
     report::write_results(&paths, &results)?;
     report::write_markdown(&paths, &results)?;
+    report::close_products(&paths, &results)?;
     Ok(Outcome { results, report: paths.report(), elapsed_s: started.elapsed().as_secs_f64() })
 }
 

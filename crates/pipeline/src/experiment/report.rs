@@ -1,6 +1,12 @@
 //! Stage 6: the figures (Figures 3, 5/6 and 7 analogues of every evaluated track), `results.json`
 //! and `report.md` of an experiment directory, from its results and cached outputs; also what
 //! `slamcorr report DIR` redoes from `results.json` alone.
+//!
+//! The experiment directory is rewritten in place (it holds the stage cache), so it is made
+//! recognisably incomplete instead: its `manifest.toml` is removed before anything of a run is
+//! written ([`begin_products`]) and written again last ([`close_products`]), listing
+//! `results.json` and the corrected paths; [`read_results`] refuses a directory without it or
+//! whose files do not match it.
 
 use std::path::Path;
 
@@ -26,11 +32,52 @@ pub fn write_markdown(paths: &Paths, r: &Results) -> Result<()> {
     Ok(())
 }
 
-/// The results of an experiment directory.
+/// Marks the experiment directory as being rewritten (its manifest goes).
+pub fn begin_products(paths: &Paths) -> Result<()> {
+    super::cache::remove_if_present(&paths.root.join(slamcorr_io::MANIFEST))
+}
+
+/// Writes the manifest (after every product of the run: the directory is complete), listing
+/// what `slamcorr report` reads: `results.json` and the corrected paths (`report.md` and the
+/// figures are what it rewrites from them).
+pub fn close_products(paths: &Paths, r: &Results) -> Result<()> {
+    let mut files = vec!["results.json".to_string()];
+    for (name, rows) in &r.tracks {
+        files.extend(rows.keys().filter(|&&m| m != Module::Slam).map(|m| format!("corrected/{name}/{}.tum", m.key())));
+    }
+    Ok(slamcorr_io::write_manifest(&paths.root, &files)?)
+}
+
+/// `slamcorr report`: the figures and `report.md` of a complete experiment directory redone from
+/// its `results.json`, the directory marked incomplete meanwhile.
+pub fn rewrite_report(dir: &Path) -> Result<Results> {
+    let paths = Paths::new(dir);
+    let mut results = read_results(dir)?;
+    begin_products(&paths)?;
+    write_figures(&paths, &mut results)?;
+    write_markdown(&paths, &results)?;
+    close_products(&paths, &results)?;
+    Ok(results)
+}
+
+/// The results of an experiment directory, which must be complete (match its manifest).
 pub fn read_results(dir: &Path) -> Result<Results> {
     let path = Paths::new(dir).results();
     if !path.is_file() {
-        bad_input!("{}: missing; run slamcorr experiment --out {} first", path.display(), dir.display());
+        bad_input!(
+            "{}: missing: {} is absent or incomplete (no finished experiment); run slamcorr experiment --out {}",
+            path.display(),
+            dir.display(),
+            dir.display()
+        );
+    }
+    if !slamcorr_io::check_manifest(dir)? {
+        bad_input!(
+            "{}: incomplete: no {} (the experiment writing it was interrupted); rerun slamcorr experiment --out {}",
+            dir.display(),
+            slamcorr_io::MANIFEST,
+            dir.display()
+        );
     }
     let text = slamcorr_io::read_text(&path)?;
     let r: Results =

@@ -2,7 +2,7 @@
 
 use slamcorr_sim::ProtocolTrack;
 
-use super::cache::{cached, key_of, mark};
+use super::cache::{cached, key_of, mark, unmark};
 use super::jobs::parallel;
 use super::paths::Paths;
 use crate::progress::Progress;
@@ -26,6 +26,7 @@ pub fn stage(
         let t = &tracks[todo[j]];
         let dir = paths.track(t);
         progress.item(&t.spec.name);
+        unmark(&dir)?;
         crate::simulation::simulate_track(&t.spec, Some(t.split), &dir, &mut || {})
             .context(|| format!("simulating {}", t.spec.name))?;
         mark(&dir, &keys[todo[j]], &format!("{:?}", t.spec))?;

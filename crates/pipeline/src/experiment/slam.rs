@@ -5,7 +5,7 @@
 use slamcorr_sim::ProtocolTrack;
 use slamcorr_slam::SlamConfig;
 
-use super::cache::{cached, key_of, mark};
+use super::cache::{cached, key_of, mark, unmark};
 use super::jobs::parallel;
 use super::paths::Paths;
 use crate::progress::{Progress, Quiet};
@@ -43,6 +43,7 @@ pub fn stage(
         let t = &tracks[todo[j]];
         let out = paths.slam(&t.spec.name);
         progress.item(&t.spec.name);
+        unmark(&out)?;
         let input = SlamInput::from_track(&paths.track(t))?;
         run_slam(input, SlamConfig::default(), "built-in config", &options(), &out, &Quiet)
             .context(|| format!("SLAM on {}", t.spec.name))?;

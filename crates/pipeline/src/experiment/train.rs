@@ -16,7 +16,7 @@ use slamcorr_learn::{self as learn, Features, Model, ModelKind, TrainConfig, Tra
 use slamcorr_report::{Module, Parameters};
 use slamcorr_sim::{ProtocolTrack, Split};
 
-use super::cache::{cached, key_of, mark};
+use super::cache::{cached, key_of, mark, unmark};
 use super::jobs::parallel;
 use super::paths::Paths;
 use super::scale::Scale;
@@ -168,6 +168,7 @@ pub fn stage(
         };
         let model = learn::Trainer::new(chosen.clone())?.fit(&tracks).context(|| format!("training {}", m.label()))?;
         let dir = paths.model(m);
+        unmark(&dir)?;
         let record = SelectionRecord { grid, scores, chosen };
         let text = serde_json::to_string_pretty(&record).map_err(|e| Error::Failed(e.to_string()))?;
         slamcorr_io::write_bytes_atomic(&dir.join("selection.json"), text.as_bytes())?;
