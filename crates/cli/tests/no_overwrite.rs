@@ -53,6 +53,19 @@ fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
     );
     refused(&dir, &["slam", "--log", "log.bag", "--out", "log.bag"], "log.bag");
     refused(&dir, &["slam", "--track", "track", "--out", "./track/"], "gt.txt");
+    // A run directory's manifest is read with the run (it must match its files).
+    std::fs::create_dir_all(dir.join("run")).unwrap();
+    std::fs::write(dir.join("run/manifest.toml"), "format = \"slamcorr-manifest\"\nversion = 1\n").unwrap();
+    refused(
+        &dir,
+        &["correct", "--model", "m.model", "--run", "run", "--out", "run/manifest.toml"],
+        "run/manifest.toml",
+    );
+    refused(
+        &dir,
+        &["train", "--features", "dsml", "--gt", "gt.txt", "--run", "./run", "--out", "run/manifest.toml"],
+        "run/manifest.toml",
+    );
     #[cfg(unix)]
     {
         std::os::unix::fs::symlink(dir.join("est.txt"), dir.join("link.txt")).unwrap();

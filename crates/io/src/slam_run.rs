@@ -186,7 +186,7 @@ fn toml_line(text: &str, e: &toml::de::Error) -> usize {
 /// The files of the run directory `dir` that [`read_slam_run`] reads, whether they exist or
 /// not: what a command that reads the run must not write over.
 pub fn run_files(dir: &Path) -> Vec<PathBuf> {
-    [TRAJECTORY, LIKELIHOODS, META, FRAME_STAMPS, REFERENCE].iter().map(|f| dir.join(f)).collect()
+    [TRAJECTORY, LIKELIHOODS, META, FRAME_STAMPS, REFERENCE, crate::MANIFEST].iter().map(|f| dir.join(f)).collect()
 }
 
 /// Reads a run directory: its trajectory, the candidate layout of its `slam.toml` (if any), and
