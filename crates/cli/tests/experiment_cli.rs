@@ -72,7 +72,13 @@ fn section<'a>(r: &'a Value, title: &str) -> &'a Value {
 
 /// The report row `| LABEL | ...` under the heading of `track` in block `unit`.
 fn row<'a>(md: &'a str, track: &str, unit: &str, label: &str) -> Vec<&'a str> {
-    let start = md.find(&format!("analogue: {track} ")).unwrap_or_else(|| panic!("no section for {track}"));
+    row_under(md, &format!("analogue: {track} "), unit, label)
+}
+
+/// The report row `| LABEL | ...` in block `unit` after the first `heading`.
+fn row_under<'a>(md: &'a str, heading: &str, unit: &str, label: &str) -> Vec<&'a str> {
+    let track = heading;
+    let start = md.find(heading).unwrap_or_else(|| panic!("no section for {track}"));
     let section = &md[start..];
     let block =
         &section[section.find(&format!("| {unit} |")).unwrap_or_else(|| panic!("no {unit} block for {track}"))..];
@@ -172,14 +178,15 @@ fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
         assert_eq!(&bytes[1..4], b"PNG", "{f}");
     }
     // Per track: paths, error histograms, likelihoods (Figures 5/6, 7 and 3 analogues); KITTI
-    // 08-10: paths.
-    assert_eq!(r["figures"].as_array().unwrap().len(), 3 * 3 + 3, "{}", r["figures"]);
+    // 08-10: paths; the 4 laser logs: per-frame errors.
+    assert_eq!(r["figures"].as_array().unwrap().len(), 3 * 3 + 3 + 4, "{}", r["figures"]);
 
     // A rerun comes from the cache (stages 1-3 take 0 s, and no cached stage, the real-data ones
     // included, is recomputed: no stage.json is rewritten) with the same numbers.
     let marks = stage_marks(dir);
-    // 7 tracks, their 7 SLAM runs, 5 models; KITTI: 3 models; Freiburg: 4 SLAM runs.
-    assert_eq!(marks.len(), 7 + 7 + 5 + 3 + 4, "{:?}", marks.keys().collect::<Vec<_>>());
+    // 7 tracks, their 7 SLAM runs, 5 models; KITTI: 3 models; Freiburg: 4 SLAM runs; laser logs:
+    // 4 SLAM runs, 5 models per held-out log.
+    assert_eq!(marks.len(), 7 + 7 + 5 + 3 + 4 + 4 + 4 * 5, "{:?}", marks.keys().collect::<Vec<_>>());
     let data = shared_data();
     let data = data.to_str().expect("the data path is UTF-8");
     slamcorr(&["experiment", "--scale", "tiny", "--jobs", "1", "--data", data, "--out"], dir);
@@ -201,10 +208,14 @@ fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
     let before = render_of(&again);
     slamcorr(&["report"], dir);
     assert_eq!(std::fs::read_to_string(dir.join("report.md")).unwrap(), before);
-    // It redraws the protocol's figures; the KITTI paths are drawn by the experiment's stage 5
-    // only (results.json holds no KITTI path), so `report` keeps their names without redrawing them.
+    // It redraws the protocol's figures; the KITTI paths and the laser logs' errors are drawn by the
+    // experiment's stage 5 only (results.json holds no path), so `report` keeps their names without
+    // redrawing them.
     for f in r["figures"].as_array().unwrap().iter().filter_map(Value::as_str) {
-        assert!(f.starts_with("figures/kitti-") || dir.join(f).is_file(), "{f} not redrawn by slamcorr report");
+        assert!(
+            f.starts_with("figures/kitti-") || f.starts_with("figures/real-") || dir.join(f).is_file(),
+            "{f} not redrawn by slamcorr report"
+        );
     }
     let _ = std::fs::remove_dir_all(dir);
 }
@@ -276,6 +287,40 @@ fn kitti_section_ds_figures_are_pinned() {
             let ratio = num(t, &["ds", "kitti", metric]) / num(t, &["slam", "kitti", metric]);
             assert!(ratio <= KITTI_SEGMENT_RATIO_MAX, "KITTI {seq}: +dS {metric} is {ratio:.4} × the raw one");
         }
+    }
+}
+
+/// The laser-log section: every log's reference associates with the counts the corrected logs
+/// give (intel: 4 of its 910 scans step back in time), every module has a finite NRMSE on every
+/// held-out log and relation errors on the same relations as the raw run, and the report shows it.
+#[test]
+fn laser_log_section_has_every_log_and_module() {
+    let run = first_run();
+    let r = &run.results;
+    let s = section(r, "Laser logs");
+    let md = std::fs::read_to_string(run.dir.join("report.md")).unwrap();
+    for (log, associated, backward) in [("aces", 440, 0), ("fr079", 4791, 0), ("intel", 910, 4), ("mit-csail", 406, 0)]
+    {
+        let l = &r["real"][log];
+        assert_eq!(l["associated"].as_u64(), Some(associated), "{log}: {l}");
+        assert_eq!(l["backward_stamps"].as_u64(), Some(backward), "{log}");
+        assert_eq!(l["frames"].as_u64(), Some(associated - backward), "{log}");
+        assert!(l["log_scans"].as_u64().unwrap() > associated, "{log}: the reference keeps a subset of the scans");
+        assert_eq!(s["track_info"][format!("real-{log}")]["frames"].as_u64(), Some(associated - backward), "{log}");
+        let raw_relations = num(l, &["slam", "relations", "relations"]);
+        assert!(raw_relations > 0.0, "{log}: no relation between two frames of the run");
+        for key in ["ds", "ml", "dsml", "bias", "ridge", "dsml_sim"] {
+            for c in ["lin", "rot"] {
+                let v = num(l, &[key, c, "nrmse_pct"]);
+                assert!(v.is_finite() && v > 0.0, "{log} {key} {c} NRMSE {v}");
+            }
+            assert_eq!(num(l, &[key, "relations", "relations"]), raw_relations, "{log} {key}");
+            assert!(num(l, &[key, "relations", "trans_abs_mean_m"]).is_finite(), "{log} {key}");
+        }
+        // The table's +dSML row is the results' number.
+        let dsml = row_under(&md, &format!("### real-{log} — "), "lin (cm)", "+dSML");
+        assert_eq!(dsml[5], format!("{:.1}", num(l, &["dsml", "lin", "nrmse_pct"])), "{log}");
+        assert!(md.contains(&format!("](figures/real-{log}-errors.png)")), "{log}: no error figure in the report");
     }
 }
 

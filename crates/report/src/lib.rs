@@ -33,7 +33,9 @@ pub use figures::{histogram_figure, path_figure, HistogramPanel, HistogramSeries
 pub use likelihood::{likelihood_figure, LikelihoodPanel};
 pub use map::{map_figure, OccupancyImage};
 pub use markdown::{block_cells, block_values, cell, render_report};
-pub use results::{Module, Parameters, RelationScores, Results, Section, TrackInfo, RESULTS_FORMAT_VERSION};
+pub use results::{
+    Module, Parameters, RealLog, RealScores, RelationScores, Results, Section, TrackInfo, RESULTS_FORMAT_VERSION,
+};
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {

@@ -4,7 +4,8 @@
 //! Layout: `tracks.<name>.<module>` is the module's [`Evaluation`] on the track (SI units, named
 //! in the fields: `lin.mae_m`, `rot.nrmse_pct`, `rpe.trans_m.rmse`, ...; the relative fields are
 //! against the raw SLAM); `track_info.<name>` (split, frames, length); `parameters` (Table VI
-//! analogue); `sections` (KITTI, Freiburg) and `notes`. The report converts to centimetres and
+//! analogue); `sections` (KITTI, Freiburg, laser logs), `real.<log>.<module>` (the laser logs' frame and
+//! relation errors) and `notes`. The report converts to centimetres and
 //! degrees when it prints.
 
 use serde::{Deserialize, Serialize};
@@ -140,4 +141,33 @@ pub struct Results {
     /// Figures written beside the report, relative to it.
     pub figures: Vec<String>,
     pub notes: Vec<String>,
+    /// The laser-log section's numbers by log (`real.<log>.<module>.{lin,rot}.nrmse_pct`,
+    /// `real.<log>.<module>.relations`); absent in files written before it existed, so the
+    /// format version stays 2 (a reader of version 2 takes it as empty).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub real: BTreeMap<String, RealLog>,
+}
+
+/// One laser log of the real-data leave-one-log-out section: how its reference associated with
+/// the log's scans, and each estimate's frame errors and relation errors.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RealLog {
+    /// Scans in the log.
+    pub log_scans: usize,
+    /// Reference poses associated with a scan of the log (by scan content).
+    pub associated: usize,
+    /// Associated scans left out for a stamp that steps back; frames = associated − this.
+    pub backward_stamps: usize,
+    pub frames: usize,
+    /// By module key (`slam`, `ds`, …) and `dsml_sim` (the simulated protocol's +dSML model).
+    #[serde(flatten)]
+    pub modules: BTreeMap<String, RealScores>,
+}
+
+/// An estimate of a laser log: frame errors against the reference poses and relation errors.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RealScores {
+    pub lin: slamcorr_metrics::LinearErrors,
+    pub rot: slamcorr_metrics::AngularErrors,
+    pub relations: RelationScores,
 }

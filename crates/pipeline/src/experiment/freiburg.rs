@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use slamcorr_io::{read_trajectory, TrajectoryFormat};
-use slamcorr_report::Section;
+use slamcorr_report::{RelationScores, Section};
 use slamcorr_slam::SlamConfig;
 
 use super::cache::{cached, key_of, mark, unmark};
@@ -22,6 +22,24 @@ const FREIBURG: [(&str, [&str; 3]); 4] = [
     ("intel", ["0.220 ± 0.296", "0.070 ± 0.083", "0.031 ± 0.026"]),
     ("mit-csail", ["0.106 ± 0.325", "0.049 ± 0.049", "0.004 ± 0.009"]),
 ];
+
+/// The report's row of relation errors `r`, beside the `published` ones.
+pub fn relation_scores(r: &slamcorr_metrics::RelationsResult, published: [&str; 3]) -> RelationScores {
+    RelationScores {
+        relations: r.count,
+        unmatched: r.unmatched,
+        trans_abs_mean_m: r.trans_abs_m.mean,
+        trans_abs_std_m: r.trans_abs_m.std,
+        rot_abs_mean_deg: r.rot_abs_rad.mean.to_degrees(),
+        rot_abs_std_deg: r.rot_abs_rad.std.to_degrees(),
+        published: published.map(String::from),
+    }
+}
+
+/// The published relation errors of a log (scan matching, GMapping, graph mapping), or dashes.
+pub fn published(log: &str) -> [&'static str; 3] {
+    FREIBURG.iter().find(|(n, _)| *n == log).map_or(["–"; 3], |(_, p)| *p)
+}
 
 /// The Freiburg section; missing data gives a skipped section naming what is missing.
 pub fn section(data: &Path, out: &Path, force: bool, jobs: usize) -> Result<Section> {
@@ -69,18 +87,7 @@ model is applied (no ground-truth trajectory to train on)."
         let relations = slamcorr_io::read_relations(&rel_path)?;
         let r = slamcorr_metrics::relations_error(&traj, &relations, 0.01, 0.0)
             .context(|| format!("relations {}", rel_path.display()))?;
-        section.relations.insert(
-            name.to_string(),
-            slamcorr_report::RelationScores {
-                relations: r.count,
-                unmatched: r.unmatched,
-                trans_abs_mean_m: r.trans_abs_m.mean,
-                trans_abs_std_m: r.trans_abs_m.std,
-                rot_abs_mean_deg: r.rot_abs_rad.mean.to_degrees(),
-                rot_abs_std_deg: r.rot_abs_rad.std.to_degrees(),
-                published: published.map(String::from),
-            },
-        );
+        section.relations.insert(name.to_string(), relation_scores(&r, published));
     }
     Ok(section)
 }

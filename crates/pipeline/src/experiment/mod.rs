@@ -1,7 +1,7 @@
 //! The paper's study end to end (docs/design.md §7): simulate the protocol → SLAM on every track → train
 //! +dS, +ML, +dSML and the baselines on the training tracks only (model selection by CV) →
 //! correct and score the test tracks and the validation circuit → the real-data sections (KITTI,
-//! Freiburg) → `report.md`, `results.json`, `figures/`. No test or validation frame is seen
+//! Freiburg, the laser logs leave-one-log-out) → `report.md`, `results.json`, `figures/`. No test or validation frame is seen
 //! before evaluation.
 //!
 //! Stages 1–3 and the real-data models and runs are cached ([`cache`]) under a key of their
@@ -16,6 +16,7 @@ mod evaluate;
 mod freiburg;
 pub mod jobs;
 mod kitti;
+mod laser_logs;
 pub mod paths;
 mod report;
 mod scale;
@@ -124,6 +125,12 @@ pub fn run(cfg: &ExperimentConfig, progress: &dyn Progress) -> Result<Outcome> {
     results.sections.push(kitti::section(&cfg.data, &paths.root, cfg.force, cfg.seed, &mut results.figures)?);
     results.sections.push(freiburg::section(&cfg.data, &paths.root, cfg.force, cfg.jobs)?);
     clock.record("5 real data", t, true);
+
+    let t = Instant::now();
+    let sim_dsml = trained.models.get(&Module::Dsml);
+    let laser = laser_logs::section(&cfg.data, &paths.root, cfg.force, cfg.seed, cfg.jobs, sim_dsml, &mut results)?;
+    results.sections.push(laser);
+    clock.record("5b laser logs", t, true);
 
     let t = Instant::now();
     clock.record("6 report", t, false);

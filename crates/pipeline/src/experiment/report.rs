@@ -100,7 +100,7 @@ fn points(t: &Trajectory) -> Vec<(f64, f64)> {
 /// names in `r.figures`.
 pub fn write_figures(paths: &Paths, r: &mut Results) -> Result<()> {
     // Figures of the real-data sections are written by their stage; keep them.
-    r.figures.retain(|f| f.starts_with("figures/kitti-"));
+    r.figures.retain(|f| f.starts_with("figures/kitti-") || f.starts_with("figures/real-"));
     for (name, info) in &r.track_info {
         let gt_path = paths.track_by(&info.split, name).join(slamcorr_io::track::GROUNDTRUTH_TUM);
         let gt = read_trajectory(&gt_path, TrajectoryFormat::Tum, None)?;

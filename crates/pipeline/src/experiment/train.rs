@@ -31,7 +31,7 @@ pub fn learned() -> Vec<Module> {
 }
 
 /// The training configuration of each learned row of the tables.
-fn module_config(m: Module, seed: u64) -> Option<TrainConfig> {
+pub(super) fn module_config(m: Module, seed: u64) -> Option<TrainConfig> {
     let mut cfg = match m {
         Module::Slam => return None,
         Module::Ds => TrainConfig::paper(Features::DS),
@@ -49,15 +49,7 @@ fn module_config(m: Module, seed: u64) -> Option<TrainConfig> {
 /// score = mean held-out (NRMSE lin + NRMSE rot) / 2). The tiny scale uses two candidates so
 /// that the path is exercised in seconds.
 fn selection_grid(m: Module, scale: Scale) -> Option<learn::SelectConfig> {
-    let g = |n: &[usize], k: &[usize], ml_frames: &[usize], hidden: &[usize]| learn::SelectConfig {
-        n: n.to_vec(),
-        k: k.to_vec(),
-        ml_frames: ml_frames.to_vec(),
-        hidden: hidden.to_vec(),
-        members: vec![5],
-        folds: 4,
-        guards: learn::guard_ladder(),
-    };
+    let g = |n: &[usize], k: &[usize], ml_frames: &[usize], hidden: &[usize]| grid(n, k, ml_frames, hidden, 4);
     if scale == Scale::Tiny {
         return match m {
             Module::Ds => Some(g(&[3, 5], &[24], &[1], &[4])),
@@ -70,6 +62,25 @@ fn selection_grid(m: Module, scale: Scale) -> Option<learn::SelectConfig> {
         Module::Ml => Some(g(&[3], &[12, 24], &[1, 2], &[9, 25])),
         Module::Dsml => Some(g(&[3, 5], &[12, 24], &[1, 2], &[8, 25])),
         Module::Slam | Module::Bias | Module::Ridge => None,
+    }
+}
+
+/// A grid of n, k, m, λ (ξ = 5, the guard ladder) cross-validated over `folds` folds.
+pub(super) fn grid(
+    n: &[usize],
+    k: &[usize],
+    ml_frames: &[usize],
+    hidden: &[usize],
+    folds: usize,
+) -> learn::SelectConfig {
+    learn::SelectConfig {
+        n: n.to_vec(),
+        k: k.to_vec(),
+        ml_frames: ml_frames.to_vec(),
+        hidden: hidden.to_vec(),
+        members: vec![5],
+        folds,
+        guards: learn::guard_ladder(),
     }
 }
 
