@@ -303,3 +303,21 @@ fn train_models(
     }
     Ok(models)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn missing_data_skips_the_section_naming_the_first_missing_file() {
+        let data = std::env::temp_dir().join(format!("slamcorr-laser-nodata-{}", std::process::id()));
+        let out = data.join("out");
+        let mut results = Results::default();
+        let s = section(&data, &out, false, 1, 1, None, &mut results).unwrap();
+        let why = s.skipped.expect("skipped without data");
+        let first = data.join("freiburg").join("bags").join("aces.orig.bag");
+        assert!(why.contains(&first.display().to_string()) && why.contains("and 11 more"), "{why}");
+        assert!(results.real.is_empty() && results.figures.is_empty() && s.tracks.is_empty());
+        assert!(!out.exists(), "nothing written for a skipped section");
+    }
+}
