@@ -8,6 +8,7 @@ mod pinned_figures;
 use pinned_figures::{assert_relations_match, freiburg_row, shared_data};
 use serde_json::Value;
 use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn run(args: &[&OsStr]) {
@@ -19,28 +20,34 @@ fn num(v: &Value, path: &[&str]) -> f64 {
     path.iter().fold(v, |x, p| &x[*p]).as_f64().unwrap_or_else(|| panic!("{path:?} missing or not a number in {v}"))
 }
 
-fn slam_then_relations(log: &str) {
+/// The bag and the relations file of a Freiburg log (failing loudly when they are missing).
+fn freiburg_files(log: &str) -> (PathBuf, PathBuf) {
     let data = shared_data().join("freiburg");
     let bag = data.join("bags").join(format!("{log}.orig.bag"));
     let relations = data.join("relations").join(format!("{log}.relations"));
     assert!(bag.is_file() && relations.is_file(), "real data missing: {} or {}", bag.display(), relations.display());
+    (bag, relations)
+}
+
+/// `slamcorr eval --est TRAJECTORY --relations RELATIONS EXTRA… --json JSON`: the `relations`
+/// object of the JSON.
+fn eval_relations(trajectory: &Path, relations: &Path, extra: &[&str], json: &Path) -> Value {
+    let arg = OsStr::new;
+    let mut args = vec![arg("eval"), arg("--est"), trajectory.as_os_str(), arg("--relations"), relations.as_os_str()];
+    args.extend(extra.iter().map(OsStr::new));
+    args.extend([arg("--json"), json.as_os_str()]);
+    run(&args);
+    let e: Value = serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    e["relations"].clone()
+}
+
+fn slam_then_relations(log: &str) {
+    let (bag, relations) = freiburg_files(log);
     let dir = std::env::temp_dir().join(format!("slamcorr-freiburg-{}-{log}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let json = dir.join("e.json");
     let arg = OsStr::new;
     run(&[arg("slam"), arg("--log"), bag.as_os_str(), arg("--out"), dir.as_os_str(), arg("--quiet")]);
-    let trajectory = dir.join("trajectory.tum");
-    run(&[
-        arg("eval"),
-        arg("--est"),
-        trajectory.as_os_str(),
-        arg("--relations"),
-        relations.as_os_str(),
-        arg("--json"),
-        json.as_os_str(),
-    ]);
-    let e: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    let r = &e["relations"];
+    let r = &eval_relations(&dir.join("trajectory.tum"), &relations, &[], &dir.join("e.json"));
     assert_eq!(r["unmatched"].as_u64(), Some(0), "{log}: every relation pairs with two SLAM poses: {r}");
     assert_relations_match(
         freiburg_row(log),
@@ -76,31 +83,15 @@ fn fr079_relation_errors_are_pinned() {
 /// nearly all through an interpolated endpoint.
 #[test]
 fn a_decimated_run_is_scored_through_interpolated_endpoints() {
-    let data = shared_data().join("freiburg");
-    let bag = data.join("bags/mit-csail.orig.bag");
-    let relations = data.join("relations/mit-csail.relations");
-    assert!(bag.is_file() && relations.is_file(), "real data missing: {} or {}", bag.display(), relations.display());
+    let (bag, relations) = freiburg_files("mit-csail");
     let dir = std::env::temp_dir().join(format!("slamcorr-freiburg-every3-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let arg = OsStr::new;
     let out = dir.join("run");
     run(&[arg("slam"), arg("--log"), bag.as_os_str(), arg("--out"), out.as_os_str(), arg("--every"), arg("3")]);
     let trajectory = out.join("trajectory.tum");
-    let score = |gap: &str| -> Value {
-        let json = dir.join(format!("gap-{gap}.json"));
-        run(&[
-            arg("eval"),
-            arg("--est"),
-            trajectory.as_os_str(),
-            arg("--relations"),
-            relations.as_os_str(),
-            arg("--relations-max-gap"),
-            arg(gap),
-            arg("--json"),
-            json.as_os_str(),
-        ]);
-        let e: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-        e["relations"].clone()
+    let score = |gap: &str| {
+        eval_relations(&trajectory, &relations, &["--relations-max-gap", gap], &dir.join(format!("gap-{gap}.json")))
     };
     let nearest = score("0");
     assert_eq!(nearest["interpolated"].as_u64(), Some(0), "{nearest}");
@@ -108,7 +99,8 @@ fn a_decimated_run_is_scored_through_interpolated_endpoints() {
     let interpolated = score("2");
     assert_eq!(interpolated["count"].as_u64(), Some(1172), "{interpolated}");
     assert!(interpolated["interpolated"].as_u64().unwrap() > 1000, "{interpolated}");
-    // 0.174 m measured with the default configuration; the published scan-matching figure is 0.106.
+    // 0.043 m measured with the default configuration (0.174 m before the motion model's second
+    // hypothesis); the published scan-matching figure is 0.106.
     let trans = num(&interpolated, &["trans_abs_m", "mean"]);
     assert!(trans > 0.0 && trans < 0.25, "every-3rd-scan relation error {trans} m");
     let _ = std::fs::remove_dir_all(&dir);
