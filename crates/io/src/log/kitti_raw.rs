@@ -340,7 +340,9 @@ pub fn parse_kitti_stamp(s: &str) -> std::result::Result<f64, String> {
     let (hms, frac) = time.split_once('.').unwrap_or((time, "0"));
     let t: Vec<i64> = hms.split(':').map(|v| v.parse().map_err(|_| bad())).collect::<std::result::Result<_, _>>()?;
     let ([y, m, day], [hh, mm, ss]) = (d.as_slice(), t.as_slice()) else { return Err(bad()) };
-    if !(1..=12).contains(m)
+    // Years of four digits: the date arithmetic below then cannot overflow.
+    if !(1..=9999).contains(y)
+        || !(1..=12).contains(m)
         || !(1..=31).contains(day)
         || !(0..24).contains(hh)
         || !(0..60).contains(mm)
@@ -383,6 +385,15 @@ mod tests {
         assert!((t - 1_317_042_145.0 - 0.964_389_445).abs() < 1e-6, "{t}");
         assert_eq!(parse_kitti_stamp("1970-01-01 00:00:00.0").unwrap(), 0.0);
         assert!(parse_kitti_stamp("2011-13-26 13:02:25.9").is_err());
+    }
+
+    #[test]
+    fn fuzz_crash_a_year_beyond_four_digits_is_an_error_not_an_overflow() {
+        // Found by the `oxts` fuzz target: the date arithmetic overflowed an i64.
+        let e = parse_kitti_stamp("2347616201102011-09-26 13:02:26.0").unwrap_err();
+        assert!(e.contains("not a KITTI timestamp"), "{e}");
+        assert!(parse_kitti_stamp("-5-09-26 13:02:26.0").is_err());
+        assert!(parse_kitti_stamp("9999-12-31 23:59:59.0").is_ok());
     }
 
     #[test]
