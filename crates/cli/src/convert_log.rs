@@ -2,10 +2,11 @@
 //! ROBOTLASER1, ODOM, TRUEPOS; gzip when the output ends in `.gz`), or to the track directory of
 //! docs/design.md §8. `convert` dispatches here when [`is_log`] says the input is a log.
 
+use crate::bail_input;
 use crate::info::LogInputArgs;
 use anyhow::{bail, Result};
 use slamcorr_io::log::carmen::write_carmen;
-use slamcorr_io::track::{track_from_log, TrackMeta};
+use slamcorr_io::track::{first_geometry_change, track_from_log, TrackMeta};
 use slamcorr_io::{read_log, write_track, LaserLog, LogFormat};
 use std::path::Path;
 
@@ -69,6 +70,27 @@ pub fn run(input: &Path, output: &Path, target: LogTarget, sensor: &str, input_o
                 ..TrackMeta::default()
             };
             let (track, stats) = track_from_log(data, meta);
+            if let Some(i) = first_geometry_change(&track.scans) {
+                let (a, b) = (&track.scans[0], &track.scans[i]);
+                bail_input!(
+                    "{}: the scan at {} s has {} beams from {:.4} rad by {:.6} rad, ranges {}–{} m, the first \
+                     (at {} s) {} beams from {:.4} rad by {:.6} rad, ranges {}–{} m: a track has one scan \
+                     geometry (convert to a CARMEN log instead, which keeps each scan's own)",
+                    input.display(),
+                    b.stamp_s,
+                    b.beam_count(),
+                    b.angle_min_rad,
+                    b.angle_increment_rad,
+                    b.range_min_m,
+                    b.range_max_m,
+                    a.stamp_s,
+                    a.beam_count(),
+                    a.angle_min_rad,
+                    a.angle_increment_rad,
+                    a.range_min_m,
+                    a.range_max_m
+                );
+            }
             write_track(output, &track)?;
             println!(
                 "{} -> {}: {} scans x {} beams, {} odometry, {} ground truth; {} scans re-sorted by stamp, dropped duplicates: {} scans, {} odometry, {} ground truth",

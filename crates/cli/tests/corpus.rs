@@ -680,6 +680,17 @@ fn laser_logs(c: &mut Corpus, log: &Path) {
         let out = c.out("run");
         c.case(format!("slam {name}"), &[&"slam", &"--log", &bad, &"--out", &out, &"--quiet"], &[&bad], 2, &[&at]);
     }
+    // Scans of two geometries read as a log, but cannot become a track: the error names the
+    // log, not the track that was not written.
+    let mixed = c.file("mixed.log", format!("{good}{}", line(FRAMES).replacen("FLASER 180", "FLASER 181 5.0", 1)));
+    let out = c.out("track");
+    c.case(
+        "convert track mixed geometry",
+        &[&"convert", &"--in", &mixed, &"--in-format", &"log", &"--out", &out, &"--out-format", &"track"],
+        &[&mixed],
+        2,
+        &[&format!("{}: the scan at", s(&mixed)), "one scan geometry"],
+    );
     // A BOM is skipped: the same log with a BOM reads as the log; with a BOM before garbage the
     // line number is 1.
     let bad = c.file("bom.log", format!("\u{feff}FLASER 3 1 2 {tail}\n{good}"));
@@ -824,6 +835,12 @@ fn track_dirs(c: &mut Corpus, track: &Path) {
             ("manifest.toml", Some(format!("{manifest}\"extra.npy\" = 10\n").into_bytes())),
             "extra.npy",
             "missing",
+        ),
+        (
+            "manifest lists a file outside",
+            ("manifest.toml", Some(format!("{manifest}\"../outside.txt\" = 10\n").into_bytes())),
+            "manifest.toml",
+            "\"../outside.txt\"",
         ),
     ];
     for (name, edit, named, what) in stale {

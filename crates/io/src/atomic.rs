@@ -214,7 +214,8 @@ pub fn check_manifest(dir: &Path) -> Result<bool> {
     }
     let doc = read_manifest(&path)?;
     for (f, &size) in &doc.files {
-        let file = dir.join(f);
+        // A listed name is one file of `dir`: `../x` must not make the check look elsewhere.
+        let file = dir.join(crate::file_name(&path, "files", f)?);
         match fs::metadata(&file) {
             Err(_) => {
                 return Err(Error::file(

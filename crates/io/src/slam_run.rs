@@ -183,6 +183,27 @@ fn toml_line(text: &str, e: &toml::de::Error) -> usize {
     e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count()).unwrap_or(1)
 }
 
+/// What a run's `slam.toml` says of it: the input, the frame count and the candidate layout.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SlamMeta {
+    pub input: String,
+    pub frames: usize,
+    pub layout: CandidateLayout,
+}
+
+/// Parses the text of a `slam.toml` (`path` names it in errors, with the line of the field).
+pub fn parse_slam_toml(text: &str, path: &Path) -> Result<SlamMeta> {
+    #[derive(Deserialize)]
+    struct Head {
+        input: String,
+        frames: usize,
+        candidates: CandidatesToml,
+    }
+    let head: Head =
+        toml::from_str(text).map_err(|e| Error::line(path, toml_line(text, &e), e.message().to_string()))?;
+    Ok(SlamMeta { input: head.input, frames: head.frames, layout: head.candidates.layout(path)? })
+}
+
 /// The files of the run directory `dir` that [`read_slam_run`] reads, whether they exist or
 /// not: what a command that reads the run must not write over.
 pub fn run_files(dir: &Path) -> Vec<PathBuf> {
@@ -199,22 +220,14 @@ pub fn read_slam_run(dir: &Path, likelihoods: bool) -> Result<SlamRun> {
     let trajectory = read_trajectory(&traj_path, TrajectoryFormat::Tum, None)?;
     let meta_path = dir.join(META);
     let (layout, input) = if meta_path.is_file() {
-        #[derive(Deserialize)]
-        struct Head {
-            input: String,
-            frames: usize,
-            candidates: CandidatesToml,
-        }
-        let text = read_text(&meta_path)?;
-        let head: Head = toml::from_str(&text)
-            .map_err(|e| Error::line(&meta_path, toml_line(&text, &e), e.message().to_string()))?;
-        if head.frames < trajectory.len() {
+        let meta = parse_slam_toml(&read_text(&meta_path)?, &meta_path)?;
+        if meta.frames < trajectory.len() {
             return Err(Error::file(
                 &meta_path,
-                format!("frames {}, but {} has {} poses", head.frames, traj_path.display(), trajectory.len()),
+                format!("frames {}, but {} has {} poses", meta.frames, traj_path.display(), trajectory.len()),
             ));
         }
-        (Some(head.candidates.layout(&meta_path)?), Some(head.input))
+        (Some(meta.layout), Some(meta.input))
     } else {
         (None, None)
     };

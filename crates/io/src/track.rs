@@ -99,6 +99,13 @@ struct ScanSection {
     robot_from_sensor: [f64; 3],
 }
 
+/// The first scan whose geometry (beams, angles, range limits, mounting, time offsets) differs
+/// from scan 0's: a track has one geometry, so such scans cannot become a track.
+pub fn first_geometry_change(scans: &[Scan]) -> Option<usize> {
+    let first = scans.first()?;
+    scans.iter().position(|s| !same_geometry(first, s))
+}
+
 fn same_geometry(a: &Scan, b: &Scan) -> bool {
     a.angle_min_rad == b.angle_min_rad
         && a.angle_increment_rad == b.angle_increment_rad
@@ -127,10 +134,16 @@ pub fn write_track_with(dir: &Path, track: &Track, extra: &[(&str, &[u8])]) -> R
     }
     let mut ranges = Vec::with_capacity(frames * beams);
     let mut offsets = Vec::with_capacity(if first.time_offsets_s.is_some() { frames * beams } else { 0 });
+    if let Some(i) = first_geometry_change(&track.scans) {
+        return Err(Error::file(
+            &toml_path,
+            format!(
+                "scan {i} differs from scan 0 in beams, angles, range limits, mounting or time offsets: \
+                 a track has one geometry"
+            ),
+        ));
+    }
     for (i, s) in track.scans.iter().enumerate() {
-        if !same_geometry(first, s) {
-            return Err(Error::file(&toml_path, format!("scan {i} differs from scan 0 in beams, angles, range limits, mounting or time offsets: a track has one geometry")));
-        }
         if i > 0 && s.stamp_s <= track.scans[i - 1].stamp_s {
             return Err(Error::file(
                 &toml_path,
@@ -231,25 +244,62 @@ fn check_meta(doc: &TrackToml, text: &str, path: &Path) -> Result<()> {
     bounds::check_xy_theta("robot_from_sensor", x, y, theta).map_err(|m| at("robot_from_sensor", format!("scan: {m}")))
 }
 
+/// `track.toml` parsed and checked: what the track is, its size, and the geometry every scan
+/// shares (as a scan without ranges).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackHeader {
+    pub meta: TrackMeta,
+    pub frames: usize,
+    pub beams: usize,
+    pub geometry: Scan,
+}
+
+/// Parses the text of a `track.toml` (`path` names it in errors, with the line of the field).
+pub fn parse_track_toml(text: &str, path: &Path) -> Result<TrackHeader> {
+    let doc: TrackToml = toml::from_str(text).map_err(|e| {
+        let line = e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count()).unwrap_or(1);
+        Error::line(path, line, e.message().to_string())
+    })?;
+    let t = &doc.track;
+    if t.format_version != FORMAT_VERSION {
+        return Err(Error::file(
+            path,
+            format!("track format_version {}, this slamcorr reads {FORMAT_VERSION}", t.format_version),
+        ));
+    }
+    check_meta(&doc, text, path)?;
+    let s = &doc.scan;
+    let [x, y, theta] = s.robot_from_sensor;
+    Ok(TrackHeader {
+        meta: TrackMeta {
+            sensor: t.sensor.clone(),
+            rate_hz: t.rate_hz,
+            source: t.source.clone(),
+            seed: t.seed,
+            extra: doc.extra.clone(),
+        },
+        frames: t.frames,
+        beams: t.beams,
+        geometry: Scan {
+            stamp_s: 0.0,
+            angle_min_rad: s.angle_min_rad,
+            angle_increment_rad: s.angle_increment_rad,
+            range_min_m: s.range_min_m,
+            range_max_m: s.range_max_m,
+            ranges_m: Vec::new(),
+            time_offsets_s: None,
+            robot_from_sensor: Pose2::new(x, y, theta),
+        },
+    })
+}
+
 /// Reads a track directory, checking it against its manifest (when it has one: every directory
 /// slamcorr writes) and every file against `track.toml`.
 pub fn read_track(dir: &Path) -> Result<Track> {
     crate::check_manifest(dir)?;
     let toml_path = dir.join(TRACK_TOML);
-    let text = crate::read_text(&toml_path)?;
-    let doc: TrackToml = toml::from_str(&text).map_err(|e| {
-        let line = e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count()).unwrap_or(1);
-        Error::line(&toml_path, line, e.message().to_string())
-    })?;
-    let t = &doc.track;
-    if t.format_version != FORMAT_VERSION {
-        return Err(Error::file(
-            &toml_path,
-            format!("track format_version {}, this slamcorr reads {FORMAT_VERSION}", t.format_version),
-        ));
-    }
-    check_meta(&doc, &text, &toml_path)?;
-    let (frames, beams) = (t.frames, t.beams);
+    let header = parse_track_toml(&crate::read_text(&toml_path)?, &toml_path)?;
+    let (frames, beams) = (header.frames, header.beams);
     let load = |name: &str| -> Result<Vec<f32>> {
         let path = dir.join(name);
         let (shape, data) = npy::read::<f32>(&path)?;
@@ -276,18 +326,12 @@ pub fn read_track(dir: &Path) -> Result<Track> {
     if stamps.len() != frames {
         return Err(Error::file(&times_path, format!("{} stamps for the {frames} frames of track.toml", stamps.len())));
     }
-    let s = &doc.scan;
-    let [x, y, theta] = s.robot_from_sensor;
     let scans = (0..frames)
         .map(|i| Scan {
             stamp_s: stamps[i],
-            angle_min_rad: s.angle_min_rad,
-            angle_increment_rad: s.angle_increment_rad,
-            range_min_m: s.range_min_m,
-            range_max_m: s.range_max_m,
             ranges_m: ranges[i * beams..(i + 1) * beams].to_vec(),
             time_offsets_s: offsets.as_ref().map(|o| o[i * beams..(i + 1) * beams].to_vec()),
-            robot_from_sensor: Pose2::new(x, y, theta),
+            ..header.geometry.clone()
         })
         .collect();
     let optional = |name: &str| -> Result<Option<Trajectory>> {
@@ -298,18 +342,7 @@ pub fn read_track(dir: &Path) -> Result<Track> {
             Ok(None)
         }
     };
-    Ok(Track {
-        meta: TrackMeta {
-            sensor: t.sensor.clone(),
-            rate_hz: t.rate_hz,
-            source: t.source.clone(),
-            seed: t.seed,
-            extra: doc.extra.clone(),
-        },
-        scans,
-        ground_truth: optional(GROUNDTRUTH_TUM)?,
-        odometry: optional(ODOMETRY_TUM)?,
-    })
+    Ok(Track { meta: header.meta, scans, ground_truth: optional(GROUNDTRUTH_TUM)?, odometry: optional(ODOMETRY_TUM)? })
 }
 
 /// What [`track_from_log`] had to change to make a log a track.
