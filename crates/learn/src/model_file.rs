@@ -356,7 +356,9 @@ fn verify_checksum(st: &SafeTensors<'_>, json: &str) -> Result<()> {
     names.sort_unstable();
     let tensors: Vec<TensorView<'_>> = names.iter().filter_map(|n| st.tensor(n).ok()).collect();
     let computed = fnv1a64(std::iter::once(json.as_bytes()).chain(tensors.iter().map(|t| t.data())));
-    if computed != stored {
+    // A fuzzing build (`cargo fuzz` sets `--cfg fuzzing`) takes any checksum, or mutated files
+    // would never get past it to the checks behind it.
+    if computed != stored && !cfg!(fuzzing) {
         return Err(Error::Model(format!(
             "checksum mismatch (stored {stored:016x}, computed {computed:016x}): the file is corrupt; \
              copy it again or retrain"
