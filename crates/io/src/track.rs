@@ -132,8 +132,6 @@ pub fn write_track_with(dir: &Path, track: &Track, extra: &[(&str, &[u8])]) -> R
     if beams == 0 {
         return Err(Error::file(&toml_path, "scan 0 has no beams"));
     }
-    let mut ranges = Vec::with_capacity(frames * beams);
-    let mut offsets = Vec::with_capacity(if first.time_offsets_s.is_some() { frames * beams } else { 0 });
     if let Some(i) = first_geometry_change(&track.scans) {
         return Err(Error::file(
             &toml_path,
@@ -154,7 +152,6 @@ pub fn write_track_with(dir: &Path, track: &Track, extra: &[(&str, &[u8])]) -> R
                 ),
             ));
         }
-        ranges.extend_from_slice(&s.ranges_m);
         if let Some(t) = &s.time_offsets_s {
             if t.len() != beams {
                 return Err(Error::file(
@@ -162,7 +159,6 @@ pub fn write_track_with(dir: &Path, track: &Track, extra: &[(&str, &[u8])]) -> R
                     format!("scan {i} has {} time offsets for {beams} beams", t.len()),
                 ));
             }
-            offsets.extend_from_slice(t);
         }
     }
     for (name, _) in extra {
@@ -170,9 +166,19 @@ pub fn write_track_with(dir: &Path, track: &Track, extra: &[(&str, &[u8])]) -> R
     }
     let out = crate::OutputDir::begin(dir, &KNOWN)?;
     let staging = out.path();
-    npy::write(&staging.join(SCANS_NPY), &[frames, beams], &ranges)?;
+    // Row by row from the scans: no second copy of the ranges in memory (a 100 km simulated drive
+    // has 0.7 GB of them).
+    let mut w = npy::StreamWriter::<f32>::create(&staging.join(SCANS_NPY), frames, beams)?;
+    for s in &track.scans {
+        w.row(&s.ranges_m)?;
+    }
+    w.finish()?;
     if first.time_offsets_s.is_some() {
-        npy::write(&staging.join(TIME_OFFSETS_NPY), &[frames, beams], &offsets)?;
+        let mut w = npy::StreamWriter::<f32>::create(&staging.join(TIME_OFFSETS_NPY), frames, beams)?;
+        for s in &track.scans {
+            w.row(s.time_offsets_s.as_deref().unwrap_or_default())?;
+        }
+        w.finish()?;
     }
     let stamps: Vec<f64> = track.scans.iter().map(|s| s.stamp_s).collect();
     write_times(&staging.join(TIMES_TXT), &stamps)?;
