@@ -214,8 +214,13 @@ pub fn check_manifest(dir: &Path) -> Result<bool> {
     }
     let doc = read_manifest(&path)?;
     for (f, &size) in &doc.files {
-        // A listed name is one file of `dir`: `../x` must not make the check look elsewhere.
-        let file = dir.join(crate::file_name(&path, "files", f)?);
+        // A listed name is a file under `dir` (an experiment's lists `figures/x.png`): `../x` or
+        // `/x` must not make the check look elsewhere.
+        let inside = !f.is_empty() && Path::new(f).components().all(|c| matches!(c, std::path::Component::Normal(_)));
+        if !inside {
+            return Err(Error::file(&path, format!("lists {f:?}: not a relative path inside {}", dir.display())));
+        }
+        let file = dir.join(f);
         match fs::metadata(&file) {
             Err(_) => {
                 return Err(Error::file(
