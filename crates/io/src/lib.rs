@@ -52,5 +52,7 @@ pub use log::{
 pub use relations::{read_relations, write_relations};
 pub use slam_run::{read_slam_run, SlamRun, SlamRunWriter};
 pub use text::read_text;
-pub use track::{parse_track_toml, read_track, track_from_log, write_track, write_track_with, Track, TrackMeta};
+pub use track::{
+    parse_track_toml, read_track, track_from_log, write_track, write_track_with, Track, TrackMeta, TrackWriter,
+};
 pub use trajectory::{parse_trajectory, read_times, read_trajectory, write_times, write_trajectory, TrajectoryFormat};

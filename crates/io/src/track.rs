@@ -124,95 +124,153 @@ pub fn write_track(dir: &Path, track: &Track) -> Result<()> {
 /// [`write_track`] with `extra` files (name, bytes) of [`KNOWN`]'s names in the directory
 /// (`world.png`).
 pub fn write_track_with(dir: &Path, track: &Track, extra: &[(&str, &[u8])]) -> Result<()> {
-    let toml_path = dir.join(TRACK_TOML);
-    let Some(first) = track.scans.first() else {
-        return Err(Error::file(&toml_path, "a track needs at least one scan"));
-    };
-    let (frames, beams) = (track.scans.len(), first.beam_count());
-    if beams == 0 {
-        return Err(Error::file(&toml_path, "scan 0 has no beams"));
+    let mut w = TrackWriter::create(dir, track.scans.len())?;
+    for s in &track.scans {
+        w.push(s)?;
     }
-    if let Some(i) = first_geometry_change(&track.scans) {
-        return Err(Error::file(
-            &toml_path,
-            format!(
-                "scan {i} differs from scan 0 in beams, angles, range limits, mounting or time offsets: \
-                 a track has one geometry"
-            ),
-        ));
+    w.finish(&track.meta, track.ground_truth.as_ref(), track.odometry.as_ref(), extra)
+}
+
+/// Writes a track directory scan by scan, for tracks too long to hold in memory (a simulated
+/// drive of 100 km has 0.7 GB of ranges): `scans.npy` and `time_offsets.npy` stream to disk
+/// row by row. The directory appears whole at [`TrackWriter::finish`] (until then it is a
+/// temporary sibling, removed if the writer is dropped unfinished), replacing a previous track.
+pub struct TrackWriter {
+    out: crate::OutputDir,
+    toml_path: std::path::PathBuf,
+    frames: usize,
+    /// Scan 0: the geometry every scan must share.
+    first: Option<Scan>,
+    ranges: Option<npy::StreamWriter<f32>>,
+    offsets: Option<npy::StreamWriter<f32>>,
+    stamps: Vec<f64>,
+}
+
+impl TrackWriter {
+    /// Starts a track of `frames` scans that will become `dir` (its parents are created).
+    pub fn create(dir: &Path, frames: usize) -> Result<TrackWriter> {
+        let toml_path = dir.join(TRACK_TOML);
+        if frames == 0 {
+            return Err(Error::file(&toml_path, "a track needs at least one scan"));
+        }
+        Ok(TrackWriter {
+            out: crate::OutputDir::begin(dir, &KNOWN)?,
+            toml_path,
+            frames,
+            first: None,
+            ranges: None,
+            offsets: None,
+            stamps: Vec::with_capacity(frames),
+        })
     }
-    for (i, s) in track.scans.iter().enumerate() {
-        if i > 0 && s.stamp_s <= track.scans[i - 1].stamp_s {
-            return Err(Error::file(
-                &toml_path,
-                format!(
+
+    /// Appends the next scan: the geometry of scan 0, a stamp after the previous one.
+    pub fn push(&mut self, s: &Scan) -> Result<()> {
+        let i = self.stamps.len();
+        let bad = |msg: String| Err(Error::file(&self.toml_path, msg));
+        if i == self.frames {
+            return bad(format!("more than the {} scans the track was started with", self.frames));
+        }
+        let beams = s.beam_count();
+        if let Some(t) = s.time_offsets_s.as_ref().filter(|t| t.len() != beams) {
+            return bad(format!("scan {i} has {} time offsets for {beams} beams", t.len()));
+        }
+        match &self.first {
+            None if beams == 0 => return bad("scan 0 has no beams".into()),
+            None => {
+                let staging = self.out.path();
+                self.ranges = Some(npy::StreamWriter::create(&staging.join(SCANS_NPY), self.frames, beams)?);
+                if s.time_offsets_s.is_some() {
+                    let path = staging.join(TIME_OFFSETS_NPY);
+                    self.offsets = Some(npy::StreamWriter::create(&path, self.frames, beams)?);
+                }
+                self.first = Some(s.clone());
+            }
+            Some(first) if !same_geometry(first, s) => {
+                return bad(format!(
+                    "scan {i} differs from scan 0 in beams, angles, range limits, mounting or time offsets: \
+                     a track has one geometry"
+                ))
+            }
+            Some(_) if s.stamp_s <= self.stamps[i - 1] => {
+                return bad(format!(
                     "scan {i} stamp {} does not follow {}: stamps must strictly increase",
                     s.stamp_s,
-                    track.scans[i - 1].stamp_s
-                ),
+                    self.stamps[i - 1]
+                ))
+            }
+            Some(_) => {}
+        }
+        self.ranges.as_mut().expect("created at scan 0").row(&s.ranges_m)?;
+        if let (Some(w), Some(t)) = (self.offsets.as_mut(), &s.time_offsets_s) {
+            w.row(t)?;
+        }
+        self.stamps.push(s.stamp_s);
+        Ok(())
+    }
+
+    /// Writes the rest (`times.txt`, the trajectories, `extra` files of [`KNOWN`]'s names,
+    /// `track.toml`, the manifest) and renames the directory into place; every scan announced
+    /// at [`TrackWriter::create`] must have been pushed.
+    pub fn finish(
+        self,
+        meta: &TrackMeta,
+        ground_truth: Option<&Trajectory>,
+        odometry: Option<&Trajectory>,
+        extra: &[(&str, &[u8])],
+    ) -> Result<()> {
+        let (frames, pushed) = (self.frames, self.stamps.len());
+        let (Some(first), Some(ranges)) = (self.first, self.ranges) else {
+            return Err(Error::file(&self.toml_path, "a track needs at least one scan"));
+        };
+        if pushed != frames {
+            return Err(Error::file(
+                &self.toml_path,
+                format!("{pushed} scans of the {frames} the track was started with"),
             ));
         }
-        if let Some(t) = &s.time_offsets_s {
-            if t.len() != beams {
-                return Err(Error::file(
-                    &toml_path,
-                    format!("scan {i} has {} time offsets for {beams} beams", t.len()),
-                ));
+        for (name, _) in extra {
+            assert!(KNOWN.contains(name), "{name} is not a file of a track directory");
+        }
+        let beams = first.beam_count();
+        ranges.finish()?;
+        if let Some(w) = self.offsets {
+            w.finish()?;
+        }
+        let staging = self.out.path();
+        write_times(&staging.join(TIMES_TXT), &self.stamps)?;
+        for (name, traj) in [(GROUNDTRUTH_TUM, ground_truth), (ODOMETRY_TUM, odometry)] {
+            if let Some(t) = traj {
+                write_trajectory(&staging.join(name), TrajectoryFormat::Tum, t)?;
             }
         }
-    }
-    for (name, _) in extra {
-        assert!(KNOWN.contains(name), "{name} is not a file of a track directory");
-    }
-    let out = crate::OutputDir::begin(dir, &KNOWN)?;
-    let staging = out.path();
-    // Row by row from the scans: no second copy of the ranges in memory (a 100 km simulated drive
-    // has 0.7 GB of them).
-    let mut w = npy::StreamWriter::<f32>::create(&staging.join(SCANS_NPY), frames, beams)?;
-    for s in &track.scans {
-        w.row(&s.ranges_m)?;
-    }
-    w.finish()?;
-    if first.time_offsets_s.is_some() {
-        let mut w = npy::StreamWriter::<f32>::create(&staging.join(TIME_OFFSETS_NPY), frames, beams)?;
-        for s in &track.scans {
-            w.row(s.time_offsets_s.as_deref().unwrap_or_default())?;
+        for (name, bytes) in extra {
+            crate::write_bytes_atomic(&staging.join(name), bytes)?;
         }
-        w.finish()?;
+        let m = first.robot_from_sensor;
+        let doc = TrackToml {
+            track: TrackSection {
+                format_version: FORMAT_VERSION,
+                sensor: meta.sensor.clone(),
+                rate_hz: meta.rate_hz,
+                source: meta.source.clone(),
+                seed: meta.seed,
+                frames,
+                beams,
+            },
+            scan: ScanSection {
+                angle_min_rad: first.angle_min_rad,
+                angle_increment_rad: first.angle_increment_rad,
+                range_min_m: first.range_min_m,
+                range_max_m: first.range_max_m,
+                robot_from_sensor: [m.x, m.y, m.theta],
+            },
+            extra: meta.extra.clone(),
+        };
+        let text = toml::to_string(&doc).map_err(|e| Error::file(&self.toml_path, format!("cannot encode: {e}")))?;
+        crate::write_bytes_atomic(&staging.join(TRACK_TOML), text.as_bytes())?;
+        self.out.commit()
     }
-    let stamps: Vec<f64> = track.scans.iter().map(|s| s.stamp_s).collect();
-    write_times(&staging.join(TIMES_TXT), &stamps)?;
-    for (name, traj) in [(GROUNDTRUTH_TUM, &track.ground_truth), (ODOMETRY_TUM, &track.odometry)] {
-        if let Some(t) = traj {
-            write_trajectory(&staging.join(name), TrajectoryFormat::Tum, t)?;
-        }
-    }
-    for (name, bytes) in extra {
-        crate::write_bytes_atomic(&staging.join(name), bytes)?;
-    }
-    let m = first.robot_from_sensor;
-    let doc = TrackToml {
-        track: TrackSection {
-            format_version: FORMAT_VERSION,
-            sensor: track.meta.sensor.clone(),
-            rate_hz: track.meta.rate_hz,
-            source: track.meta.source.clone(),
-            seed: track.meta.seed,
-            frames,
-            beams,
-        },
-        scan: ScanSection {
-            angle_min_rad: first.angle_min_rad,
-            angle_increment_rad: first.angle_increment_rad,
-            range_min_m: first.range_min_m,
-            range_max_m: first.range_max_m,
-            robot_from_sensor: [m.x, m.y, m.theta],
-        },
-        extra: track.meta.extra.clone(),
-    };
-    let text = toml::to_string(&doc).map_err(|e| Error::file(&toml_path, format!("cannot encode: {e}")))?;
-    crate::write_bytes_atomic(&staging.join(TRACK_TOML), text.as_bytes())?;
-    out.commit()
 }
 
 /// The 1-based line of `key = ...` in a TOML text (1 when not found).

@@ -18,9 +18,16 @@ pub fn simulate_track(
     dir: &Path,
     on_scan: &mut dyn FnMut(),
 ) -> Result<TrackMeta> {
-    let sim = Simulation::new(spec)?;
-    let (track, world) = sim.run(&mut |_| on_scan());
-    let m = &track.meta;
+    // Scan by scan into the track directory: a long drive never holds its scans in memory.
+    let mut sim = Simulation::new(spec)?;
+    let frames = sim.frames();
+    let mut writer = slamcorr_io::TrackWriter::create(dir, frames)?;
+    for k in 0..frames {
+        writer.push(&sim.scan(k))?;
+        on_scan();
+    }
+    let groundtruth = sim.groundtruth();
+    let m = &sim.meta;
     let mut extra = BTreeMap::new();
     let mut put = |k: &str, v: String| {
         extra.insert(k.to_string(), v);
@@ -37,25 +44,20 @@ pub fn simulate_track(
     put("movers", m.movers.to_string());
     put("segments", m.segments.to_string());
     put("groundtruth_frame", "rear axle, at each scan's stamp (start of its sweep)".to_string());
-    let mut odom = Trajectory::with_capacity(track.odometry.len());
-    for o in &track.odometry {
+    let mut odom = Trajectory::with_capacity(sim.odometry().len());
+    for o in sim.odometry() {
         odom.push(o.stamp_s, o.odom_from_robot);
     }
-    let io_track = slamcorr_io::Track {
-        meta: slamcorr_io::TrackMeta {
-            sensor: m.sensor.to_string(),
-            rate_hz: m.rate_hz,
-            source: format!("simulate {}", m.world),
-            seed: Some(m.seed),
-            extra,
-        },
-        scans: track.scans,
-        ground_truth: Some(track.groundtruth),
-        odometry: Some(odom),
+    let meta = slamcorr_io::TrackMeta {
+        sensor: m.sensor.to_string(),
+        rate_hz: m.rate_hz,
+        source: format!("simulate {}", m.world),
+        seed: Some(m.seed),
+        extra,
     };
-    let png = render_png(&world, io_track.ground_truth.as_ref().unwrap_or(&Trajectory::default()), 1600)?;
-    slamcorr_io::write_track_with(dir, &io_track, &[(slamcorr_io::track::WORLD_PNG, &png)])?;
-    Ok(track.meta)
+    let png = render_png(&sim.world, &groundtruth, 1600)?;
+    writer.finish(&meta, Some(&groundtruth), Some(&odom), &[(slamcorr_io::track::WORLD_PNG, &png)])?;
+    Ok(sim.meta)
 }
 
 /// Every track of a protocol into `out/<split>/<name>` on `jobs` threads (`on_scan` after every

@@ -174,6 +174,11 @@ impl Simulation {
         self.stamps_s.len()
     }
 
+    /// The odometry at the frame stamps.
+    pub fn odometry(&self) -> &[Odometry] {
+        &self.odometry
+    }
+
     /// The ground truth at the frame stamps.
     pub fn groundtruth(&self) -> Trajectory {
         groundtruth(&self.drive, &self.stamps_s)
