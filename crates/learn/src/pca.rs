@@ -1,7 +1,9 @@
 //! PCA of the likelihood distributions (paper section IV-C: 845 candidates → k = 24 components),
 //! fitted on training frames only (docs/design.md §6).
 //!
-//! Fit: covariance `C = Xcᵀ Xc / (N − 1)` of the centred rows, eigen-decomposition with faer's
+//! Fit: covariance `C = Xcᵀ Xc / (N − 1)` of the centred rows (the mean in `f64` first, then
+//! `Xcᵀ Xc` summed over blocks of 2048 rows, so the rows need never be in memory at once:
+//! [`Pca::fit_rows`]), eigen-decomposition with faer's
 //! `self_adjoint_eigen` (docs/design.md §11: 20000 × 845 → 24 in 0.56 s), the `k` eigenvectors of the
 //! largest eigenvalues, each signed so that its largest-magnitude entry is positive (a
 //! deterministic sign, so the same data gives the same model bytes).
@@ -21,8 +23,12 @@
 
 use crate::kernels;
 use crate::{Error, Result};
-use faer::{Mat, Side};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, Side};
 use serde::{Deserialize, Serialize};
+
+/// Rows per block of the covariance sum in [`Pca::fit_rows`] (2048 × 845 f64: 14 MB).
+const COV_BLOCK: usize = 2048;
 
 /// A fitted projection `D → k`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -61,30 +67,62 @@ impl Pca {
                 data.len()
             )));
         }
+        Pca::fit_rows(dim, k, floor, |each| data.chunks_exact(dim).for_each(each))
+    }
+
+    /// [`Pca::fit`] on rows that `rows` hands, one at a time, to the function it is given, so
+    /// that the caller need not gather them into one matrix. It is called twice (the mean, then
+    /// the covariance) and must give the same rows, in the same order, both times. Memory:
+    /// `dim²` f64 for the covariance plus a block of 2048 rows, whatever the row count.
+    pub fn fit_rows(dim: usize, k: usize, floor: f32, rows: impl Fn(&mut dyn FnMut(&[f32]))) -> Result<Pca> {
+        if dim == 0 {
+            return Err(Error::Shape("likelihood rows of 0 candidates".into()));
+        }
         if !(floor.is_finite() && floor >= 0.0) {
             return Err(Error::Config(format!("likelihood floor {floor} (expected a finite value ≥ 0)")));
         }
-        let floored: Vec<f32>;
-        let data = if floor > 0.0 {
-            floored = data.iter().map(|&v| if v.abs() >= floor { v } else { 0.0 }).collect();
-            &floored[..]
-        } else {
-            data
-        };
-        let rows = data.len() / dim;
-        if k == 0 || k > dim || rows < 2 {
-            return Err(Error::Config(format!("PCA with k = {k} of {dim} candidates on {rows} frames")));
-        }
+        let cut = |v: f32| if floor == 0.0 || v.abs() >= floor { v } else { 0.0 };
         let mut mean = vec![0f64; dim];
-        for r in data.chunks_exact(dim) {
-            for (m, v) in mean.iter_mut().zip(r) {
-                *m += *v as f64;
+        let (mut count, mut bad_len) = (0usize, None);
+        rows(&mut |r| {
+            if r.len() != dim {
+                bad_len.get_or_insert(r.len());
+                return;
             }
+            count += 1;
+            for (m, v) in mean.iter_mut().zip(r) {
+                *m += cut(*v) as f64;
+            }
+        });
+        if let Some(len) = bad_len {
+            return Err(Error::Shape(format!("a likelihood row of {len} values for {dim} candidates")));
         }
-        mean.iter_mut().for_each(|m| *m /= rows as f64);
-        let xc = Mat::<f64>::from_fn(rows, dim, |i, j| data[i * dim + j] as f64 - mean[j]);
-        let cov = xc.transpose() * &xc;
-        let scale = 1.0 / (rows as f64 - 1.0);
+        if k == 0 || k > dim || count < 2 {
+            return Err(Error::Config(format!("PCA with k = {k} of {dim} candidates on {count} frames")));
+        }
+        mean.iter_mut().for_each(|m| *m /= count as f64);
+        // C = Σ_blocks Bᵀ B over the centred rows, each block stored transposed (one row a column)
+        let mut cov = Mat::<f64>::zeros(dim, dim);
+        let mut block = Mat::<f64>::zeros(dim, COV_BLOCK.min(count));
+        let (mut filled, mut seen) = (0usize, 0usize);
+        let add = |cov: &mut Mat<f64>, block: &Mat<f64>, n: usize| {
+            let b = block.subcols(0, n);
+            matmul(cov.as_mut(), Accum::Add, b, b.transpose(), 1.0, faer::get_global_parallelism());
+        };
+        rows(&mut |r| {
+            let mut col = block.col_mut(filled);
+            for d in 0..dim {
+                col[d] = cut(r[d]) as f64 - mean[d];
+            }
+            (filled, seen) = (filled + 1, seen + 1);
+            if filled == block.ncols() {
+                add(&mut cov, &block, filled);
+                filled = 0;
+            }
+        });
+        assert_eq!(seen, count, "the rows function gave a different number of rows on its second call");
+        add(&mut cov, &block, filled);
+        let scale = 1.0 / (count as f64 - 1.0);
         let evd = cov
             .self_adjoint_eigen(Side::Lower)
             .map_err(|e| Error::Numeric(format!("PCA eigen-decomposition failed: {e:?}")))?;
@@ -339,6 +377,73 @@ mod tests {
             }
             assert_ne!(a, vec![0f32; k]);
         }
+    }
+
+    /// The fit of the full centred matrix, `C = Xcᵀ Xc` in one product (what `fit` computed
+    /// before it summed over blocks): eigenvalues (descending, scaled) and the sign-normalised
+    /// eigenvectors of the `k` largest, `k × dim` row-major.
+    fn full_matrix_reference(data: &[f32], dim: usize, k: usize, floor: f32) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let data: Vec<f32> = data.iter().map(|&v| if floor == 0.0 || v.abs() >= floor { v } else { 0.0 }).collect();
+        let rows = data.len() / dim;
+        let mean: Vec<f64> =
+            (0..dim).map(|j| (0..rows).map(|i| data[i * dim + j] as f64).sum::<f64>() / rows as f64).collect();
+        let xc = Mat::<f64>::from_fn(rows, dim, |i, j| data[i * dim + j] as f64 - mean[j]);
+        let cov = xc.transpose() * &xc;
+        let evd = cov.self_adjoint_eigen(Side::Lower).unwrap();
+        let (s, u) = (evd.S().column_vector(), evd.U());
+        let scale = 1.0 / (rows as f64 - 1.0);
+        let values: Vec<f64> = (0..dim).rev().map(|c| s[c].max(0.0) * scale).collect();
+        let mut basis = Vec::new();
+        for c in (dim - k..dim).rev() {
+            let big = (0..dim).max_by(|&a, &b| u[(a, c)].abs().total_cmp(&u[(b, c)].abs())).unwrap();
+            basis.extend((0..dim).map(|d| u[(d, c)] * u[(big, c)].signum()));
+        }
+        (values, basis, mean)
+    }
+
+    #[test]
+    fn the_blocked_covariance_matches_the_full_matrix_fit() {
+        let mut r = SplitMix64::new(11);
+        let (dim, k) = (60usize, 5usize);
+        // six planted directions of distinct spread, plus noise; values near 0 meet the floor
+        let dirs: Vec<f64> = (0..6 * dim).map(|_| r.next_f64() - 0.5).collect();
+        // 300 rows: one short block; 5000: two full blocks of 2048 and a partial one
+        for (rows, floor) in [(300usize, 0.0f32), (5000, 0.0), (5000, 0.05)] {
+            let mut data = Vec::with_capacity(rows * dim);
+            for _ in 0..rows {
+                let a: Vec<f64> = (0..6).map(|j| (r.next_f64() - 0.5) * [12.0, 8.0, 5.0, 3.0, 2.0, 1.2][j]).collect();
+                for d in 0..dim {
+                    let v: f64 = (0..6).map(|j| a[j] * dirs[j * dim + d]).sum::<f64>() + 0.3 + 0.01 * r.next_f64();
+                    data.push(v as f32);
+                }
+            }
+            let pca = Pca::fit(&data, dim, k, floor).unwrap();
+            let (values, basis, mean) = full_matrix_reference(&data, dim, k, floor);
+            for j in 0..k {
+                let rel = (pca.variances[j] - values[j]).abs() / values[j];
+                assert!(rel < 1e-10, "rows {rows} floor {floor} j {j}: {} vs {}", pca.variances[j], values[j]);
+            }
+            let explained = values[..k].iter().sum::<f64>() / values.iter().sum::<f64>();
+            assert!((pca.explained - explained).abs() < 1e-12, "{} vs {explained}", pca.explained);
+            for (i, (b, e)) in pca.basis.iter().zip(&basis).enumerate() {
+                assert!((*b as f64 - e).abs() < 1e-6, "rows {rows} floor {floor} basis[{i}]: {b} vs {e}");
+            }
+            for (m, e) in pca.mean.iter().zip(&mean) {
+                assert_eq!(*m, *e as f32, "rows {rows} floor {floor}: the mean is summed in the same order");
+            }
+        }
+    }
+
+    #[test]
+    fn fit_rows_refuses_a_row_of_the_wrong_length() {
+        let rows = |each: &mut dyn FnMut(&[f32])| {
+            each(&[1.0, 2.0, 3.0]);
+            each(&[1.0, 2.0]);
+            each(&[0.0, 2.0, 5.0]);
+        };
+        let err = Pca::fit_rows(3, 1, 0.0, rows).unwrap_err().to_string();
+        assert!(err.contains("2 values for 3 candidates"), "{err}");
+        assert!(Pca::fit_rows(0, 1, 0.0, |_| {}).is_err());
     }
 
     #[test]
