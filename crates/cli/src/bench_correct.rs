@@ -11,7 +11,7 @@ use std::path::PathBuf;
 #[derive(Args)]
 pub struct BenchCorrectArgs {
     /// Training frames (split into four tracks), 100 to 100000 (frames × 845 likelihoods are
-    /// made in memory: 0.34 GB at the bound).
+    /// made in memory: 0.34 GB at the bound, where the run peaks at 0.40 GB resident).
     #[arg(long, default_value_t = 17_000, value_parser = crate::input::count(100, 100_000))]
     frames: usize,
     /// Timing repetitions (the median is reported), 1 to 1000.

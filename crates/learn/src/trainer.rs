@@ -191,42 +191,42 @@ impl Trainer {
             (Some(l), true) => Some(l.mirror_permutation()?),
             _ => None,
         };
-        // 1. check the tracks, add mirror images
-        let mut all: Vec<TrainTrack> = Vec::new();
+        // 1. check the tracks, add mirror images (the originals are borrowed, not copied)
         for tr in tracks {
             check_track(tr, &spec, layout.as_ref())?;
-            all.push(tr.clone());
         }
-        if all.is_empty() {
+        if tracks.is_empty() {
             return Err(Error::TooFew("no training tracks".into()));
         }
-        if cfg.mirror {
-            for tr in tracks {
-                all.push(tr.mirrored(perm.as_deref().unwrap_or(&[])));
-            }
-        }
-        // 2. PCA on the training frames' likelihoods
+        let mirrored: Vec<TrainTrack> = if cfg.mirror {
+            tracks.iter().map(|tr| tr.mirrored(perm.as_deref().unwrap_or(&[]))).collect()
+        } else {
+            Vec::new()
+        };
+        let all = || tracks.iter().chain(&mirrored);
+        // 2. PCA on the training frames' likelihoods, handed to the fit one frame at a time
         let pca = if spec.features.uses_likelihoods() {
             let cands = layout.as_ref().map_or(0, |l| l.len());
             let turns = match (spec.ml_axes, &layout) {
                 (MlAxes::Vehicle, Some(l)) => Some(QuarterTurns::new(l)?),
                 _ => None,
             };
-            let mut rows = Vec::new();
-            let mut turned = vec![0f32; cands];
-            for tr in &all {
-                let l = tr.likelihoods.as_ref().expect("checked");
-                for t in first..tr.estimate.len() {
-                    match &turns {
-                        Some(q) => {
-                            q.apply(tr.estimate[t].theta, l.row(t), &mut turned);
-                            rows.extend_from_slice(&turned);
+            let rows = |each: &mut dyn FnMut(&[f32])| {
+                let mut turned = vec![0f32; cands];
+                for tr in all() {
+                    let l = tr.likelihoods.as_ref().expect("checked");
+                    for t in first..tr.estimate.len() {
+                        match &turns {
+                            Some(q) => {
+                                q.apply(tr.estimate[t].theta, l.row(t), &mut turned);
+                                each(&turned);
+                            }
+                            None => each(l.row(t)),
                         }
-                        None => rows.extend_from_slice(l.row(t)),
                     }
                 }
-            }
-            Some(Pca::fit(&rows, cands, spec.k, cfg.pca_floor)?)
+            };
+            Some(Pca::fit_rows(cands, spec.k, cfg.pca_floor, rows)?)
         } else {
             None
         };
@@ -256,7 +256,7 @@ impl Trainer {
         let (mut raw_x, mut raw_y, mut groups) = (Vec::new(), Vec::new(), Vec::new());
         let blocks = tracks.len() < 3;
         let mut target = vec![0f64; no];
-        for (i, tr) in all.iter().enumerate() {
+        for (i, tr) in all().enumerate() {
             let base = i % tracks.len();
             let frames = tr.estimate.len() - first;
             for t in first..tr.estimate.len() {
