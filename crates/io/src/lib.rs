@@ -4,6 +4,7 @@
 //! - [`trajectory`]: TUM, KITTI (with an optional times file) and the 2D CSV, readers and writers
 //!   in pairs, with the projection of 3D inputs to the plane documented there.
 //! - [`relations`]: the Freiburg `.relations` ground truth.
+//! - [`spread`]: the per-frame ensemble spread of a correction (`slamcorr correct --spread`).
 //! - [`log`]: laser logs as a stream of scans, odometry and ground truth ([`LaserLog`]): CARMEN
 //!   (plain or gzip, reader and writer), ROS1 bags (format 2.0, bz2 / lz4 chunks), the KITTI raw
 //!   Velodyne cut and OXTS poses; [`LogSummary`] is what `slamcorr info` prints.
@@ -35,6 +36,7 @@ pub mod log;
 pub mod npy;
 pub mod relations;
 pub mod slam_run;
+pub mod spread;
 mod text;
 pub mod tile_dir;
 pub mod track;
@@ -51,6 +53,7 @@ pub use log::{
 };
 pub use relations::{read_relations, write_relations};
 pub use slam_run::{read_slam_run, SlamRun, SlamRunWriter};
+pub use spread::{read_spread, write_spread, FrameSpread};
 pub use text::read_text;
 pub use track::{
     parse_track_toml, read_track, track_from_log, write_track, write_track_with, Track, TrackMeta, TrackWriter,
