@@ -68,7 +68,7 @@ pub fn load(path: &Path, format: TrajectoryFormat, times: Option<&Path>) -> Resu
 
 /// `p` with `.`, `..` and links resolved: an existing path itself, a path that does not exist
 /// yet through its parent; `None` when neither resolves (its parent is missing too).
-fn resolved(p: &Path) -> Option<PathBuf> {
+pub(crate) fn resolved(p: &Path) -> Option<PathBuf> {
     if let Ok(c) = p.canonicalize() {
         return Some(c);
     }

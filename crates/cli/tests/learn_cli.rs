@@ -1,8 +1,11 @@
 //! End-to-end tests of `slamcorr train` and `slamcorr correct`: a real KITTI run, the
-//! determinism of the model file, and exit code 2 with a clear message for each bad input.
+//! determinism of the model file, exit code 2 with a clear message for each bad input, and
+//! `correct --spread` (a +dS model of KITTI 00–02 on 08: a spread line per corrected frame, never
+//! over an input or the corrected trajectory).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::sync::OnceLock;
 
 fn kitti(rel: &str) -> String {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/kitti");
@@ -226,4 +229,97 @@ fn the_paper_layout_is_the_order_the_slam_writes() {
     let set = slamcorr_slam::candidate_layout(&slamcorr_slam::CandidateConfig::default());
     assert_eq!(set, slamcorr_learn::CandidateLayout::paper());
     assert_eq!(set.order, slamcorr_learn::CandidateOrder::HeadingMajor);
+}
+
+/// Poses of a KITTI file (one a line).
+fn kitti_poses(rel: &str) -> usize {
+    std::fs::read_to_string(kitti(rel)).unwrap().lines().filter(|l| !l.trim().is_empty()).count()
+}
+
+/// The +dS model (defaults: n = 7, five members) of KITTI 00–02, trained once for the file's
+/// tests; a short Adam run and polish keep it quick, the members still differ.
+fn ds_model_00_02() -> &'static Path {
+    static MODEL: OnceLock<PathBuf> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        let m = scratch("spread-model").join("ds.model");
+        let mut args = vec!["train".to_string(), "--features".into(), "ds".into(), "--format".into(), "kitti".into()];
+        for seq in ["00", "01", "02"] {
+            args.extend(["--gt".into(), kitti(&format!("poses/{seq}.txt"))]);
+            args.extend(["--est".into(), kitti(&format!("simple_online/{seq}.txt"))]);
+        }
+        args.extend(["--epochs", "10", "--polish", "20", "--seed", "1", "--out", s(&m)].map(String::from));
+        let o = slamcorr(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(o.status.success(), "{}", stderr(&o));
+        m
+    })
+}
+
+fn correct_with_spread(est: &str, out: &Path, spread: &Path) -> Output {
+    slamcorr(&[
+        "correct",
+        "--model",
+        s(ds_model_00_02()),
+        "--format",
+        "kitti",
+        "--est",
+        est,
+        "--out",
+        s(out),
+        "--spread",
+        s(spread),
+    ])
+}
+
+#[test]
+fn kitti_08_spread_has_a_line_per_corrected_frame() {
+    let dir = scratch("spread-08");
+    let (out, spread) = (dir.join("08.txt"), dir.join("08.spread"));
+    let o = correct_with_spread(&kitti("simple_online/08.txt"), &out, &spread);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&spread).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("# stamp_s spread_x_m spread_y_m spread_theta_rad"));
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(' ').map(|v| v.parse().unwrap()).collect::<Vec<f64>>()).collect();
+    // KITTI without a times file: stamps are the frame indices; with n = 7 displacements the
+    // first corrected frame is 7, then every frame to the last.
+    let frames = kitti_poses("simple_online/08.txt");
+    assert_eq!(frames, 4071);
+    assert_eq!(rows.len(), frames - 7);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), 4);
+        assert_eq!(r[0], (i + 7) as f64, "row {i}");
+        assert!(r[1] >= 0.0 && r[3] >= 0.0, "row {i}: {r:?}");
+        assert_eq!(r[2], 0.0, "a two-output model has no lateral spread (row {i})");
+    }
+    // The members disagree, and by how much depends on the frame; a spread of a centimetre
+    // along track or 0.01 rad in a frame of KITTI's ~1 m would be garbage.
+    for col in [1, 3] {
+        let v: Vec<f64> = rows.iter().map(|r| r[col]).collect();
+        let (min, max) = v.iter().fold((f64::MAX, 0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        assert!(min < max && max > 0.0, "column {col}: spread {min} .. {max}");
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        assert!(mean < 0.01, "column {col}: mean spread {mean}");
+    }
+    // The corrected trajectory is still written, one pose per input pose.
+    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), frames);
+}
+
+#[test]
+fn the_spread_file_never_overwrites_an_input_or_the_output() {
+    let dir = scratch("spread-refuse");
+    let est = dir.join("08.txt");
+    std::fs::copy(kitti("simple_online/08.txt"), &est).unwrap();
+    let before = std::fs::read(&est).unwrap();
+    let out = dir.join("out.txt");
+    let o = correct_with_spread(s(&est), &out, &est);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the output is also an input"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&est).unwrap(), before);
+    let o = correct_with_spread(s(&est), &out, &dir.join(".").join("out.txt"));
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--spread and --out name the same file"), "{}", stderr(&o));
+    assert!(!out.exists(), "nothing written");
+    // An unwritable spread file (its parent is a file): exit 1.
+    let o = correct_with_spread(s(&est), &out, &est.join("s.txt"));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
 }
