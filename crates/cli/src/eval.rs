@@ -1,15 +1,16 @@
 //! `slamcorr eval`: the paper's frame-level error table (docs/design.md §3, paper eq. 1–2, Tables II–V)
 //! beside the standard trajectory metrics (evo RPE / APE, KITTI segments, Freiburg relations),
-//! all from [`slamcorr_pipeline::evaluation`] (the association and the `--json` report); this
-//! reads the files, prints the tables and draws the figures.
+//! all from [`slamcorr_pipeline::evaluation`] (the association and the `--json` report), and with
+//! `--spread` the calibration of the correction's ensemble spread; this reads the files, prints
+//! the tables and draws the figures.
 
 use crate::bail_input;
 use crate::input::{load, resolve_format, Loaded};
 use anyhow::{Context as _, Result};
 use clap::{Args, ValueEnum};
-use slamcorr_geom::units::DEG_PER_RAD;
+use slamcorr_geom::units::{CM_PER_M, DEG_PER_RAD};
 use slamcorr_geom::Trajectory;
-use slamcorr_io::{read_relations, write_bytes_atomic, TrajectoryFormat};
+use slamcorr_io::{read_relations, read_spread, write_bytes_atomic, TrajectoryFormat};
 use slamcorr_metrics::{self as metrics, Evaluation};
 use slamcorr_pipeline::evaluation::{self, AssociationReport, EvalReport, Input, RelationsReport};
 use slamcorr_report::{block_values, frame_error_figure, path_figure, PathSeries};
@@ -85,6 +86,10 @@ pub struct EvalArgs {
     /// Nth scan). 0: nearest pose only, the benchmark's rule.
     #[arg(long, value_name = "S", default_value_t = 0.0)]
     relations_max_gap: f64,
+    /// Spread file of `slamcorr correct --spread` for --corrected: how well the ensemble's spread
+    /// ranks the corrected frames' errors (Spearman's rank correlation, quantile bins).
+    #[arg(long, value_name = "FILE", requires_all = ["corrected", "gt"])]
+    spread: Option<PathBuf>,
     /// Write every number as JSON.
     #[arg(long, value_name = "OUT")]
     json: Option<PathBuf>,
@@ -173,6 +178,44 @@ fn render_trajectory_block(args: &EvalArgs, raw: &Evaluation, corrected: Option<
     out
 }
 
+/// Spearman's correlation per component and the quantile bins (lin in cm, rot in degrees); a
+/// correlation of at most 0.1 is said to predict nothing.
+fn render_spread(c: &metrics::SpreadCalibration, path: &Path) -> String {
+    let rho = |r: Option<f64>| r.map_or_else(|| "n/a (constant spread)".to_string(), |r| format!("{r:+.3}"));
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "spread of the correction ({} frames of {}): Spearman lin {}, rot {}",
+        c.frames,
+        path.display(),
+        rho(c.lin_m.spearman),
+        rho(c.rot_rad.spearman)
+    );
+    for (name, cal) in [("lin", &c.lin_m), ("rot", &c.rot_rad)] {
+        if cal.spearman.is_none_or(|r| r <= 0.1) {
+            let _ = writeln!(out, "  the {name} spread does not predict the {name} error (Spearman ≤ 0.1)");
+        }
+    }
+    let _ = writeln!(
+        out,
+        "{:<4} {:>16} {:>13} {:>17} {:>14} {:>7}",
+        "bin", "lin spread (cm)", "lin |e| (cm)", "rot spread (deg)", "rot |e| (deg)", "frames"
+    );
+    for (i, (l, r)) in c.lin_m.bins.iter().zip(&c.rot_rad.bins).enumerate() {
+        let _ = writeln!(
+            out,
+            "{:<4} {:>16.4} {:>13.4} {:>17.5} {:>14.5} {:>7}",
+            i + 1,
+            l.mean_spread * CM_PER_M,
+            l.mean_abs_error * CM_PER_M,
+            r.mean_spread * DEG_PER_RAD,
+            r.mean_abs_error * DEG_PER_RAD,
+            l.count
+        );
+    }
+    out
+}
+
 fn path_points(t: &Trajectory) -> Vec<(f64, f64)> {
     t.poses().iter().map(|p| (p.x, p.y)).collect()
 }
@@ -205,6 +248,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             args.corrected.as_deref(),
             args.times.as_deref(),
             args.relations.as_deref(),
+            args.spread.as_deref(),
         ],
     )?;
     if !(args.t_max_diff >= 0.0 && args.t_max_diff.is_finite()) {
@@ -275,6 +319,15 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         scored = Some((assoc, raw, corr));
     }
 
+    let mut spread_out = None;
+    if let (Some(path), Some((assoc, _, _)), Some(c)) = (&args.spread, &scored, &corrected) {
+        let calibration =
+            evaluation::spread_calibration(input(c, args), assoc, &read_spread(path)?, path, args.t_max_diff)?;
+        println!();
+        print!("{}", render_spread(&calibration, path));
+        spread_out = Some(calibration);
+    }
+
     let mut relations_out = None;
     if let Some(rel_path) = &args.relations {
         let relations = read_relations(rel_path)?;
@@ -337,6 +390,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             association,
             corrected: scored.as_ref().and_then(|s| s.2.as_ref()),
             relations: relations_out,
+            spread: spread_out.as_ref(),
         };
         report.write(out)?;
         println!("numbers written to {}", out.display());

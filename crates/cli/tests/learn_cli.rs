@@ -302,6 +302,51 @@ fn kitti_08_spread_has_a_line_per_corrected_frame() {
     }
     // The corrected trajectory is still written, one pose per input pose.
     assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), frames);
+
+    // eval --spread: every corrected frame has ground truth, ten quantile bins of the spread.
+    let json = dir.join("08.json");
+    let eval = |spread: &Path| {
+        slamcorr(&[
+            "eval",
+            "--format",
+            "kitti",
+            "--gt",
+            &kitti("poses/08.txt"),
+            "--est",
+            &kitti("simple_online/08.txt"),
+            "--corrected",
+            s(&out),
+            "--spread",
+            s(spread),
+            "--json",
+            s(&json),
+        ])
+    };
+    let o = eval(&spread);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let cal = &v["spread"];
+    assert_eq!(cal["frames"], frames - 7);
+    for part in ["lin_m", "rot_rad"] {
+        let rho = cal[part]["spearman"].as_f64().unwrap();
+        assert!((-1.0..=1.0).contains(&rho), "{part}: {rho}");
+        let bins = cal[part]["bins"].as_array().unwrap();
+        assert_eq!(bins.len(), 10);
+        let counts: Vec<u64> = bins.iter().map(|b| b["count"].as_u64().unwrap()).collect();
+        assert_eq!(counts.iter().sum::<u64>(), (frames - 7) as u64);
+        assert!(counts.iter().all(|&c| c == 406 || c == 407), "{counts:?}");
+        let spreads: Vec<f64> = bins.iter().map(|b| b["mean_spread"].as_f64().unwrap()).collect();
+        assert!(spreads.windows(2).all(|w| w[0] <= w[1]), "bins of increasing spread: {spreads:?}");
+        assert!(stdout.contains(&format!("{rho:+.3}")), "{part} {rho} printed: {stdout}");
+    }
+    // A spread file that is not the correction's (here one frame short: its first line is
+    // stamped 7 where the estimate's last 4063 frames start at 8) is refused, naming both.
+    let short = dir.join("short.spread");
+    std::fs::write(&short, text.lines().take(frames - 7).collect::<Vec<_>>().join("\n")).unwrap();
+    let o = eval(&short);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("frame 1 of the file is stamped 7, but the corrected estimate"), "{}", stderr(&o));
 }
 
 #[test]

@@ -14,6 +14,9 @@
 //!   consecutive or all pairs; [`stats`]: rmse mean median std min max sse; [`umeyama_se2`]
 //!   alignment, or first-pose anchoring), the KITTI odometry segment metric [`kitti_segments`],
 //!   and the Freiburg relations metric [`relations_error`].
+//! - Uncertainty: [`calibration`] of a correction's predicted spread against the error left in
+//!   the corrected frame ([`spearman`] rank correlation, quantile bins; [`SpreadCalibration`]
+//!   per component).
 //! - [`associate`]: evo's nearest-timestamp association ([`Unmatched::Skip`] of [`pair_frames`]).
 //!
 //! Units are SI inside (metres, radians) and in the serialized field names; reports convert to
@@ -35,6 +38,7 @@
 //! ```
 
 mod ape;
+mod calibration;
 mod error;
 mod evaluate;
 mod frame;
@@ -47,6 +51,7 @@ mod sync;
 mod table;
 
 pub use ape::{aligned, ape, umeyama_se2, Alignment, ApeResult};
+pub use calibration::{calibration, spearman, Calibration, CalibrationBin, SpreadCalibration};
 pub use error::{Error, Result};
 pub use evaluate::{evaluate, AngularErrors, ApeSummary, EvalParams, Evaluation, LinearErrors, RpeSummary};
 pub use frame::{frame_errors, FrameErrors};

@@ -1,6 +1,7 @@
 //! Scoring trajectory files (what `slamcorr eval` does, docs/design.md §3): the association of a
 //! ground truth, an estimate and its corrected estimate, the evaluation of each, the Freiburg
-//! relations, and the JSON report (`eval --json`).
+//! relations, the calibration of the correction's spread (`eval --spread`), and the JSON report
+//! (`eval --json`).
 //!
 //! Association (`metrics::pair_frames`): inputs without timestamps of their own (KITTI without
 //! `--times`) pair by index and must have the same length; otherwise poses pair by nearest
@@ -11,7 +12,10 @@ use std::path::Path;
 
 use slamcorr_geom::units::DEG_PER_RAD;
 use slamcorr_geom::{Relation, Trajectory};
-use slamcorr_metrics::{self as metrics, EvalParams, Evaluation, MeanStd, Pairing, RelationsResult, Unmatched};
+use slamcorr_io::FrameSpread;
+use slamcorr_metrics::{
+    self as metrics, EvalParams, Evaluation, MeanStd, Pairing, RelationsResult, SpreadCalibration, Unmatched,
+};
 
 use crate::{bad_input, Context, Error, Result};
 
@@ -105,6 +109,79 @@ pub fn relations(
         .context(|| format!("relations {} on {}", relations_path.display(), input.path.display()))
 }
 
+/// Quantile bins of the spread in `eval --spread`.
+pub const SPREAD_BINS: usize = 10;
+
+/// The calibration of a correction's spread (`eval --spread`, docs/design.md §6): the spread
+/// file's frames (`slamcorr_io::spread`, one line per corrected frame: the last ones of the
+/// corrected estimate `corrected`, as read) against the frame errors of the associated corrected
+/// estimate. A frame counts when it has a spread line and its associated predecessor is the frame
+/// before it in the file (its error is then that frame's); lin is the spread's x against `|ε.x|`,
+/// rot θ against `|ε.θ|`.
+pub fn spread_calibration(
+    corrected: Input,
+    a: &Associated,
+    spreads: &[FrameSpread],
+    spread_path: &Path,
+    t_max_diff_s: f64,
+) -> Result<SpreadCalibration> {
+    let Some(sel) = &a.corrected else {
+        bad_input!("{}: a spread needs the corrected estimate it was written with", spread_path.display());
+    };
+    let stamps = corrected.trajectory.stamps();
+    let (n, k) = (stamps.len(), spreads.len());
+    if k >= n {
+        bad_input!(
+            "{}: {k} frames, but the corrected estimate {} has {n} poses; a spread file has a line per corrected frame, never the first",
+            spread_path.display(),
+            corrected.path.display()
+        );
+    }
+    // The corrected frames are the last k of the estimate (those after the model's first inputs).
+    let first = n - k;
+    for (j, sp) in spreads.iter().enumerate() {
+        let t = stamps[first + j];
+        if (sp.stamp_s - t).abs() > t_max_diff_s {
+            bad_input!(
+                "{}: frame {} of the file is stamped {}, but the corrected estimate {} has {t} there (its pose {}); a spread file has a line for each of the estimate's last frames, stamped as the estimate it was written with (the same --times)",
+                spread_path.display(),
+                j + 1,
+                sp.stamp_s,
+                corrected.path.display(),
+                first + j
+            );
+        }
+    }
+    // Index in the file of each associated frame (its stamps are copies of the file's).
+    let index_of = |t: f64| stamps.binary_search_by(|s| s.total_cmp(&t)).ok();
+    let file_ids: Vec<Option<usize>> = sel.stamps().iter().map(|&t| index_of(t)).collect();
+    let errors = metrics::frame_errors(&a.gt, sel)?;
+    let (mut lin, mut rot) = ((Vec::new(), Vec::new()), (Vec::new(), Vec::new()));
+    for (t, e) in (1..sel.len()).zip(&errors.errors) {
+        let (Some(i), Some(prev)) = (file_ids[t], file_ids[t - 1]) else { continue };
+        if i < first || prev + 1 != i {
+            continue;
+        }
+        let sp = &spreads[i - first];
+        lin.0.push(e.x.abs());
+        lin.1.push(sp.x_m);
+        rot.0.push(e.theta.abs());
+        rot.1.push(sp.theta_rad);
+    }
+    if lin.0.len() < 2 {
+        bad_input!(
+            "{}: only {} of its {k} frames are corrected frames with ground truth; nothing to calibrate",
+            spread_path.display(),
+            lin.0.len()
+        );
+    }
+    Ok(SpreadCalibration {
+        frames: lin.0.len(),
+        lin_m: metrics::calibration(&lin.0, &lin.1, SPREAD_BINS)?,
+        rot_rad: metrics::calibration(&rot.0, &rot.1, SPREAD_BINS)?,
+    })
+}
+
 /// How the ground truth and the estimate were paired (`association` in the JSON).
 #[derive(serde::Serialize)]
 pub struct AssociationReport {
@@ -159,7 +236,8 @@ impl RelationsReport {
 }
 
 /// What `eval --json` writes: the estimate's evaluation at the top level, then the association,
-/// the corrected estimate's evaluation (relative to the estimate's) and the relations.
+/// the corrected estimate's evaluation (relative to the estimate's), the relations and the
+/// spread's calibration.
 #[derive(serde::Serialize)]
 pub struct EvalReport<'a> {
     #[serde(flatten)]
@@ -170,6 +248,9 @@ pub struct EvalReport<'a> {
     pub corrected: Option<&'a Evaluation>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub relations: Option<RelationsReport>,
+    /// The calibration of the correction's spread (`eval --spread`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spread: Option<&'a SpreadCalibration>,
 }
 
 impl EvalReport<'_> {
