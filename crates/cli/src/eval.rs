@@ -13,7 +13,7 @@ use slamcorr_geom::Trajectory;
 use slamcorr_io::{read_relations, read_spread, write_bytes_atomic, TrajectoryFormat};
 use slamcorr_metrics::{self as metrics, Evaluation};
 use slamcorr_pipeline::evaluation::{self, AssociationReport, EvalReport, Input, RelationsReport};
-use slamcorr_report::{block_values, frame_error_figure, path_figure, PathSeries};
+use slamcorr_report::{block_values, frame_error_figure, path_figure, spread_figure, PathSeries};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -93,7 +93,8 @@ pub struct EvalArgs {
     /// Write every number as JSON.
     #[arg(long, value_name = "OUT")]
     json: Option<PathBuf>,
-    /// Write figures (trajectory overlay, error histograms) as PNG into this directory.
+    /// Write figures (trajectory overlay, error histograms, with --spread its calibration) as PNG
+    /// into this directory.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
 }
@@ -372,6 +373,10 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 let mut errors = vec![("SLAM", &raw_errors)];
                 errors.extend(corrected_errors.as_ref().map(|e| ("corrected", e)));
                 write_plots(dir, &title, &paths, &errors)?;
+                if let Some(c) = &spread_out {
+                    let png = spread_figure(&format!("{title}: spread of the correction"), &[(title.as_str(), c)])?;
+                    write_bytes_atomic(&dir.join("spread.png"), &png)?;
+                }
             }
             None => {
                 let mut paths = vec![("SLAM", &est.trajectory)];

@@ -320,12 +320,16 @@ fn kitti_08_spread_has_a_line_per_corrected_frame() {
             s(spread),
             "--json",
             s(&json),
+            "--plot",
+            s(&dir.join("plots")),
         ])
     };
     let o = eval(&spread);
     assert!(o.status.success(), "{}", stderr(&o));
     let stdout = String::from_utf8_lossy(&o.stdout);
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let png = std::fs::read(dir.join("plots/spread.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG", "the calibration figure");
     let cal = &v["spread"];
     assert_eq!(cal["frames"], frames - 7);
     for part in ["lin_m", "rot_rad"] {

@@ -8,7 +8,7 @@ const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Series colours in order: ground truth, raw estimate, corrected, then others.
-const COLORS: [RGBColor; 6] = [
+pub(crate) const COLORS: [RGBColor; 6] = [
     RGBColor(0, 0, 0),
     RGBColor(214, 39, 40),
     RGBColor(31, 119, 180),
@@ -263,6 +263,12 @@ pub(crate) mod test_png {
         pub fn columns_with(&self, color: [u8; 3], tol: u8, xs: std::ops::Range<u32>) -> Vec<usize> {
             let near = |p: [u8; 3]| p.iter().zip(color).all(|(a, b)| a.abs_diff(b) <= tol);
             xs.map(|x| (0..self.height).filter(|&y| near(self.pixel(x, y))).count()).collect()
+        }
+
+        /// Rows with at least one pixel within ±`tol` of `color` in columns `xs`.
+        pub fn rows_with(&self, color: [u8; 3], tol: u8, xs: std::ops::Range<u32>) -> usize {
+            let near = |p: [u8; 3]| p.iter().zip(color).all(|(a, b)| a.abs_diff(b) <= tol);
+            (0..self.height).filter(|&y| xs.clone().any(|x| near(self.pixel(x, y)))).count()
         }
 
         /// Pixels in columns `xs` that are not white.

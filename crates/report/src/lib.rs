@@ -1,6 +1,7 @@
 //! Figures, tables and the report of a slamcorr experiment (docs/design.md §7): the trajectory overlays
 //! of the paper's Figures 5/6 ([`path_figure`]), the frame-error histograms of its Figure 7
-//! ([`frame_error_figure`]), the likelihood panels of its Figure 3, the error tables of its
+//! ([`frame_error_figure`]), the likelihood panels of its Figure 3, the calibration of a
+//! correction's spread ([`spread_figure`]), the error tables of its
 //! Tables II–V and VII with the paper's own numbers beside ours ([`paper`]), and `report.md`
 //! ([`render_report`]) from the serde data of `results.json` ([`Results`]: one
 //! `slamcorr_metrics::Evaluation` per track and module, SI units; converted to centimetres and
@@ -27,6 +28,7 @@ mod map;
 mod markdown;
 pub mod paper;
 mod results;
+mod spread_figure;
 
 pub use error_figure::frame_error_figure;
 pub use figures::{histogram_figure, path_figure, HistogramPanel, HistogramSeries, PathSeries};
@@ -36,6 +38,7 @@ pub use markdown::{block_cells, block_values, cell, render_report};
 pub use results::{
     Module, Parameters, RealLog, RealScores, RelationScores, Results, Section, TrackInfo, RESULTS_FORMAT_VERSION,
 };
+pub use spread_figure::spread_figure;
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
