@@ -178,8 +178,23 @@ fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
         assert_eq!(&bytes[1..4], b"PNG", "{f}");
     }
     // Per track: paths, error histograms, likelihoods (Figures 5/6, 7 and 3 analogues); KITTI
-    // 08-10: paths; the 4 laser logs: per-frame errors.
-    assert_eq!(r["figures"].as_array().unwrap().len(), 3 * 3 + 3 + 4, "{}", r["figures"]);
+    // 08-10: paths; the 4 laser logs: per-frame errors; the spread's calibration of the simulated
+    // tracks, KITTI and the laser logs.
+    assert_eq!(r["figures"].as_array().unwrap().len(), 3 * 3 + 3 + 4 + 3, "{}", r["figures"]);
+    // The calibration of every ensemble's spread on every simulated track (the baselines have
+    // none), each of its corrected frames scored, and the report's table has it.
+    assert!(md.contains("## Uncertainty of the correction"), "{md}");
+    let spread = r["spread"].as_object().unwrap();
+    assert_eq!(spread.keys().collect::<Vec<_>>(), r["tracks"].as_object().unwrap().keys().collect::<Vec<_>>());
+    for (name, modules) in spread {
+        assert_eq!(modules.as_object().unwrap().keys().collect::<Vec<_>>(), ["ds", "dsml", "ml"], "{name}");
+        let frames = r["track_info"][name]["frames"].as_u64().unwrap();
+        let c = &modules["dsml"];
+        let scored = c["frames"].as_u64().unwrap();
+        assert!(scored < frames && scored + 10 > frames, "{name}: {scored} of {frames} frames");
+        let rho = c["lin_m"]["spearman"].as_f64().unwrap();
+        assert!(md.contains(&format!("| {name} | +dSML | {scored} | {rho:+.3} |")), "{name}: {md}");
+    }
 
     // A rerun comes from the cache (stages 1-3 take 0 s, and no cached stage, the real-data ones
     // included, is recomputed: no stage.json is rewritten) with the same numbers.

@@ -11,8 +11,9 @@
 use std::path::Path;
 
 use slamcorr_geom::units::DEG_PER_RAD;
-use slamcorr_geom::{Relation, Trajectory};
+use slamcorr_geom::{Pose2, Relation, Trajectory};
 use slamcorr_io::FrameSpread;
+use slamcorr_learn::CorrectedPose;
 use slamcorr_metrics::{
     self as metrics, EvalParams, Evaluation, MeanStd, Pairing, RelationsResult, SpreadCalibration, Unmatched,
 };
@@ -156,30 +157,70 @@ pub fn spread_calibration(
     let index_of = |t: f64| stamps.binary_search_by(|s| s.total_cmp(&t)).ok();
     let file_ids: Vec<Option<usize>> = sel.stamps().iter().map(|&t| index_of(t)).collect();
     let errors = metrics::frame_errors(&a.gt, sel)?;
-    let (mut lin, mut rot) = ((Vec::new(), Vec::new()), (Vec::new(), Vec::new()));
+    let mut pairs = SpreadPairs::default();
     for (t, e) in (1..sel.len()).zip(&errors.errors) {
         let (Some(i), Some(prev)) = (file_ids[t], file_ids[t - 1]) else { continue };
         if i < first || prev + 1 != i {
             continue;
         }
-        let sp = &spreads[i - first];
-        lin.0.push(e.x.abs());
-        lin.1.push(sp.x_m);
-        rot.0.push(e.theta.abs());
-        rot.1.push(sp.theta_rad);
+        pairs.push(e, spreads[i - first].x_m, spreads[i - first].theta_rad);
     }
-    if lin.0.len() < 2 {
+    if pairs.len() < 2 {
         bad_input!(
             "{}: only {} of its {k} frames are corrected frames with ground truth; nothing to calibrate",
             spread_path.display(),
-            lin.0.len()
+            pairs.len()
         );
     }
-    Ok(SpreadCalibration {
-        frames: lin.0.len(),
-        lin_m: metrics::calibration(&lin.0, &lin.1, SPREAD_BINS)?,
-        rot_rad: metrics::calibration(&rot.0, &rot.1, SPREAD_BINS)?,
-    })
+    pairs.calibration()
+}
+
+/// The calibration of a correction's spread frame by frame (`learn::correct`'s output `out` for
+/// the poses of `corrected`, paired by index with `reference`), as `eval --spread` scores it;
+/// `None` when no frame has a spread (a baseline model).
+pub fn correction_spread(
+    reference: &Trajectory,
+    corrected: &Trajectory,
+    out: &[CorrectedPose],
+) -> Result<Option<SpreadCalibration>> {
+    if !out.iter().any(|c| c.uncertainty.x > 0.0 || c.uncertainty.theta > 0.0) {
+        return Ok(None);
+    }
+    let errors = metrics::frame_errors(reference, corrected)?;
+    let mut pairs = SpreadPairs::default();
+    for (c, e) in out.iter().skip(1).zip(&errors.errors).filter(|(c, _)| c.corrected) {
+        pairs.push(e, c.uncertainty.x, c.uncertainty.theta);
+    }
+    pairs.calibration().map(Some)
+}
+
+/// Errors left in corrected frames beside the spreads of their corrections, per component.
+#[derive(Default)]
+struct SpreadPairs {
+    lin: (Vec<f64>, Vec<f64>),
+    rot: (Vec<f64>, Vec<f64>),
+}
+
+impl SpreadPairs {
+    /// The error `e` (`ε_t`) of a corrected frame and its correction's spread along track and in heading.
+    fn push(&mut self, e: &Pose2, spread_x_m: f64, spread_theta_rad: f64) {
+        self.lin.0.push(e.x.abs());
+        self.lin.1.push(spread_x_m);
+        self.rot.0.push(e.theta.abs());
+        self.rot.1.push(spread_theta_rad);
+    }
+
+    fn len(&self) -> usize {
+        self.lin.0.len()
+    }
+
+    fn calibration(&self) -> Result<SpreadCalibration> {
+        Ok(SpreadCalibration {
+            frames: self.len(),
+            lin_m: metrics::calibration(&self.lin.0, &self.lin.1, SPREAD_BINS)?,
+            rot_rad: metrics::calibration(&self.rot.0, &self.rot.1, SPREAD_BINS)?,
+        })
+    }
 }
 
 /// How the ground truth and the estimate were paired (`association` in the JSON).

@@ -36,7 +36,8 @@ pub use likelihood::{likelihood_figure, LikelihoodPanel};
 pub use map::{map_figure, OccupancyImage};
 pub use markdown::{block_cells, block_values, cell, render_report};
 pub use results::{
-    Module, Parameters, RealLog, RealScores, RelationScores, Results, Section, TrackInfo, RESULTS_FORMAT_VERSION,
+    Module, Parameters, RealLog, RealScores, RelationScores, Results, Section, SpreadByTrack, TrackInfo,
+    RESULTS_FORMAT_VERSION,
 };
 pub use spread_figure::spread_figure;
 

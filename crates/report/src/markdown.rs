@@ -168,6 +168,51 @@ fn section(out: &mut String, s: &Section, figures: &[String]) {
     tracks_block(out, &s.tracks, &s.track_info, figures);
 }
 
+/// Whether the ensembles' spread predicts the error left in the corrected frames (docs/design.md
+/// §3, "Uncertainty"): Spearman per track and module, the verdict, and the calibration figures.
+fn uncertainty_section(out: &mut String, r: &Results) {
+    let tracks: Vec<_> = r.spread.iter().chain(r.sections.iter().flat_map(|s| s.spread.iter())).collect();
+    if tracks.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "## Uncertainty of the correction\n");
+    let _ = writeln!(
+        out,
+        "Each ensemble's spread (the members' standard deviation of the correction, `slamcorr correct --spread`) against the error left in each corrected frame: \
+Spearman's rank correlation per component (lin: the along-track spread against |ε_d|, rot: the heading spread against |ε_θ|). \
+At or below 0.1 the spread does not predict the error. The figures plot the mean |error| of ten quantile bins of the spread against their mean spread.\n"
+    );
+    let _ = writeln!(out, "| track | module | frames | Spearman lin | Spearman rot |\n|---|---|---:|---:|---:|");
+    let mut blind = Vec::new();
+    for (name, modules) in &tracks {
+        for (m, c) in modules.iter() {
+            let rho = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:+.3}"));
+            let _ = writeln!(
+                out,
+                "| {name} | {} | {} | {} | {} |",
+                m.label(),
+                c.frames,
+                rho(c.lin_m.spearman),
+                rho(c.rot_rad.spearman)
+            );
+            for (part, v) in [("lin", c.lin_m.spearman), ("rot", c.rot_rad.spearman)] {
+                if v.is_none_or(|v| v <= 0.1) {
+                    blind.push(format!("{name} {} {part}", m.label()));
+                }
+            }
+        }
+    }
+    out.push('\n');
+    if blind.is_empty() {
+        let _ = writeln!(out, "The spread ranks the errors (Spearman above 0.1) on every track and component.\n");
+    } else {
+        let _ = writeln!(out, "The spread does not predict the error (Spearman ≤ 0.1) for: {}.\n", blind.join(", "));
+    }
+    for f in r.figures.iter().filter(|f| f.ends_with("spread.png")) {
+        let _ = writeln!(out, "![{f}]({f})\n");
+    }
+}
+
 /// The whole `report.md`.
 pub fn render_report(r: &Results) -> String {
     let mut out = String::new();
@@ -227,6 +272,7 @@ The paper's columns are its KITTI / Bordeaux numbers, for scale only: the tracks
     for s in &r.sections {
         section(&mut out, s, &r.figures);
     }
+    uncertainty_section(&mut out, r);
     if !r.stage_seconds.is_empty() {
         let _ = writeln!(out, "## Stages\n");
         let _ = writeln!(out, "| stage | seconds (0: cached) |\n|---|---:|");
@@ -368,5 +414,36 @@ mod tests {
         assert!(v["tracks"]["t"]["slam"]["lin"].get("nrmse_pct").is_none(), "the SLAM row has no relative fields");
         let back: Results = serde_json::from_value(v).unwrap();
         assert_eq!(back, r);
+    }
+
+    #[test]
+    fn the_uncertainty_section_says_where_the_spread_predicts_nothing() {
+        use slamcorr_metrics::{Calibration, SpreadCalibration};
+        let cal = |lin: f64, rot: Option<f64>| SpreadCalibration {
+            frames: 400,
+            lin_m: Calibration { spearman: Some(lin), bins: vec![] },
+            rot_rad: Calibration { spearman: rot, bins: vec![] },
+        };
+        let mut r = Results::default();
+        assert!(!render_report(&r).contains("Uncertainty"), "no spread, no section");
+        r.spread.insert("test-01-city".into(), BTreeMap::from([(Module::Dsml, cal(0.3, Some(0.45)))]));
+        let md = render_report(&r);
+        assert!(md.contains("| test-01-city | +dSML | 400 | +0.300 | +0.450 |"), "{md}");
+        assert!(md.contains("The spread ranks the errors (Spearman above 0.1) on every track and component."), "{md}");
+        r.sections.push(Section {
+            title: "KITTI".into(),
+            spread: BTreeMap::from([("kitti-08".into(), BTreeMap::from([(Module::Ds, cal(0.066, None))]))]),
+            ..Section::default()
+        });
+        r.figures.push("figures/kitti-spread.png".into());
+        let md = render_report(&r);
+        assert!(md.contains("| kitti-08 | +dS | 400 | +0.066 | - |"), "{md}");
+        assert!(
+            md.contains(
+                "The spread does not predict the error (Spearman ≤ 0.1) for: kitti-08 +dS lin, kitti-08 +dS rot."
+            ),
+            "{md}"
+        );
+        assert!(md.contains("![figures/kitti-spread.png](figures/kitti-spread.png)"), "{md}");
     }
 }

@@ -108,6 +108,9 @@ pub struct Section {
     /// Freiburg-style relation errors per log (the section's SLAM runs).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub relations: BTreeMap<String, RelationScores>,
+    /// As [`Results::spread`], for this section's tracks.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub spread: SpreadByTrack,
 }
 
 /// Relation errors of one SLAM run (Kümmerle et al. 2009) beside the published ones.
@@ -146,7 +149,15 @@ pub struct Results {
     /// format version stays 2 (a reader of version 2 takes it as empty).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub real: BTreeMap<String, RealLog>,
+    /// The calibration of each ensemble module's spread against the error left in the corrected
+    /// frames, by track (`spread.<track>.<module>`); absent in files written before it existed
+    /// (read as empty, the format version stays 2).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub spread: SpreadByTrack,
 }
+
+/// Spread calibrations by track and module.
+pub type SpreadByTrack = BTreeMap<String, BTreeMap<Module, slamcorr_metrics::SpreadCalibration>>;
 
 /// One laser log of the real-data leave-one-log-out section: how its reference associated with
 /// the log's scans, and each estimate's frame errors and relation errors.

@@ -8,12 +8,13 @@ use slamcorr_geom::Trajectory;
 use slamcorr_io::{write_trajectory, TrajectoryFormat};
 use slamcorr_learn as learn;
 use slamcorr_metrics as metrics;
-use slamcorr_metrics::Evaluation;
+use slamcorr_metrics::{Evaluation, SpreadCalibration};
 use slamcorr_report::{Module, Results, TrackInfo};
 use slamcorr_sim::{ProtocolTrack, Split};
 
 use super::paths::Paths;
 use super::train::Trained;
+use crate::evaluation::correction_spread;
 use crate::pairs::paired_run;
 use crate::progress::Progress;
 use crate::Result;
@@ -25,16 +26,20 @@ pub fn score(gt: &Trajectory, est: &Trajectory, raw: Option<&Evaluation>) -> Res
     Ok(metrics::evaluate(gt, est, raw, &metrics::EvalParams::default())?)
 }
 
-/// The corrected path of `estimate` by `model` (likelihoods passed only to the models that use them).
+/// The corrected path of `estimate` by `model` (likelihoods passed only to the models that use
+/// them) and, for an ensemble, the calibration of its spread against `reference` (paired by index).
 pub fn corrected(
     model: &learn::Model,
     name: &str,
     estimate: &Trajectory,
     likelihoods: Option<&learn::Likelihoods>,
-) -> Result<Trajectory> {
+    reference: &Trajectory,
+) -> Result<(Trajectory, Option<SpreadCalibration>)> {
     let likelihoods = likelihoods.filter(|_| model.spec.features.uses_likelihoods());
     let out = learn::correct(model, name, estimate.poses(), likelihoods)?;
-    Ok(Trajectory::new(estimate.stamps().to_vec(), out.iter().map(|c| c.pose).collect()))
+    let path = Trajectory::new(estimate.stamps().to_vec(), out.iter().map(|c| c.pose).collect());
+    let spread = correction_spread(reference, &path, &out)?;
+    Ok((path, spread))
 }
 
 /// Corrects and scores every non-training track into `results` (`tracks`, `track_info`).
@@ -55,9 +60,12 @@ pub fn stage(
         let raw = score(&p.reference, &p.run.trajectory, None)?;
         let mut rows = BTreeMap::new();
         for (&m, model) in &trained.models {
-            let c = corrected(model, name, &p.run.trajectory, p.run.likelihoods.as_ref())?;
+            let (c, spread) = corrected(model, name, &p.run.trajectory, p.run.likelihoods.as_ref(), &p.reference)?;
             write_trajectory(&paths.corrected(name, m), TrajectoryFormat::Tum, &c)?;
             rows.insert(m, score(&p.reference, &c, Some(&raw))?);
+            if let Some(s) = spread {
+                results.spread.entry(name.clone()).or_default().insert(m, s);
+            }
         }
         let paper_table = match t.split {
             Split::Validation => Some("VII".to_string()),

@@ -114,8 +114,11 @@ No likelihoods exist for these estimates, so there are no +ML / +dSML rows. The 
         let mut rows = BTreeMap::new();
         let mut ds_path = None;
         for (&m, model) in &models {
-            let c = corrected(model, seq, &est, None)?;
+            let (c, spread) = corrected(model, seq, &est, None, &gt)?;
             rows.insert(m, score(&gt, &c, Some(&raw))?);
+            if let Some(s) = spread {
+                section.spread.entry(format!("kitti-{seq}")).or_default().insert(m, s);
+            }
             if m == Module::Ds {
                 let p = out.join("kitti").join("corrected").join(format!("{seq}-ds.txt"));
                 write_trajectory(&p, TrajectoryFormat::Kitti, &c)?;
@@ -142,5 +145,7 @@ No likelihoods exist for these estimates, so there are no +ML / +dSML rows. The 
         );
         section.tracks.insert(name, rows);
     }
+    let f = "figures/kitti-spread.png";
+    figures.extend(super::report::write_spread_figure(out, f, "KITTI 08–10", &section.spread, Module::Ds)?);
     Ok(section)
 }

@@ -158,8 +158,11 @@ pub fn section(
         real.modules.insert(Module::Slam.key().into(), real_scores(log, est, &raw)?);
         let mut dsml = None;
         for m in MODULES {
-            let c = corrected(&models[&(h, m)], log.name, est, log.run.likelihoods.as_ref())?;
+            let (c, spread) = corrected(&models[&(h, m)], log.name, est, log.run.likelihoods.as_ref(), &log.reference)?;
             let e = score(&log.reference, &c, Some(&raw))?;
+            if let Some(s) = spread {
+                section.spread.entry(format!("real-{}", log.name)).or_default().insert(m, s);
+            }
             real.modules.insert(m.key().into(), real_scores(log, &c, &e)?);
             rows.insert(m, e);
             if m == Module::Dsml {
@@ -167,7 +170,7 @@ pub fn section(
             }
         }
         if let Some(model) = sim_dsml {
-            let c = corrected(model, log.name, est, log.run.likelihoods.as_ref())
+            let (c, _) = corrected(model, log.name, est, log.run.likelihoods.as_ref(), &log.reference)
                 .context(|| format!("{}: the simulated protocol's +dSML model", log.name))?;
             let e = score(&log.reference, &c, Some(&raw))?;
             real.modules.insert(SIM_KEY.into(), real_scores(log, &c, &e)?);
@@ -207,6 +210,9 @@ pub fn section(
         section.tracks.insert(name, rows);
         results.real.insert(log.name.to_string(), real);
     }
+    let (root, f) = (out.parent().unwrap_or(&out), "figures/real-spread.png");
+    let title = "laser logs, leave-one-log-out";
+    results.figures.extend(super::report::write_spread_figure(root, f, title, &section.spread, Module::Dsml)?);
     section.description = format!(
         "Real data: the project's SLAM (default configuration) on the four Freiburg bags, restricted to the scans of each log's corrected CARMEN log \
 (associated by scan content), each frame's ground truth its corrected-log pose. Leave-one-log-out: +dS, +ML, +dSML, bias and ridge are trained on the \

@@ -1,4 +1,5 @@
-//! Stage 6: the figures (Figures 3, 5/6 and 7 analogues of every evaluated track), `results.json`
+//! Stage 6: the figures (Figures 3, 5/6 and 7 analogues of every evaluated track, the
+//! calibration of the +dSML spread), `results.json`
 //! and `report.md` of an experiment directory, from its results and cached outputs; also what
 //! `slamcorr report DIR` redoes from `results.json` alone.
 //!
@@ -16,7 +17,8 @@ use slamcorr_io::{read_slam_run, read_trajectory, write_bytes_atomic, Trajectory
 use slamcorr_metrics as metrics;
 use slamcorr_metrics::Alignment;
 use slamcorr_report::{
-    frame_error_figure, likelihood_figure, path_figure, render_report, LikelihoodPanel, Module, PathSeries, Results,
+    frame_error_figure, likelihood_figure, path_figure, render_report, spread_figure, LikelihoodPanel, Module,
+    PathSeries, Results, SpreadByTrack,
 };
 
 use super::paths::Paths;
@@ -139,7 +141,28 @@ pub fn write_figures(paths: &Paths, r: &mut Results) -> Result<()> {
             r.figures.push(f);
         }
     }
+    let title = "simulated tracks";
+    r.figures.extend(write_spread_figure(&paths.root, "figures/spread.png", title, &r.spread, Module::Dsml)?);
     Ok(())
+}
+
+/// The calibration figure of `module`'s spread on the tracks of `spread` (one line each), written
+/// to `root/file`; its name, or None when no track has that module.
+pub fn write_spread_figure(
+    root: &Path,
+    file: &str,
+    title: &str,
+    spread: &SpreadByTrack,
+    module: Module,
+) -> Result<Option<String>> {
+    let tracks: Vec<_> = spread.iter().filter_map(|(n, m)| m.get(&module).map(|c| (n.as_str(), c))).collect();
+    if tracks.is_empty() {
+        return Ok(None);
+    }
+    let png =
+        spread_figure(&format!("{title}: spread of the {} correction against its error", module.label()), &tracks)?;
+    write_bytes_atomic(&root.join(file), &png)?;
+    Ok(Some(file.to_string()))
 }
 
 /// Figure 3 analogue: the likelihood over the positions at the best heading, for the most
