@@ -1,10 +1,18 @@
-//! The committed cargo-fuzz corpora of the model file and the SLAM configuration
-//! (`fuzz/corpus/{model_file,slam_config}/`), replayed on stable Rust by `cargo test` (the `io`
-//! parsers' corpora are replayed in `crates/io/tests/fuzz_corpus.rs`): each input is refused with
-//! an error or accepted whole, never a panic. A corpus model that is accepted writes and reads
-//! back; a configuration that validates runs the SLAM on two small scans.
+//! Every committed cargo-fuzz corpus file (`fuzz/corpus/<target>/`), replayed on stable Rust by
+//! `cargo test`: what the fuzzers kept (the inputs that reached new code, the crashes they found
+//! once) stays a regression test. Each input gives a value or an error that names the input,
+//! never a panic; a corpus model that is accepted writes and reads back; a configuration that
+//! validates runs the SLAM on two small scans. The properties the targets check beyond that live
+//! in `fuzz/fuzz_targets/`.
 
 use slamcorr_geom::{Pose2, Scan};
+use slamcorr_io::log::bag::{BagLog, BagTopics};
+use slamcorr_io::log::carmen::{parse_line, CarmenOptions};
+use slamcorr_io::log::kitti_raw::{cut_velodyne, decode_velodyne, parse_kitti_stamp, parse_oxts, CutConfig};
+use slamcorr_io::relations::parse_relations;
+use slamcorr_io::slam_run::parse_slam_toml;
+use slamcorr_io::track::parse_track_toml;
+use slamcorr_io::{npy, parse_trajectory, TrajectoryFormat};
 use slamcorr_learn::Model;
 use slamcorr_slam::{Slam, SlamConfig};
 use std::path::{Path, PathBuf};
@@ -61,4 +69,78 @@ fn slam_config_corpus() {
         ran += 1;
     }
     assert!(ran >= 1, "no corpus configuration validated");
+}
+
+/// `result` is Ok, or an error whose message starts with the name the input was given.
+fn named<T, E: std::fmt::Display>(result: Result<T, E>, name: &str, file: &Path) {
+    if let Err(e) = result {
+        assert!(e.to_string().starts_with(name), "{}: error without the input's name: {e}", file.display());
+    }
+}
+
+#[test]
+fn trajectory_corpus() {
+    for (file, bytes) in corpus("trajectory") {
+        let Some((&pick, rest)) = bytes.split_first() else { continue };
+        let Ok(text) = std::str::from_utf8(rest) else { continue };
+        let format = TrajectoryFormat::ALL[usize::from(pick) % TrajectoryFormat::ALL.len()];
+        named(parse_trajectory(text, Path::new("fuzz.traj"), format), "fuzz.traj", &file);
+    }
+}
+
+#[test]
+fn text_parsers_corpus() {
+    for (file, bytes) in corpus("relations") {
+        let Ok(text) = std::str::from_utf8(&bytes) else { continue };
+        named(parse_relations(text, Path::new("fuzz.relations")), "fuzz.relations", &file);
+    }
+    for (file, bytes) in corpus("track_toml") {
+        let Ok(text) = std::str::from_utf8(&bytes) else { continue };
+        named(parse_track_toml(text, Path::new("track.toml")), "track.toml", &file);
+    }
+    for (file, bytes) in corpus("slam_toml") {
+        let Ok(text) = std::str::from_utf8(&bytes) else { continue };
+        named(parse_slam_toml(text, Path::new("slam.toml")), "slam.toml", &file);
+    }
+    for (file, bytes) in corpus("oxts") {
+        let Ok(text) = std::str::from_utf8(&bytes) else { continue };
+        named(parse_oxts(text, Path::new("fuzz.oxts")), "fuzz.oxts", &file);
+        text.lines().for_each(|l| drop(parse_kitti_stamp(l)));
+    }
+    let options = CarmenOptions::default();
+    for (_, bytes) in corpus("carmen_line") {
+        let Ok(text) = std::str::from_utf8(&bytes) else { continue };
+        text.lines().for_each(|l| drop(parse_line(l, &options)));
+    }
+}
+
+#[test]
+fn binary_parsers_corpus() {
+    for (file, bytes) in corpus("npy") {
+        named(npy::decode::<f32>(&bytes, Path::new("fuzz.npy")), "fuzz.npy", &file);
+        named(npy::decode::<f64>(&bytes, Path::new("fuzz.npy")), "fuzz.npy", &file);
+    }
+    for (file, bytes) in corpus("velodyne_bin") {
+        let points = decode_velodyne(&bytes, Path::new("fuzz.bin"));
+        if let Ok(p) = &points {
+            drop(cut_velodyne(p, 0.0, &CutConfig::default()));
+        }
+        named(points, "fuzz.bin", &file);
+    }
+    for (file, bytes) in corpus("bag_records") {
+        let log = BagLog::from_reader(&bytes[..], Path::new("fuzz.bag"), bytes.len() as u64, &BagTopics::default());
+        let log = match log {
+            Ok(log) => log,
+            Err(e) => {
+                named(Err::<(), _>(e), "fuzz.bag", &file);
+                continue;
+            }
+        };
+        for record in log.take(100_000) {
+            if record.is_err() {
+                named(record, "fuzz.bag", &file);
+                break;
+            }
+        }
+    }
 }
