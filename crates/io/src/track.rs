@@ -132,7 +132,7 @@ pub fn write_track_with(dir: &Path, track: &Track, extra: &[(&str, &[u8])]) -> R
 }
 
 /// Writes a track directory scan by scan, for tracks too long to hold in memory (a simulated
-/// drive of 100 km has 0.7 GB of ranges): `scans.npy` and `time_offsets.npy` stream to disk
+/// drive of 100 km has 3 GB of ranges and as much of time offsets): `scans.npy` and `time_offsets.npy` stream to disk
 /// row by row. The directory appears whole at [`TrackWriter::finish`] (until then it is a
 /// temporary sibling, removed if the writer is dropped unfinished), replacing a previous track.
 pub struct TrackWriter {
