@@ -182,10 +182,7 @@ pub fn write_manifest(dir: &Path, files: &[String]) -> Result<()> {
 
 fn read_manifest(path: &Path) -> Result<ManifestToml> {
     let text = crate::text::read_text(path)?;
-    let doc: ManifestToml = toml::from_str(&text).map_err(|e| {
-        let line = e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count()).unwrap_or(1);
-        Error::line(path, line, e.message().to_string())
-    })?;
+    let doc: ManifestToml = toml::from_str(&text).map_err(|e| crate::text::toml_error(path, &text, &e))?;
     if doc.format != MANIFEST_FORMAT || doc.version != 1 {
         return Err(Error::file(
             path,

@@ -178,11 +178,6 @@ impl CandidatesToml {
     }
 }
 
-/// The line (1-based) of a TOML error's span.
-fn toml_line(text: &str, e: &toml::de::Error) -> usize {
-    e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count()).unwrap_or(1)
-}
-
 /// What a run's `slam.toml` says of it: the input, the frame count and the candidate layout.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SlamMeta {
@@ -199,8 +194,7 @@ pub fn parse_slam_toml(text: &str, path: &Path) -> Result<SlamMeta> {
         frames: usize,
         candidates: CandidatesToml,
     }
-    let head: Head =
-        toml::from_str(text).map_err(|e| Error::line(path, toml_line(text, &e), e.message().to_string()))?;
+    let head: Head = toml::from_str(text).map_err(|e| crate::text::toml_error(path, text, &e))?;
     Ok(SlamMeta { input: head.input, frames: head.frames, layout: head.candidates.layout(path)? })
 }
 

@@ -111,3 +111,10 @@ pub(crate) fn check_increasing(path: &Path, stamps: &[f64], lines: &[usize]) -> 
     }
     Ok(())
 }
+
+/// A TOML parse error of `text` (read from `path`) as an error at its line (1-based; 1 when the
+/// error has no span).
+pub(crate) fn toml_error(path: &Path, text: &str, e: &toml::de::Error) -> Error {
+    let line = e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count()).unwrap_or(1);
+    Error::line(path, line, e.message().to_string())
+}

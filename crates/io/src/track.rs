@@ -320,10 +320,7 @@ pub struct TrackHeader {
 
 /// Parses the text of a `track.toml` (`path` names it in errors, with the line of the field).
 pub fn parse_track_toml(text: &str, path: &Path) -> Result<TrackHeader> {
-    let doc: TrackToml = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count()).unwrap_or(1);
-        Error::line(path, line, e.message().to_string())
-    })?;
+    let doc: TrackToml = toml::from_str(text).map_err(|e| crate::text::toml_error(path, text, &e))?;
     let t = &doc.track;
     if t.format_version != FORMAT_VERSION {
         return Err(Error::file(
