@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Converts ROS 1 bags to ROS 2 bags (rosbag2 directories: metadata.yaml + one storage file) with
-# the independent `rosbags` converter, so the ROS 2 readers are checked against bags they did not
-# write. Makes its own venv (bench/.venv-ros2, git-ignored; ROS2_VENV overrides) with rosbags.
+# the independent `rosbags` library (bench/ros2_fixtures.py: its converter, in the bags' file
+# order), so the ROS 2 readers are checked against bags they did not write. Makes its own venv
+# (bench/.venv-ros2, git-ignored; ROS2_VENV overrides) with rosbags.
 #
 #   bash bench/ros2_fixtures.sh OUT_DIR STYLE BAG...
 #
 # STYLE: mcap (uncompressed chunks, rosbags' default), mcap-zstd (zstd-compressed chunks,
-# `--compress zstd --compress-mode storage`) or sqlite3. Each BAG (NAME.orig.bag or NAME.bag)
+# rosbags' "storage" compression) or sqlite3. Each BAG (NAME.orig.bag or NAME.bag)
 # becomes OUT_DIR/NAME-STYLE/; an existing one is kept (a cache: conversions are written to a
 # temporary directory and renamed, so a present directory is complete).
 set -euo pipefail
@@ -19,9 +20,7 @@ if [[ $# -lt 3 ]]; then
 fi
 out="$1"; style="$2"; shift 2
 case "$style" in
-    mcap) args=(--dst-storage mcap) ;;
-    mcap-zstd) args=(--dst-storage mcap --compress zstd --compress-mode storage) ;;
-    sqlite3) args=(--dst-storage sqlite3) ;;
+    mcap|mcap-zstd|sqlite3) ;;
     *) echo "error: unknown style '$style' (mcap, mcap-zstd or sqlite3)" >&2; exit 2 ;;
 esac
 if ! { [[ -x "$venv/bin/rosbags-convert" ]] && "$venv/bin/python" -c "import importlib.metadata as m, sys; sys.exit(m.version('rosbags') != '$ROSBAGS_VERSION')" 2>/dev/null; }; then
@@ -36,7 +35,7 @@ for bag in "$@"; do
     [[ -d "$dst" ]] && continue
     tmp="$out/.$name-$style.tmp.$$"
     rm -rf "$tmp"
-    "$venv/bin/rosbags-convert" --src "$bag" --dst "$tmp" "${args[@]}" >/dev/null
+    "$venv/bin/python" "$here/ros2_fixtures.py" "$bag" "$tmp" "$style"
     # rosbags names the storage file after the destination directory: give it the final name.
     for f in "$tmp"/.*.tmp.*; do
         [[ -e "$f" ]] || continue

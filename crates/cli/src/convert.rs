@@ -16,7 +16,7 @@ enum InFormat {
     Tum,
     Kitti,
     Csv,
-    /// A laser log: ROS1 bag, CARMEN or KITTI raw (detected from the content).
+    /// A laser log: ROS1 bag, ROS 2 MCAP bag, CARMEN or KITTI raw (detected from the content).
     Log,
 }
 

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 /// Options shared by the commands that read a laser log.
 #[derive(clap::Args, Debug, Clone)]
 pub struct LogInputArgs {
-    /// Bag topic of the scans (sensor_msgs/LaserScan); default: every LaserScan topic.
+    /// Bag topic (ROS1 or ROS 2) of the scans (sensor_msgs/LaserScan); default: every LaserScan topic.
     #[arg(long)]
     pub scan_topic: Option<String>,
     /// Bag topic of the odometry (nav_msgs/Odometry); default: every Odometry topic.
@@ -54,7 +54,8 @@ impl LogInputArgs {
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct InfoArgs {
-    /// The log: a ROS1 bag, a CARMEN log (plain or gzip), a KITTI raw drive directory or Velodyne `.bin`.
+    /// The log: a ROS1 bag, a ROS 2 bag (`.mcap` or a rosbag2 directory in MCAP storage), a CARMEN
+    /// log (plain or gzip), a KITTI raw drive directory or Velodyne `.bin`.
     pub log: PathBuf,
     /// Also write the summary as JSON to this file (`-` for standard output).
     #[arg(long, value_name = "OUT")]

@@ -32,7 +32,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Summarise a laser log (ROS1 bag, CARMEN, KITTI raw), like `rosbag info`.
+    /// Summarise a laser log (ROS1 bag, ROS 2 MCAP bag, CARMEN, KITTI raw), like `rosbag info`.
     Info(info::InfoArgs),
     /// Score an estimate against ground truth: the paper's frame-level table, RPE, APE, KITTI
     /// segments, Freiburg relations.

@@ -6,7 +6,8 @@
 //! - [`relations`]: the Freiburg `.relations` ground truth.
 //! - [`spread`]: the per-frame ensemble spread of a correction (`slamcorr correct --spread`).
 //! - [`log`]: laser logs as a stream of scans, odometry and ground truth ([`LaserLog`]): CARMEN
-//!   (plain or gzip, reader and writer), ROS1 bags (format 2.0, bz2 / lz4 chunks), the KITTI raw
+//!   (plain or gzip, reader and writer), ROS1 bags (format 2.0, bz2 / lz4 chunks), ROS 2 bags in
+//!   MCAP storage (CDR messages; none / lz4 / zstd chunks), the KITTI raw
 //!   Velodyne cut and OXTS poses; [`LogSummary`] is what `slamcorr info` prints.
 //! - [`track`]: the track directory (`track.toml`, `scans.npy`, `times.txt`, `groundtruth.tum`,
 //!   `odometry.tum`) the simulator writes and the SLAM reads; [`npy`]: `.npy` arrays.

@@ -22,10 +22,11 @@
 //! `frame_id` (one level, the parent taken as the robot), when one came before it; else identity.
 
 use super::reading::{open, read_err, read_up_to};
-use super::record::{GroundTruth, LogRecord};
+use super::record::LogRecord;
 use super::ros_msg::{self, MsgKind};
+pub use super::topics::BagTopics;
+use super::topics::{check_selected_topics, topic_use, MessageDecoder, Use};
 use crate::{Error, Result};
-use slamcorr_geom::Pose2;
 use std::collections::{BTreeMap, VecDeque};
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -39,18 +40,6 @@ const MAX_HEADER_LEN: u32 = 1 << 20;
 /// Decompression itself stops at the chunk's declared `size` (+1 byte to tell "more"), so a
 /// small chunk that inflates to gigabytes (a decompression bomb) is refused after `size` bytes.
 pub const MAX_CHUNK_SIZE: u32 = 64 << 20;
-
-/// Which topics to read. `None`: every connection of the message type; `Some(topic)`: that topic
-/// only, which must have the message type (a wrong type is an error).
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct BagTopics {
-    /// `sensor_msgs/LaserScan` topic (default: all LaserScan topics).
-    pub scan: Option<String>,
-    /// `nav_msgs/Odometry` topic for odometry (default: all Odometry topics but `ground_truth`).
-    pub odometry: Option<String>,
-    /// `nav_msgs/Odometry` topic read as ground truth (default: none).
-    pub ground_truth: Option<String>,
-}
 
 /// Chunk compression.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -221,17 +210,6 @@ pub fn split_record(buf: &[u8], pos: usize) -> Result<(&[u8], &[u8], usize), Str
     Ok((&buf[hstart..dpos], &buf[dstart..dstart + dlen], dstart + dlen))
 }
 
-/// What a connection's messages become.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Use {
-    Scan,
-    Odometry,
-    GroundTruth,
-    /// `/tf_static`: the sensor mountings.
-    TfStatic,
-    Ignored,
-}
-
 /// A streaming bag reader: [`LogRecord`]s from the chunks, in file order.
 pub struct BagLog<R> {
     path: PathBuf,
@@ -241,8 +219,7 @@ pub struct BagLog<R> {
     topics: BagTopics,
     uses: BTreeMap<u32, Use>,
     connections: BTreeMap<u32, Connection>,
-    /// Static transforms by child frame: `parent_from_child`.
-    mountings: BTreeMap<String, Pose2>,
+    decoder: MessageDecoder,
     pending: VecDeque<LogRecord>,
     index_pos: u64,
     conn_count: u32,
@@ -288,7 +265,7 @@ impl<R: Read> BagLog<R> {
             topics: topics.clone(),
             uses: BTreeMap::new(),
             connections: BTreeMap::new(),
-            mountings: BTreeMap::new(),
+            decoder: MessageDecoder::default(),
             pending: VecDeque::new(),
             index_pos: 0,
             conn_count: 0,
@@ -479,44 +456,16 @@ impl<R: Read> BagLog<R> {
                 ),
             ));
         }
-        for (what, topic) in [
-            ("scan", &self.topics.scan),
-            ("odometry", &self.topics.odometry),
-            ("ground-truth", &self.topics.ground_truth),
-        ] {
-            if let Some(t) = topic {
-                if !self.connections.values().any(|c| &c.topic == t) {
-                    let topics: Vec<_> = self.connections.values().map(|c| c.topic.as_str()).collect();
-                    return Err(Error::file(
-                        &self.path,
-                        format!("{what} topic {t:?} is not in the bag (topics: {})", topics.join(", ")),
-                    ));
-                }
-            }
-        }
+        check_selected_topics(&self.topics, self.connections.values().map(|c| c.topic.as_str()))
+            .map_err(|msg| Error::file(&self.path, msg))?;
         self.done = true;
         Ok(())
     }
 
     fn register(&mut self, at: u64, c: Connection) -> Result<()> {
-        let want = |topic: &Option<String>| topic.as_deref().map(|t| t == c.topic);
         let is_type = |kind: MsgKind| c.msg_type == kind.type_name();
-        let (use_, kind) = if want(&self.topics.ground_truth) == Some(true) {
-            (Use::GroundTruth, MsgKind::Odometry)
-        } else if let Some(true) = want(&self.topics.scan) {
-            (Use::Scan, MsgKind::LaserScan)
-        } else if let Some(true) = want(&self.topics.odometry) {
-            (Use::Odometry, MsgKind::Odometry)
-        } else if self.topics.scan.is_none() && is_type(MsgKind::LaserScan) {
-            (Use::Scan, MsgKind::LaserScan)
-        } else if self.topics.odometry.is_none() && is_type(MsgKind::Odometry) {
-            (Use::Odometry, MsgKind::Odometry)
-        } else if c.topic == "/tf_static" && c.msg_type == ros_msg::TF_MESSAGE_TYPE {
-            (Use::TfStatic, MsgKind::Odometry)
-        } else {
-            (Use::Ignored, MsgKind::Odometry)
-        };
-        if !matches!(use_, Use::Ignored | Use::TfStatic) {
+        let (use_, kind) = topic_use(&self.topics, &c.topic, is_type, c.msg_type == ros_msg::TF_MESSAGE_TYPE);
+        if let Some(kind) = kind {
             if !is_type(kind) {
                 return Err(self.err(
                     at,
@@ -580,31 +529,7 @@ impl<R: Read> BagLog<R> {
                         return Err(in_chunk(format!("message on connection {conn} before its connection record")));
                     };
                     *self.last_chunk_counts.entry(conn).or_insert(0) += 1;
-                    let decoded = match use_ {
-                        Use::Ignored => None,
-                        Use::Scan => Some(ros_msg::decode_laser_scan_in_frame(data).map(|(mut scan, frame)| {
-                            if let Some(m) = self.mountings.get(&frame) {
-                                scan.robot_from_sensor = *m;
-                            }
-                            LogRecord::Scan(scan)
-                        })),
-                        Use::TfStatic => match ros_msg::decode_tf_message(data) {
-                            Ok(transforms) => {
-                                for t in transforms {
-                                    self.mountings.insert(t.child, t.parent_from_child);
-                                }
-                                None
-                            }
-                            Err(e) => Some(Err(e)),
-                        },
-                        Use::Odometry => Some(ros_msg::decode_odometry(data).map(LogRecord::Odometry)),
-                        Use::GroundTruth => Some(ros_msg::decode_odometry(data).map(|o| {
-                            LogRecord::GroundTruth(GroundTruth {
-                                stamp_s: o.stamp_s,
-                                world_from_robot: o.odom_from_robot,
-                            })
-                        })),
-                    };
+                    let decoded = self.decoder.decode(use_, &mut ros_msg::Cursor::new(data)).transpose();
                     match decoded {
                         Some(Ok(r)) => self.pending.push_back(r),
                         Some(Err(e)) => {
@@ -638,20 +563,20 @@ fn record_name(r: &Record) -> &'static str {
 
 /// Decompresses a chunk into `out`, which must come out at exactly `size` bytes.
 pub fn decompress(compression: Compression, data: &[u8], size: u32, out: &mut Vec<u8>) -> Result<(), String> {
+    match compression {
+        Compression::None => decompress_capped(data, size, out),
+        Compression::Bz2 => decompress_capped(bzip2::read::BzDecoder::new(data), size, out),
+        Compression::Lz4 => decompress_capped(lz4_flex::frame::FrameDecoder::new(data), size, out),
+    }
+}
+
+/// Reads a decompressing `stream` into `out`, which must come out at exactly `size` bytes; it is
+/// read at most one byte past `size`, so a decompression bomb stops there, not at its end.
+pub(crate) fn decompress_capped(stream: impl Read, size: u32, out: &mut Vec<u8>) -> Result<(), String> {
     let size = size as usize;
     // Never trust `size` for the allocation beyond a bound: a corrupt header must not OOM.
     out.reserve(size.min(MAX_CHUNK_SIZE as usize));
-    // Inflate at most one byte past the declared size: a bomb stops here, not at its end.
-    let limit = size as u64 + 1;
-    let got = match compression {
-        Compression::None => {
-            out.extend_from_slice(data);
-            Ok(())
-        }
-        Compression::Bz2 => bzip2::read::BzDecoder::new(data).take(limit).read_to_end(out).map(|_| ()),
-        Compression::Lz4 => lz4_flex::frame::FrameDecoder::new(data).take(limit).read_to_end(out).map(|_| ()),
-    };
-    got.map_err(|e| e.to_string())?;
+    stream.take(size as u64 + 1).read_to_end(out).map_err(|e| e.to_string())?;
     if out.len() != size {
         return Err(format!(
             "decompresses to {}{} bytes, the header says {size}",

@@ -2,7 +2,7 @@
 
 use super::reading::{open, read_err, read_up_to};
 use super::record::{GroundTruth, LogRecord};
-use super::{bag, carmen, kitti_raw};
+use super::{bag, carmen, kitti_raw, mcap};
 use crate::{Error, Result};
 use slamcorr_geom::{Odometry, Scan, Trajectory};
 use std::path::{Path, PathBuf};
@@ -14,6 +14,8 @@ pub enum LogFormat {
     Carmen,
     /// ROS1 bag, format 2.0.
     RosBag,
+    /// ROS 2 bag in MCAP storage: a `.mcap` file, or a rosbag2 directory (`metadata.yaml`) with one.
+    Ros2Mcap,
     /// KITTI raw: a drive directory (`oxts/`, `velodyne_points/`) or one Velodyne `.bin`.
     KittiRaw,
 }
@@ -23,15 +25,20 @@ impl LogFormat {
         match self {
             LogFormat::Carmen => "carmen",
             LogFormat::RosBag => "rosbag",
+            LogFormat::Ros2Mcap => "rosbag2-mcap",
             LogFormat::KittiRaw => "kitti-raw",
         }
     }
 
-    /// Detects the format: a directory or a `.bin` file is KITTI raw; a file starting with the
-    /// bag magic `#ROSBAG V` is a bag; an empty file, or a `.bag` without the magic, is an error;
-    /// anything else is read as CARMEN text.
+    /// Detects the format: a directory with a `metadata.yaml` is a rosbag2 bag, another
+    /// directory or a `.bin` file is KITTI raw; a file starting with the bag magic `#ROSBAG V` is
+    /// a ROS1 bag, one with the MCAP magic a ROS 2 MCAP bag; an empty file, or a `.bag` or
+    /// `.mcap` without its magic, is an error; anything else is read as CARMEN text.
     pub fn detect(path: &Path) -> Result<LogFormat> {
         if path.is_dir() {
+            if path.join("metadata.yaml").is_file() {
+                return Ok(LogFormat::Ros2Mcap);
+            }
             return Ok(LogFormat::KittiRaw);
         }
         if path.extension().is_some_and(|e| e == "bin") {
@@ -45,11 +52,17 @@ impl LogFormat {
         if head[..n].starts_with(b"#ROSBAG V") {
             return Ok(LogFormat::RosBag);
         }
+        if head[..n].starts_with(mcap::MAGIC) {
+            return Ok(LogFormat::Ros2Mcap);
+        }
         if n == 0 {
             return Err(Error::file(path, "the file is empty (0 bytes): not a laser log"));
         }
         if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("bag")) {
             return Err(Error::offset(path, 0, "not a ROS bag: the file does not start with \"#ROSBAG V\""));
+        }
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap")) {
+            return Err(Error::offset(path, 0, "not an MCAP file: the file does not start with the MCAP magic"));
         }
         Ok(LogFormat::Carmen)
     }
@@ -61,7 +74,7 @@ impl std::fmt::Display for LogFormat {
     }
 }
 
-/// How to read a log: which bag topics hold what, and which CARMEN odometry to use.
+/// How to read a log: which bag topics (ROS1 and ROS 2) hold what, and which CARMEN odometry to use.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LogOptions {
     pub bag: bag::BagTopics,
@@ -86,6 +99,7 @@ impl LaserLog {
         let format = LogFormat::detect(path)?;
         let inner: Box<dyn Iterator<Item = Result<LogRecord>> + Send> = match format {
             LogFormat::RosBag => Box::new(bag::BagLog::open(path, &options.bag)?),
+            LogFormat::Ros2Mcap => Box::new(mcap::McapLog::open(path, &options.bag)?),
             LogFormat::Carmen => Box::new(carmen::CarmenLog::open(path, &options.carmen)?),
             LogFormat::KittiRaw => Box::new(kitti_raw::KittiRawLog::open(path, &options.kitti)?),
         };

@@ -1,8 +1,9 @@
-//! Laser logs (docs/design.md §8): CARMEN text (plain or gzip), ROS1 bags (format 2.0) and KITTI raw
+//! Laser logs (docs/design.md §8): CARMEN text (plain or gzip), ROS1 bags (format 2.0), ROS 2 bags
+//! in MCAP storage and KITTI raw
 //! drives (Velodyne cut, OXTS), read as one stream of [`LogRecord`]s: scans, odometry and ground truth, in file
 //! order.
 //!
-//! [`LaserLog`] is an iterator that holds one line (CARMEN) or one chunk (bag) in memory at a
+//! [`LaserLog`] is an iterator that holds one line (CARMEN) or one chunk (bag, MCAP) in memory at a
 //! time, so a 100k-scan log is never loaded whole unless [`LaserLog::read_all`] is asked for.
 //! Each item is a `Result`: the first error (naming the file and the line or byte offset) ends the
 //! stream, and a log that held no scan ends with an error. Every record is checked for
@@ -25,10 +26,13 @@
 pub mod bag;
 pub mod bag_write;
 pub mod carmen;
+pub mod cdr;
 pub mod kitti_raw;
+pub mod mcap;
 pub mod reference;
 pub mod ros_msg;
 mod summary;
+mod topics;
 
 mod laser_log;
 mod reading;

@@ -44,44 +44,76 @@ pub struct MsgError {
     pub msg: String,
 }
 
-struct Cursor<'a> {
+/// A message read field by field, in the order of its definition: ROS1 serialization here,
+/// CDR in `cdr.rs`. The decoders below are written once against it, so a ROS 2 message means
+/// what the ROS1 message with the same fields means.
+pub(crate) trait FieldReader<'a> {
+    /// The type names in error messages.
+    const LASER_SCAN: &'static str;
+    const ODOMETRY: &'static str;
+    const TF_MESSAGE: &'static str;
+    fn u32(&mut self, what: &str) -> Result<u32, MsgError>;
+    fn f32(&mut self, what: &str) -> Result<f32, MsgError>;
+    fn f64(&mut self, what: &str) -> Result<f64, MsgError>;
+    /// A string's bytes (without a terminator).
+    fn string(&mut self, what: &str) -> Result<&'a [u8], MsgError>;
+    fn f32_array(&mut self, what: &str) -> Result<Vec<f32>, MsgError>;
+    /// `std_msgs/Header`: the stamp in seconds and the `frame_id`.
+    fn header_with_frame(&mut self) -> Result<(f64, &'a [u8]), MsgError>;
+    /// The message must end here.
+    fn finish(&self, type_name: &str) -> Result<(), MsgError>;
+}
+
+/// Reads `n` bytes at `*pos` of `buf`, or says which field the message ends in.
+pub(crate) fn take<'a>(buf: &'a [u8], pos: &mut usize, n: usize, what: &str) -> Result<&'a [u8], MsgError> {
+    if buf.len() - *pos < n {
+        return Err(MsgError {
+            offset: *pos,
+            msg: format!("message ends inside {what}: {n} bytes needed, {} left", buf.len() - *pos),
+        });
+    }
+    let s = &buf[*pos..*pos + n];
+    *pos += n;
+    Ok(s)
+}
+
+/// Little-endian `f32`s.
+pub(crate) fn f32s(bytes: &[u8]) -> Vec<f32> {
+    bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
+}
+
+/// ROS1 serialization: little-endian, no alignment, strings and arrays prefixed by a `u32`.
+pub(crate) struct Cursor<'a> {
     buf: &'a [u8],
     pos: usize,
 }
 
 impl<'a> Cursor<'a> {
-    fn take(&mut self, n: usize, what: &str) -> Result<&'a [u8], MsgError> {
-        if self.buf.len() - self.pos < n {
-            return Err(MsgError {
-                offset: self.pos,
-                msg: format!("message ends inside {what}: {n} bytes needed, {} left", self.buf.len() - self.pos),
-            });
-        }
-        let s = &self.buf[self.pos..self.pos + n];
-        self.pos += n;
-        Ok(s)
+    pub(crate) fn new(buf: &'a [u8]) -> Self {
+        Cursor { buf, pos: 0 }
     }
+}
+
+impl<'a> FieldReader<'a> for Cursor<'a> {
+    const LASER_SCAN: &'static str = LASER_SCAN_TYPE;
+    const ODOMETRY: &'static str = ODOMETRY_TYPE;
+    const TF_MESSAGE: &'static str = TF_MESSAGE_TYPE;
     fn u32(&mut self, what: &str) -> Result<u32, MsgError> {
-        Ok(u32::from_le_bytes(self.take(4, what)?.try_into().unwrap_or([0; 4])))
+        Ok(u32::from_le_bytes(take(self.buf, &mut self.pos, 4, what)?.try_into().unwrap_or([0; 4])))
     }
     fn f32(&mut self, what: &str) -> Result<f32, MsgError> {
         Ok(f32::from_bits(self.u32(what)?))
     }
     fn f64(&mut self, what: &str) -> Result<f64, MsgError> {
-        Ok(f64::from_le_bytes(self.take(8, what)?.try_into().unwrap_or([0; 8])))
+        Ok(f64::from_le_bytes(take(self.buf, &mut self.pos, 8, what)?.try_into().unwrap_or([0; 8])))
     }
     fn string(&mut self, what: &str) -> Result<&'a [u8], MsgError> {
         let n = self.u32(what)? as usize;
-        self.take(n, what)
+        take(self.buf, &mut self.pos, n, what)
     }
     fn f32_array(&mut self, what: &str) -> Result<Vec<f32>, MsgError> {
         let n = self.u32(what)? as usize;
-        let bytes = self.take(n.saturating_mul(4), what)?;
-        Ok(bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
-    }
-    /// `std_msgs/Header`: seq, stamp, frame_id; returns the stamp in seconds.
-    fn header(&mut self) -> Result<f64, MsgError> {
-        Ok(self.header_with_frame()?.0)
+        Ok(f32s(take(self.buf, &mut self.pos, n.saturating_mul(4), what)?))
     }
     fn header_with_frame(&mut self) -> Result<(f64, &'a [u8]), MsgError> {
         self.u32("header.seq")?;
@@ -90,11 +122,11 @@ impl<'a> Cursor<'a> {
         let frame = self.string("header.frame_id")?;
         Ok((stamp_s(sec, nsec), frame))
     }
-    fn finish(&self, kind: MsgKind) -> Result<(), MsgError> {
+    fn finish(&self, type_name: &str) -> Result<(), MsgError> {
         if self.pos != self.buf.len() {
             return Err(MsgError {
                 offset: self.pos,
-                msg: format!("{} bytes left after a complete {}", self.buf.len() - self.pos, kind.type_name()),
+                msg: format!("{} bytes left after a complete {type_name}", self.buf.len() - self.pos),
             });
         }
         Ok(())
@@ -115,7 +147,11 @@ pub fn decode_laser_scan(data: &[u8]) -> Result<Scan, MsgError> {
 
 /// [`decode_laser_scan`], also returning the `header.frame_id` of the scan.
 pub fn decode_laser_scan_in_frame(data: &[u8]) -> Result<(Scan, String), MsgError> {
-    let mut c = Cursor { buf: data, pos: 0 };
+    read_laser_scan(&mut Cursor { buf: data, pos: 0 })
+}
+
+/// A `sensor_msgs/LaserScan` and its `header.frame_id`, in either serialization.
+pub(crate) fn read_laser_scan<'a, R: FieldReader<'a>>(c: &mut R) -> Result<(Scan, String), MsgError> {
     let (stamp_s, frame) = c.header_with_frame()?;
     let frame = String::from_utf8_lossy(frame).into_owned();
     let angle_min = c.f32("angle_min")?;
@@ -127,7 +163,7 @@ pub fn decode_laser_scan_in_frame(data: &[u8]) -> Result<(Scan, String), MsgErro
     let range_max = c.f32("range_max")?;
     let ranges = c.f32_array("ranges")?;
     let _intensities = c.f32_array("intensities")?;
-    c.finish(MsgKind::LaserScan)?;
+    c.finish(R::LASER_SCAN)?;
     if ranges.is_empty() {
         return Err(MsgError {
             offset: 0,
@@ -164,7 +200,11 @@ pub struct PlanarTransform {
 
 /// Decodes a `tf2_msgs/TFMessage` (`geometry_msgs/TransformStamped[] transforms`).
 pub fn decode_tf_message(data: &[u8]) -> Result<Vec<PlanarTransform>, MsgError> {
-    let mut c = Cursor { buf: data, pos: 0 };
+    read_tf_message(&mut Cursor { buf: data, pos: 0 })
+}
+
+/// A `tf2_msgs/TFMessage`, in either serialization.
+pub(crate) fn read_tf_message<'a, R: FieldReader<'a>>(c: &mut R) -> Result<Vec<PlanarTransform>, MsgError> {
     let n = c.u32("transforms")? as usize;
     let mut out = Vec::with_capacity(n.min(1024));
     for _ in 0..n {
@@ -182,20 +222,19 @@ pub fn decode_tf_message(data: &[u8]) -> Result<Vec<PlanarTransform>, MsgError> 
             parent_from_child: Pose2::new(x, y, yaw),
         });
     }
-    if c.pos != data.len() {
-        return Err(MsgError {
-            offset: c.pos,
-            msg: format!("{} bytes left after a complete {TF_MESSAGE_TYPE}", data.len() - c.pos),
-        });
-    }
+    c.finish(R::TF_MESSAGE)?;
     Ok(out)
 }
 
 /// Decodes a `nav_msgs/Odometry`: the planar pose (yaw from the quaternion), forward speed
 /// `twist.linear.x` and yaw rate `twist.angular.z`.
 pub fn decode_odometry(data: &[u8]) -> Result<Odometry, MsgError> {
-    let mut c = Cursor { buf: data, pos: 0 };
-    let stamp_s = c.header()?;
+    read_odometry(&mut Cursor { buf: data, pos: 0 })
+}
+
+/// A `nav_msgs/Odometry`, in either serialization.
+pub(crate) fn read_odometry<'a, R: FieldReader<'a>>(c: &mut R) -> Result<Odometry, MsgError> {
+    let (stamp_s, _) = c.header_with_frame()?;
     c.string("child_frame_id")?;
     let mut p = [0.0; 7];
     for v in &mut p {
@@ -211,7 +250,7 @@ pub fn decode_odometry(data: &[u8]) -> Result<Odometry, MsgError> {
     for _ in 0..36 {
         c.f64("twist.covariance")?;
     }
-    c.finish(MsgKind::Odometry)?;
+    c.finish(R::ODOMETRY)?;
     let [x, y, z, qx, qy, qz, qw] = p;
     let plausible = || -> Result<(), String> {
         for (name, v) in [("x", x), ("y", y), ("z", z), ("twist.linear.x", t[0]), ("twist.angular.z", t[5])] {
