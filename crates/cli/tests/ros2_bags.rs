@@ -219,3 +219,83 @@ fn broken_mcap_files_exit_2_naming_the_file_and_byte() {
     let err = info_err(&ros2_bag("mit-csail", "mcap"), &["--odom-topic", "/wheel"]);
     assert!(err.contains("\"/wheel\" is not in the bag"), "{err}");
 }
+
+/// The MCAP file with each chunk's records recompressed as one LZ4 frame (compression "lz4"),
+/// `uncompressed_size` as given by `declared(true size)`; the summary's offsets are left stale
+/// (the reader streams and does not seek).
+fn with_lz4_chunks(bytes: &[u8], declared: impl Fn(u64) -> u64) -> Vec<u8> {
+    let mut out = bytes[..8].to_vec();
+    for (pos, opcode, len) in records(bytes) {
+        let body = &bytes[pos + 9..pos + 9 + len];
+        if opcode != 0x06 {
+            out.extend_from_slice(&bytes[pos..pos + 9 + len]);
+            continue;
+        }
+        let size = u64::from_le_bytes(body[16..24].try_into().unwrap());
+        assert_eq!(&body[28..32], &[0, 0, 0, 0], "an uncompressed chunk");
+        let records = &body[40..];
+        assert_eq!(records.len() as u64, size);
+        let mut enc = lz4_flex::frame::FrameEncoder::new(Vec::new());
+        std::io::Write::write_all(&mut enc, records).unwrap();
+        let packed = enc.finish().unwrap();
+        let mut chunk = body[..16].to_vec();
+        chunk.extend(declared(size).to_le_bytes());
+        chunk.extend(0u32.to_le_bytes()); // no CRC
+        chunk.extend(3u32.to_le_bytes());
+        chunk.extend(b"lz4");
+        chunk.extend((packed.len() as u64).to_le_bytes());
+        chunk.extend(&packed);
+        out.push(0x06);
+        out.extend((chunk.len() as u64).to_le_bytes());
+        out.extend(chunk);
+    }
+    out.extend_from_slice(&bytes[bytes.len() - 8..]);
+    out
+}
+
+#[test]
+fn lz4_chunks_read_as_the_uncompressed_ones_and_a_bomb_is_refused() {
+    let bytes = std::fs::read(ros2_bag("mit-csail", "mcap").join("mit-csail-mcap.mcap")).unwrap();
+    let lz4 = broken("lz4.mcap", &with_lz4_chunks(&bytes, |n| n));
+    assert!(std::fs::metadata(&lz4).unwrap().len() < bytes.len() as u64 / 2, "the chunks are compressed");
+    assert_eq!(info_json(&lz4), info_json(&ros1_bag("mit-csail")));
+    // Each chunk declares 1000 bytes and inflates to a megabyte: refused after 1001 bytes.
+    let bomb = broken("lz4-bomb.mcap", &with_lz4_chunks(&bytes, |_| 1000));
+    let err = info_err(&bomb, &[]);
+    assert!(err.contains("corrupt lz4 data: decompresses to 1001+ bytes, the header says 1000"), "{err}");
+}
+
+#[test]
+fn mutated_mcap_files_never_panic_and_every_error_names_the_file() {
+    use slamcorr_io::log::{bag::BagTopics, mcap::McapLog};
+    let bytes = std::fs::read(ros2_bag("mit-csail", "mcap-zstd").join("mit-csail-mcap-zstd.mcap")).unwrap();
+    let recs = records(&bytes);
+    // Fibonacci hashing of a counter: a fixed, well-spread sequence of positions and values.
+    let mut k = 20261218u64;
+    let mut below = |n: usize| {
+        k += 1;
+        (k.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 17) as usize % n
+    };
+    let (mut ok, mut errors) = (0, 0);
+    for i in 0..400 {
+        let mut m = bytes.clone();
+        // Half the mutations hit the record heads (opcodes and lengths), half any byte; some cut.
+        for _ in 0..1 + below(4) {
+            let at = if i % 2 == 0 { recs[below(recs.len())].0 + below(9) } else { below(m.len()) };
+            m[at] = below(256) as u8;
+        }
+        if i % 10 == 0 {
+            m.truncate(below(m.len()));
+        }
+        let result = McapLog::from_reader(&m[..], Path::new("m.mcap"), m.len() as u64, &BagTopics::default())
+            .and_then(|log| log.collect::<Result<Vec<_>, _>>());
+        match result {
+            Ok(_) => ok += 1,
+            Err(e) => {
+                assert!(e.to_string().starts_with("m.mcap: "), "{e}");
+                errors += 1;
+            }
+        }
+    }
+    assert!(errors > ok, "{errors} errors, {ok} accepted");
+}
