@@ -177,10 +177,25 @@ fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
         let bytes = std::fs::read(dir.join(f)).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{f}");
     }
-    // Per track: paths, error histograms, likelihoods (Figures 5/6, 7 and 3 analogues); KITTI
-    // 08-10: paths; the 4 laser logs: per-frame errors; the spread's calibration of the simulated
-    // tracks, KITTI and the laser logs.
-    assert_eq!(r["figures"].as_array().unwrap().len(), 3 * 3 + 3 + 4 + 3, "{}", r["figures"]);
+    // Per track: paths, error histograms, likelihoods (Figures 5/6, 7 and 3 analogues) and the
+    // accumulated heading; KITTI 08-10: paths and heading; the 4 laser logs: per-frame errors and
+    // heading; the spread's calibration of the simulated tracks, KITTI and the laser logs.
+    assert_eq!(r["figures"].as_array().unwrap().len(), 3 * 4 + 3 * 2 + 4 * 2 + 3, "{}", r["figures"]);
+    // The trajectory summary: every simulated track's +dSML row with its APE before → after and
+    // the heading it applied (frames × the difference of the heading MSDs, in degrees).
+    assert!(md.contains("## Summary: the trajectory before and after correction"), "{md}");
+    for (name, rows) in r["tracks"].as_object().unwrap() {
+        let (raw, dsml) = (&rows["slam"], &rows["dsml"]);
+        let frames = raw["frames"].as_f64().unwrap();
+        let acc = |e: &Value| frames * e["rot"]["msd_rad"].as_f64().unwrap() * slamcorr_geom::units::DEG_PER_RAD;
+        let ape = |e: &Value| e["ape"]["trans_m"]["rmse"].as_f64().unwrap();
+        let row = format!("| {:.3} → {:.3} | {:.2} | {:.2} |", ape(raw), ape(dsml), acc(raw), acc(raw) - acc(dsml));
+        let line = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {name} | +dSML | ")))
+            .unwrap_or_else(|| panic!("{name}: no row"));
+        assert!(line.contains(&row), "{name}: {line} lacks {row}");
+    }
     // The calibration of every ensemble's spread on every simulated track (the baselines have
     // none), each of its corrected frames scored, and the report's table has it.
     assert!(md.contains("## Uncertainty of the correction"), "{md}");

@@ -23,6 +23,7 @@
 
 mod error_figure;
 mod figures;
+mod heading_figure;
 mod likelihood;
 mod map;
 mod markdown;
@@ -32,6 +33,7 @@ mod spread_figure;
 
 pub use error_figure::frame_error_figure;
 pub use figures::{histogram_figure, path_figure, HistogramPanel, HistogramSeries, PathSeries};
+pub use heading_figure::{heading_curves, heading_figure};
 pub use likelihood::{likelihood_figure, LikelihoodPanel};
 pub use map::{map_figure, OccupancyImage};
 pub use markdown::{block_cells, block_values, cell, render_report};

@@ -84,22 +84,98 @@ fn error_table(out: &mut String, modules: &BTreeMap<Module, Evaluation>, paper: 
     }
 }
 
+/// The heading a trajectory accumulates from its frame errors, `Σ ε_θ` (degrees): its mean
+/// signed heading error times its frames.
+fn accumulated_heading_deg(e: &Evaluation) -> f64 {
+    e.frames as f64 * e.rot.msd_rad * DEG_PER_RAD
+}
+
+/// The heading a correction applied over the track (degrees): the SLAM's accumulated heading
+/// error minus the corrected estimate's (docs/design.md §7.2).
+fn applied_heading_deg(raw: &Evaluation, e: &Evaluation) -> f64 {
+    accumulated_heading_deg(raw) - accumulated_heading_deg(e)
+}
+
 fn trajectory_table(out: &mut String, modules: &BTreeMap<Module, Evaluation>) {
-    let _ = writeln!(out, "| trajectory | APE trans RMSE (m, same start pose) | RPE trans RMSE (m) | RPE rot RMSE (°) | KITTI t_err (%) | KITTI r_err (°/100 m) |");
-    let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|");
+    let _ = writeln!(out, "| trajectory | APE trans RMSE (m, same start pose) | RPE trans RMSE (m) | RPE rot RMSE (°) | KITTI t_err (%) | KITTI r_err (°/100 m) | accumulated heading error (°) | heading applied by the correction (°) |");
+    let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|---:|---:|");
+    let raw = modules.get(&Module::Slam);
     for (m, e) in modules {
+        let applied = raw.filter(|_| *m != Module::Slam).map(|r| applied_heading_deg(r, e));
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
             m.label(),
             cell(Some(e.ape.trans_m.rmse), 4),
             cell(Some(e.rpe.trans_m.rmse), 4),
             cell(Some(e.rpe.rot_rad.rmse * DEG_PER_RAD), 4),
             cell(e.kitti.as_ref().map(|k| k.t_err_pct), 4),
-            cell(e.kitti.as_ref().map(|k| k.r_err_deg_per_100m), 4)
+            cell(e.kitti.as_ref().map(|k| k.r_err_deg_per_100m), 4),
+            cell(Some(accumulated_heading_deg(e)), 2),
+            cell(applied, 2)
         );
     }
     out.push('\n');
+}
+
+/// Every corrected track, sequence and log of the report with its trajectory before and after
+/// each learned correction: KITTI `t_err` and APE, the heading the correction applied against
+/// the SLAM's accumulated heading error, the rot dMSD, and whether the trajectory got worse.
+fn trajectory_summary(out: &mut String, r: &Results) {
+    let all = r.tracks.iter().chain(r.sections.iter().flat_map(|s| s.tracks.iter()));
+    let mut rows = Vec::new();
+    let mut worse = Vec::new();
+    for (name, modules) in all {
+        let Some(raw) = modules.get(&Module::Slam) else { continue };
+        for m in [Module::Ds, Module::Ml, Module::Dsml] {
+            let Some(e) = modules.get(&m) else { continue };
+            let t = |e: &Evaluation| e.kitti.as_ref().map(|k| k.t_err_pct);
+            let (t0, t1) = (t(raw), t(e));
+            let (a0, a1) = (raw.ape.trans_m.rmse, e.ape.trans_m.rmse);
+            let t_worse = matches!((t0, t1), (Some(x), Some(y)) if y > x);
+            let verdict = if t_worse || a1 > a0 {
+                worse.push(format!("{name} {}", m.label()));
+                "worse"
+            } else {
+                "no worse"
+            };
+            rows.push(format!(
+                "| {name} | {} | {} → {} | {} → {} | {} | {} | {} | {verdict} |",
+                m.label(),
+                cell(t0, 3),
+                cell(t1, 3),
+                cell(Some(a0), 3),
+                cell(Some(a1), 3),
+                cell(Some(accumulated_heading_deg(raw)), 2),
+                cell(Some(applied_heading_deg(raw, e)), 2),
+                cell(e.rot.dmsd_rad.map(|v| v * DEG_PER_RAD), 4),
+            ));
+        }
+    }
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "## Summary: the trajectory before and after correction
+"
+    );
+    let _ = writeln!(
+        out,
+        "KITTI t_err (%, segments of 100–800 m; `-` on a track shorter than 100 m) and APE (m, trans RMSE from the same start pose), SLAM → corrected. \
+The SLAM's accumulated heading error `Σ ε_θ` is what a perfect correction applies; a correction that applies a different amount turns the path by the difference, which the trajectory keeps. \
+rot dMSD > 0: the correction adds heading bias.\n"
+    );
+    let _ = writeln!(out, "| track | module | KITTI t_err (%) | APE (m) | SLAM's accumulated heading error (°) | heading applied (°) | rot dMSD (°) | trajectory |");
+    let _ = writeln!(out, "|---|---|---:|---:|---:|---:|---:|---|");
+    for row in rows {
+        let _ = writeln!(out, "{row}");
+    }
+    if worse.is_empty() {
+        let _ = writeln!(out, "\nNo correction made a trajectory worse (t_err and APE).\n");
+    } else {
+        let _ = writeln!(out, "\nWorse trajectory (t_err or APE above the SLAM's): {}.\n", worse.join(", "));
+    }
 }
 
 fn track_heading(name: &str, info: Option<&TrackInfo>) -> String {
@@ -242,6 +318,7 @@ The paper's columns are its KITTI / Bordeaux numbers, for scale only: the tracks
         }
     }
     out.push('\n');
+    trajectory_summary(&mut out, r);
     let _ = writeln!(out, "## Table VI analogue: parameters\n");
     let _ = writeln!(out, "| module | kind | inputs | n | k | m | hidden units (λ) | ensemble size (ξ) | out-of-fold gain (lin, rot) | paper (inputs, λ, ξ) | selection |");
     let _ = writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|---|---|---|");

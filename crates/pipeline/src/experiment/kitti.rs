@@ -137,6 +137,7 @@ No likelihoods exist for these estimates, so there are no +ML / +dSML rows. The 
             let f = format!("figures/{name}-paths.png");
             write_bytes_atomic(&out.join(&f), &path_figure(&format!("KITTI {seq}: paths (x, y in m)"), &series)?)?;
             figures.push(f);
+            figures.push(super::report::write_heading_figure(out, &name, &gt, &est, &[("SiMpLE+dS", &c)])?);
         }
         let length_m = gt.path_lengths_m().last().copied().unwrap_or(0.0);
         section.track_info.insert(

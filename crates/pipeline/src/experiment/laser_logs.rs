@@ -191,6 +191,14 @@ pub fn section(
             let f = format!("figures/{name}-errors.png");
             write_bytes_atomic(&out.parent().unwrap_or(&out).join(&f), &png)?;
             results.figures.push(f);
+            let root = out.parent().unwrap_or(&out);
+            results.figures.push(super::report::write_heading_figure(
+                root,
+                &name,
+                &log.reference,
+                est,
+                &[("SLAM+dSML", c)],
+            )?);
         }
         for (key, s) in &real.modules {
             let label = Module::from_key(key).map(|m| m.label()).unwrap_or("+dSML (simulated)");

@@ -17,8 +17,8 @@ use slamcorr_io::{read_slam_run, read_trajectory, write_bytes_atomic, Trajectory
 use slamcorr_metrics as metrics;
 use slamcorr_metrics::Alignment;
 use slamcorr_report::{
-    frame_error_figure, likelihood_figure, path_figure, render_report, spread_figure, LikelihoodPanel, Module,
-    PathSeries, Results, SpreadByTrack,
+    frame_error_figure, heading_figure, likelihood_figure, path_figure, render_report, spread_figure, LikelihoodPanel,
+    Module, PathSeries, Results, SpreadByTrack,
 };
 
 use super::paths::Paths;
@@ -135,6 +135,15 @@ pub fn write_figures(paths: &Paths, r: &mut Results) -> Result<()> {
         let f = format!("figures/{name}-errors.png");
         write_bytes_atomic(&paths.root.join(&f), &png)?;
         r.figures.push(f);
+        let mut modules = Vec::new();
+        for m in [Module::Ds, Module::Ml, Module::Dsml] {
+            if r.tracks.get(name).is_some_and(|rows| rows.contains_key(&m)) {
+                let c = read_trajectory(&paths.corrected(name, m), TrajectoryFormat::Tum, None)?;
+                modules.push((format!("SLAM{}", m.label()), c));
+            }
+        }
+        let corrected: Vec<(&str, &Trajectory)> = modules.iter().map(|(n, c)| (n.as_str(), c)).collect();
+        r.figures.push(write_heading_figure(&paths.root, name, &reference, &raw, &corrected)?);
         if let Some(png) = likelihood_png(name, &paths.slam(name))? {
             let f = format!("figures/{name}-likelihood.png");
             write_bytes_atomic(&paths.root.join(&f), &png)?;
@@ -144,6 +153,28 @@ pub fn write_figures(paths: &Paths, r: &mut Results) -> Result<()> {
     let title = "simulated tracks";
     r.figures.extend(write_spread_figure(&paths.root, "figures/spread.png", title, &r.spread, Module::Dsml)?);
     Ok(())
+}
+
+/// `figures/<name>-heading.png` under `root`: the SLAM's accumulated heading error against the
+/// heading each corrected estimate applied (all paired with `reference` by index); its name.
+pub fn write_heading_figure(
+    root: &Path,
+    name: &str,
+    reference: &Trajectory,
+    raw: &Trajectory,
+    corrected: &[(&str, &Trajectory)],
+) -> Result<String> {
+    let e_raw = metrics::frame_errors(reference, raw)?;
+    let errors = corrected.iter().map(|(_, c)| metrics::frame_errors(reference, c)).collect::<Result<Vec<_>, _>>()?;
+    let series: Vec<(&str, &metrics::FrameErrors)> = corrected.iter().map(|c| c.0).zip(&errors).collect();
+    let png = heading_figure(
+        &format!("{name}: accumulated heading, the SLAM's error and each correction's"),
+        &e_raw,
+        &series,
+    )?;
+    let f = format!("figures/{name}-heading.png");
+    write_bytes_atomic(&root.join(&f), &png)?;
+    Ok(f)
 }
 
 /// The calibration figure of `module`'s spread on the tracks of `spread` (one line each), written
