@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Streaming read of the Freiburg logs by `slamcorr info`: wall time (median of N runs),
 # throughput over the file size, and peak resident memory (`/usr/bin/time -v`).
-# Usage: bench/laser_logs.sh [N]   (after `cargo build --release -p slamcorr-cli`)
+# Usage: bench/laser_logs.sh [N [LOG...]]   (after `cargo build --release -p slamcorr-cli`)
+# LOG: files or rosbag2 directories (their files' total size); default: the Freiburg logs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 N=${1:-7}
@@ -10,8 +11,10 @@ DATA=../shared/data/freiburg
 echo "nproc $(nproc); $(grep -m1 'model name' /proc/cpuinfo); $(uptime)"
 echo "| log | MB | median s | MB/s | max RSS MB | scans |"
 echo "|---|---:|---:|---:|---:|---:|"
-for f in "$DATA"/bags/{intel,aces,fr079,mit-csail}.orig.bag "$DATA"/carmen/mit-csail.clf "$DATA"/carmen/freiburg-079-corrected.log.gz; do
-  bytes=$(stat -c %s "$f")
+logs=("$DATA"/bags/{intel,aces,fr079,mit-csail}.orig.bag "$DATA"/carmen/mit-csail.clf "$DATA"/carmen/freiburg-079-corrected.log.gz)
+(( $# > 1 )) && logs=("${@:2}")
+for f in "${logs[@]}"; do
+  bytes=$(find "$f" -type f -printf '%s\n' | awk '{s += $1} END {print s}')
   times=(); rss=0
   for _ in $(seq "$N"); do
     out=$( { /usr/bin/time -v "$BIN" info "$f" --json /dev/null >/dev/null; } 2>&1 )

@@ -25,8 +25,9 @@ pub enum LogTarget {
 pub fn is_log(path: &Path) -> bool {
     let carmen_name = matches!(path.extension().and_then(|e| e.to_str()), Some("log" | "clf" | "gz"));
     carmen_name
-        || LogFormat::detect(path)
-            .is_ok_and(|f| matches!(f, LogFormat::RosBag | LogFormat::Ros2Mcap | LogFormat::KittiRaw))
+        || LogFormat::detect(path).is_ok_and(|f| {
+            matches!(f, LogFormat::RosBag | LogFormat::Ros2Mcap | LogFormat::Ros2Sqlite | LogFormat::KittiRaw)
+        })
 }
 
 /// The default target for an output path: CARMEN for `.log`, `.clf`, `.gz`, else a track directory.

@@ -18,6 +18,10 @@ pub struct LogInputArgs {
     /// Bag topic (nav_msgs/Odometry) read as ground truth.
     #[arg(long)]
     pub ground_truth_topic: Option<String>,
+    /// ROS 2 bag topic of sensor_msgs/msg/PointCloud2 clouds, cut into 2D scans as KITTI raw
+    /// Velodyne sweeps are (then LaserScan topics are read only when --scan-topic names one).
+    #[arg(long)]
+    pub cloud_topic: Option<String>,
     /// CARMEN odometry: the ODOM lines, the pose embedded in the laser lines, or auto (ODOM
     /// lines when the log has any).
     #[arg(long, value_enum, default_value_t = CarmenOdom::Auto)]
@@ -38,6 +42,7 @@ impl LogInputArgs {
                 scan: self.scan_topic.clone(),
                 odometry: self.odom_topic.clone(),
                 ground_truth: self.ground_truth_topic.clone(),
+                cloud: self.cloud_topic.clone(),
             },
             carmen: CarmenOptions {
                 odometry: match self.carmen_odometry {
@@ -54,7 +59,7 @@ impl LogInputArgs {
 
 #[derive(clap::Args, Debug, Clone)]
 pub struct InfoArgs {
-    /// The log: a ROS1 bag, a ROS 2 bag (`.mcap` or a rosbag2 directory in MCAP storage), a CARMEN
+    /// The log: a ROS1 bag, a ROS 2 bag (`.mcap`, `.db3` or a rosbag2 directory in MCAP or SQLite storage), a CARMEN
     /// log (plain or gzip), a KITTI raw drive directory or Velodyne `.bin`.
     pub log: PathBuf,
     /// Also write the summary as JSON to this file (`-` for standard output).

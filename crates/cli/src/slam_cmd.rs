@@ -17,7 +17,7 @@ use crate::info::LogInputArgs;
 #[derive(clap::Args, Debug)]
 #[command(group(clap::ArgGroup::new("input").required(true).args(["log", "track"])))]
 pub struct SlamArgs {
-    /// A laser log: ROS1 bag, ROS 2 MCAP bag or CARMEN (plain or gzip).
+    /// A laser log: ROS1 bag, ROS 2 bag (MCAP or SQLite), CARMEN (plain or gzip) or KITTI raw.
     #[arg(long, value_name = "FILE")]
     pub log: Option<PathBuf>,
     /// A track directory written by `slamcorr simulate`.

@@ -1,10 +1,11 @@
-//! ROS 2 bags in MCAP storage against the ROS1 bags they come from: the four real Freiburg bags
-//! are converted by the independent `rosbags` library (`bench/ros2_fixtures.sh`, which makes its
-//! own venv; cached in `target/ros2-fixtures/`; the messages in the source's file order), to
-//! uncompressed chunks and, for mit-csail, to zstd chunks. `info` must count what rosbags'
-//! `metadata.yaml` counts (and the numbers of the ROS1 bags), the stream of records must equal
-//! the ROS1 reader's record by record, `slam` must write the same bytes, and broken MCAP files
-//! must be refused with exit code 2 naming the file and the byte.
+//! ROS 2 bags in MCAP and SQLite storage against the ROS1 bags they come from: the four real
+//! Freiburg bags are converted by the independent `rosbags` library (`bench/ros2_fixtures.sh`,
+//! which makes its own venv; cached in `target/ros2-fixtures/`; the messages in the source's file
+//! order), to MCAP with uncompressed chunks, to SQLite (`.db3`) and, for mit-csail, to MCAP with
+//! zstd chunks. `info` must count what rosbags' `metadata.yaml` counts (and the numbers of the
+//! ROS1 bags), the stream of records must equal the ROS1 reader's record by record, `slam` must
+//! write the same bytes, and broken files must be refused with exit code 2 naming the file and
+//! the byte (MCAP) or the message row (SQLite).
 
 use slamcorr_io::{LaserLog, LogFormat, LogOptions, LogRecord};
 use std::path::{Path, PathBuf};
@@ -31,7 +32,7 @@ fn fixtures() -> &'static Path {
     DIR.get_or_init(|| {
         let out = repo().join("target/ros2-fixtures");
         let bags: Vec<PathBuf> = BAGS.iter().map(|(n, ..)| ros1_bag(n)).collect();
-        for (style, bags) in [("mcap", &bags[..]), ("mcap-zstd", &bags[..1])] {
+        for (style, bags) in [("mcap", &bags[..]), ("sqlite3", &bags[..]), ("mcap-zstd", &bags[..1])] {
             let o = Command::new("bash")
                 .arg(repo().join("bench/ros2_fixtures.sh"))
                 .arg(&out)
@@ -87,13 +88,16 @@ fn field(json: &str, name: &str) -> u64 {
 #[test]
 fn info_counts_what_rosbags_wrote_and_equals_the_ros1_bag() {
     for (name, scans, odometry) in BAGS {
-        let ros2 = ros2_bag(name, "mcap");
-        assert_eq!(metadata_count(&ros2, "/scan"), scans, "{name}");
-        assert_eq!(metadata_count(&ros2, "/odom"), odometry, "{name}");
-        let ros2_info = info_json(&ros2);
-        assert_eq!(field(&ros2_info, "scans"), scans, "{name}");
-        assert_eq!(field(&ros2_info, "odometry"), odometry, "{name}");
-        assert_eq!(ros2_info, info_json(&ros1_bag(name)), "{name}: info of the ROS 2 bag differs from the ROS1 bag's");
+        let ros1_info = info_json(&ros1_bag(name));
+        for style in ["mcap", "sqlite3"] {
+            let ros2 = ros2_bag(name, style);
+            assert_eq!(metadata_count(&ros2, "/scan"), scans, "{name}-{style}");
+            assert_eq!(metadata_count(&ros2, "/odom"), odometry, "{name}-{style}");
+            let ros2_info = info_json(&ros2);
+            assert_eq!(field(&ros2_info, "scans"), scans, "{name}-{style}");
+            assert_eq!(field(&ros2_info, "odometry"), odometry, "{name}-{style}");
+            assert_eq!(ros2_info, ros1_info, "{name}-{style}: info of the ROS 2 bag differs from the ROS1 bag's");
+        }
     }
     let zstd = ros2_bag("mit-csail", "mcap-zstd");
     assert_eq!(info_json(&zstd), info_json(&ros1_bag("mit-csail")));
@@ -101,12 +105,17 @@ fn info_counts_what_rosbags_wrote_and_equals_the_ros1_bag() {
 
 #[test]
 fn every_record_equals_the_ros1_readers() {
-    let mut cases: Vec<(String, PathBuf)> = BAGS.iter().map(|(n, ..)| (n.to_string(), ros2_bag(n, "mcap"))).collect();
-    cases.push(("mit-csail".into(), ros2_bag("mit-csail", "mcap-zstd")));
-    // The .mcap file itself, not only its rosbag2 directory.
-    cases.push(("aces".into(), ros2_bag("aces", "mcap").join("aces-mcap.mcap")));
-    for (name, ros2) in cases {
-        assert_eq!(LogFormat::detect(&ros2).unwrap(), LogFormat::Ros2Mcap);
+    let mut cases: Vec<(String, PathBuf, LogFormat)> = Vec::new();
+    for (n, ..) in BAGS {
+        cases.push((n.to_string(), ros2_bag(n, "mcap"), LogFormat::Ros2Mcap));
+        cases.push((n.to_string(), ros2_bag(n, "sqlite3"), LogFormat::Ros2Sqlite));
+    }
+    cases.push(("mit-csail".into(), ros2_bag("mit-csail", "mcap-zstd"), LogFormat::Ros2Mcap));
+    // The storage file itself, not only its rosbag2 directory.
+    cases.push(("aces".into(), ros2_bag("aces", "mcap").join("aces-mcap.mcap"), LogFormat::Ros2Mcap));
+    cases.push(("aces".into(), ros2_bag("aces", "sqlite3").join("aces-sqlite3.db3"), LogFormat::Ros2Sqlite));
+    for (name, ros2, format) in cases {
+        assert_eq!(LogFormat::detect(&ros2).unwrap(), format, "{}", ros2.display());
         let read = |p: &Path| -> Vec<LogRecord> {
             LaserLog::open(p, &LogOptions::default()).unwrap().collect::<Result<_, _>>().unwrap()
         };
@@ -125,7 +134,9 @@ fn slam_writes_the_same_bytes_from_both_bags() {
     let _ = std::fs::remove_dir_all(&tmp);
     for (name, ..) in BAGS {
         let mut outputs = Vec::new();
-        for (tag, log) in [("ros1", ros1_bag(name)), ("ros2", ros2_bag(name, "mcap"))] {
+        for (tag, log) in
+            [("ros1", ros1_bag(name)), ("mcap", ros2_bag(name, "mcap")), ("sqlite3", ros2_bag(name, "sqlite3"))]
+        {
             let out = tmp.join(format!("{name}-{tag}"));
             let (code, _, err) = run(&[
                 "slam".as_ref(),
@@ -140,9 +151,11 @@ fn slam_writes_the_same_bytes_from_both_bags() {
         }
         for file in ["trajectory.tum", "likelihoods.npy"] {
             let a = std::fs::read(outputs[0].join(file)).unwrap();
-            let b = std::fs::read(outputs[1].join(file)).unwrap();
             assert!(a.len() > 1000, "{name}: {file} has {} bytes", a.len());
-            assert!(a == b, "{name}: {file} differs between the ROS1 and the ROS 2 bag");
+            for ros2 in &outputs[1..] {
+                let b = std::fs::read(ros2.join(file)).unwrap();
+                assert!(a == b, "{name}: {file} differs between the ROS1 bag and {}", ros2.display());
+            }
         }
     }
     let _ = std::fs::remove_dir_all(&tmp);
@@ -298,4 +311,237 @@ fn mutated_mcap_files_never_panic_and_every_error_names_the_file() {
         }
     }
     assert!(errors > ok, "{errors} errors, {ok} accepted");
+}
+
+/// Every file of a directory and its bytes.
+fn files_of(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            let bytes = std::fs::read(&p).unwrap();
+            (p, bytes)
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+/// A copy of the mit-csail SQLite bag (the `.db3` only) in its own directory, changed by `sql`.
+fn db3_copy(name: &str, sql: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("slamcorr-db3-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let db = dir.join(format!("{name}.db3"));
+    std::fs::copy(ros2_bag("mit-csail", "sqlite3").join("mit-csail-sqlite3.db3"), &db).unwrap();
+    rusqlite::Connection::open(&db).unwrap().execute_batch(sql).unwrap();
+    db
+}
+
+#[test]
+fn reading_an_sqlite_bag_leaves_its_directory_unchanged() {
+    // The bag in WAL mode (the header says so; the WAL is checkpointed and gone): a read-only
+    // open that is not immutable creates -wal and -shm files beside it.
+    let db = db3_copy("wal-mode", "PRAGMA journal_mode = WAL;");
+    std::fs::copy(ros2_bag("mit-csail", "sqlite3").join("metadata.yaml"), db.with_file_name("metadata.yaml")).unwrap();
+    let dir = db.parent().unwrap().to_path_buf();
+    assert_eq!(std::fs::read(&db).unwrap()[18..20], [2, 2], "the copy is in WAL mode");
+    let before = files_of(&dir);
+    assert_eq!(before.len(), 2);
+    assert_eq!(info_json(&dir), info_json(&ros1_bag("mit-csail")));
+    let out = std::env::temp_dir().join(format!("slamcorr-db3-{}-out.log", std::process::id()));
+    let (code, _, err) = run(&["convert".as_ref(), "--in".as_ref(), db.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    assert_eq!(code, 0, "{err}");
+    let _ = std::fs::remove_file(&out);
+    let after = files_of(&dir);
+    assert_eq!(before.iter().map(|f| &f.0).collect::<Vec<_>>(), after.iter().map(|f| &f.0).collect::<Vec<_>>());
+    assert!(before == after, "a file of {} changed", dir.display());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn broken_sqlite_bags_exit_2_naming_the_file_and_the_row() {
+    let good = ros2_bag("mit-csail", "sqlite3").join("mit-csail-sqlite3.db3");
+    let bytes = std::fs::read(&good).unwrap();
+    let len = bytes.len();
+    // Cut in the middle: the header's page count says how long it was.
+    let err = info_err(&broken("cut.db3", &bytes[..len / 2]), &[]);
+    assert!(err.contains(&format!("the file ends at {}: the file is truncated", len / 2)), "{err}");
+    assert!(err.contains(&format!("({len} bytes)")), "{err}");
+    // Not a database, with the .db3 name and inside a rosbag2 directory.
+    let err = info_err(&broken("not.db3", b"hello world, not SQLite"), &[]);
+    assert!(err.contains("byte 0") && err.contains("not an SQLite database"), "{err}");
+    let dir = broken("not.db3", b"x").with_file_name("dir");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("metadata.yaml"), "rosbag2_bagfile_information:\n").unwrap();
+    std::fs::write(dir.join("bag.db3"), b"SQLite format 2\0 no").unwrap();
+    let err = info_err(&dir.join("bag.db3"), &[]);
+    assert!(err.contains("not an SQLite database"), "{err}");
+    let err = info_err(&dir, &[]);
+    assert!(err.contains("bag.db3") && err.contains("not an SQLite database"), "{err}");
+
+    let db = db3_copy("no-messages", "ALTER TABLE messages RENAME TO msgs;");
+    let err = info_err(&db, &[]);
+    assert!(err.contains("no table messages: not a rosbag2 SQLite bag"), "{err}");
+    let db = db3_copy("no-data", "ALTER TABLE messages RENAME COLUMN data TO payload;");
+    let err = info_err(&db, &[]);
+    assert!(err.contains("table messages has no column data (columns: id, topic_id, timestamp, payload)"), "{err}");
+    let db = db3_copy(
+        "text-data",
+        "CREATE TABLE m2(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL, data TEXT);
+         INSERT INTO m2 SELECT * FROM messages; DROP TABLE messages; ALTER TABLE m2 RENAME TO messages;",
+    );
+    let err = info_err(&db, &[]);
+    assert!(err.contains("column messages.data is declared \"TEXT\", expected BLOB"), "{err}");
+    // A row whose value has another type than its column's.
+    let db = db3_copy("text-row", "UPDATE messages SET data = 'not a blob' WHERE id = 7;");
+    let err = info_err(&db, &[]);
+    assert!(err.contains("table messages, message id 7: data is TEXT, expected a BLOB"), "{err}");
+    let db = db3_copy("topic-row", "UPDATE messages SET topic_id = 99 WHERE id = 9;");
+    let err = info_err(&db, &[]);
+    assert!(err.contains("message id 9: topic_id 99 is not in table topics"), "{err}");
+    let db = db3_copy("topic-type", "UPDATE topics SET type = 'std_msgs/msg/String' WHERE name = '/scan';");
+    let err = info_err(&db, &["--scan-topic", "/scan"]);
+    assert!(
+        err.contains("table topics, row id 4: wrong message type: topic \"/scan\" is std_msgs/msg/String"),
+        "{err}"
+    );
+    // Bad CDR: the first scan says big-endian; another scan is cut inside its ranges.
+    let conn = rusqlite::Connection::open(&good).unwrap();
+    let scan_ids: Vec<i64> = conn
+        .prepare("SELECT messages.id FROM messages JOIN topics ON topics.id = topic_id WHERE name = '/scan' ORDER BY messages.id LIMIT 2")
+        .unwrap()
+        .query_map([], |r| r.get(0))
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    drop(conn);
+    let db = db3_copy(
+        "big-endian",
+        &format!("UPDATE messages SET data = CAST(X'00000000' || substr(data, 5) AS BLOB) WHERE id = {};", scan_ids[0]),
+    );
+    let err = info_err(&db, &[]);
+    assert!(
+        err.contains(&format!("message id {}: on \"/scan\": byte 0 of the message: big-endian", scan_ids[0])),
+        "{err}"
+    );
+    let db =
+        db3_copy("cut-cdr", &format!("UPDATE messages SET data = substr(data, 1, 200) WHERE id = {};", scan_ids[1]));
+    let err = info_err(&db, &[]);
+    assert!(err.contains(&format!("message id {}: on \"/scan\": byte ", scan_ids[1])), "{err}");
+    assert!(err.contains("message ends inside ranges"), "{err}");
+}
+
+#[test]
+fn an_sqlite_bag_with_a_write_ahead_log_is_refused() {
+    // A writer holds the database open in WAL mode with a change not yet checkpointed.
+    let db = db3_copy("wal", "PRAGMA journal_mode = WAL;");
+    let writer = rusqlite::Connection::open(&db).unwrap();
+    writer.execute_batch("PRAGMA wal_autocheckpoint = 0; DELETE FROM messages WHERE id > 100;").unwrap();
+    let wal = db.with_file_name("wal.db3-wal");
+    assert!(std::fs::metadata(&wal).unwrap().len() > 0);
+    let err = info_err(&db, &[]);
+    assert!(err.contains(&format!("{} (", wal.display())) && err.contains("write-ahead log"), "{err}");
+    drop(writer);
+    assert!(!wal.exists(), "closing the writer checkpoints and removes the WAL");
+    let scans: u64 = rusqlite::Connection::open(&db)
+        .unwrap()
+        .query_row("SELECT count(*) FROM messages JOIN topics ON topics.id = topic_id WHERE name = '/scan'", [], |r| {
+            r.get(0)
+        })
+        .unwrap();
+    assert!(scans > 0 && scans < 1988, "{scans}");
+    assert_eq!(field(&info_json(&db), "scans"), scans);
+}
+
+/// A KITTI raw drive and its PointCloud2 bags (MCAP, SQLite) written by rosbags. The raw sample
+/// `kitti/raw_2011_09_26_drive_0001` holds the sweep stamps but no `.bin` sweeps, so the drive
+/// is its `velodyne_points/timestamps*.txt` with the six real HDL-64 sweeps of `kitti/velodyne/`
+/// as `velodyne_points/data/0000000000.bin …`: (drive, [mcap bag, sqlite bag]).
+fn kitti_drive_and_bags() -> (PathBuf, [PathBuf; 2]) {
+    let shared = repo().join("../shared/data/kitti");
+    let raw = shared.join("raw_2011_09_26_drive_0001/velodyne_points");
+    assert!(raw.is_dir(), "shared data missing: {}", raw.display());
+    let drive = repo().join("target/kitti-drive/drive_0001");
+    if !drive.is_dir() {
+        let tmp = drive.with_extension(format!("tmp{}", std::process::id()));
+        std::fs::create_dir_all(tmp.join("velodyne_points/data")).unwrap();
+        for f in ["timestamps.txt", "timestamps_start.txt", "timestamps_end.txt"] {
+            std::fs::copy(raw.join(f), tmp.join("velodyne_points").join(f)).unwrap();
+        }
+        for i in 0..6 {
+            let src = shared.join(format!("velodyne/{i:06}.bin"));
+            assert!(src.is_file(), "shared data missing: {}", src.display());
+            std::fs::copy(src, tmp.join(format!("velodyne_points/data/{i:010}.bin"))).unwrap();
+        }
+        std::fs::rename(&tmp, &drive).unwrap();
+    }
+    let out = repo().join("target/ros2-fixtures");
+    for style in ["kitti-mcap", "kitti-sqlite3"] {
+        let o = Command::new("bash")
+            .arg(repo().join("bench/ros2_fixtures.sh"))
+            .args([out.as_os_str(), style.as_ref(), drive.as_os_str()])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    }
+    (drive, [out.join("drive_0001-kitti-mcap"), out.join("drive_0001-kitti-sqlite3")])
+}
+
+#[test]
+fn point_cloud_bags_convert_and_slam_to_the_bytes_of_the_kitti_drive() {
+    let (drive, bags) = kitti_drive_and_bags();
+    let tmp = std::env::temp_dir().join(format!("slamcorr-ros2-cloud-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).unwrap();
+    let cloud = ["--cloud-topic", "/velodyne_points"];
+    let mut outputs = Vec::new();
+    for (tag, input, extra) in
+        [("drive", &drive, &[][..]), ("mcap", &bags[0], &cloud[..]), ("sqlite3", &bags[1], &cloud[..])]
+    {
+        let carmen = tmp.join(format!("{tag}.log"));
+        let mut args: Vec<&std::ffi::OsStr> =
+            vec!["convert".as_ref(), "--in".as_ref(), input.as_os_str(), "--out".as_ref(), carmen.as_os_str()];
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
+        let (code, out, err) = run(&args);
+        assert_eq!(code, 0, "{tag}: {err}");
+        assert!(out.contains(": 6 scans, 0 odometry, 0 ground truth"), "{tag}: {out}");
+        let slam = tmp.join(format!("{tag}-slam"));
+        let mut args: Vec<&std::ffi::OsStr> = vec![
+            "slam".as_ref(),
+            "--quiet".as_ref(),
+            "--log".as_ref(),
+            input.as_os_str(),
+            "--out".as_ref(),
+            slam.as_os_str(),
+        ];
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
+        let (code, _, err) = run(&args);
+        assert_eq!(code, 0, "{tag}: {err}");
+        outputs.push((carmen, slam));
+    }
+    let carmen = std::fs::read(&outputs[0].0).unwrap();
+    assert!(carmen.len() > 6 * 4000, "{} bytes", carmen.len());
+    for (carmen_b, slam_b) in &outputs[1..] {
+        assert!(carmen == std::fs::read(carmen_b).unwrap(), "{} differs from the drive's", carmen_b.display());
+        for file in ["trajectory.tum", "likelihoods.npy"] {
+            let a = std::fs::read(outputs[0].1.join(file)).unwrap();
+            assert!(a == std::fs::read(slam_b.join(file)).unwrap(), "{}: {file} differs", slam_b.display());
+        }
+    }
+    // Without the topic the bag holds no scan; the topic of another type is refused.
+    let err = info_err(&bags[1], &[]);
+    assert!(err.contains("no scans"), "{err}");
+    let err = info_err(&bags[0], &["--cloud-topic", "/scan"]);
+    assert!(err.contains("\"/scan\" is not in the bag"), "{err}");
+    let err = info_err(&ros1_bag("mit-csail"), &["--cloud-topic", "/scan"]);
+    assert!(err.contains("only ROS 2 bags are read for point clouds"), "{err}");
+    let err = info_err(&ros2_bag("mit-csail", "sqlite3"), &["--cloud-topic", "/scan"]);
+    assert!(
+        err.contains(
+            "wrong message type: topic \"/scan\" is sensor_msgs/msg/LaserScan, expected sensor_msgs/msg/PointCloud2"
+        ),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&tmp);
 }

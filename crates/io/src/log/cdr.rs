@@ -4,7 +4,8 @@
 //! at 4), strings as a `uint32` length that counts a terminating NUL, then the bytes and the NUL,
 //! sequences as a `uint32` count then the elements. `builtin_interfaces/Time` is `int32 sec,
 //! uint32 nanosec`, and `std_msgs/Header` has no `seq`. The fields of `LaserScan`, `Odometry`
-//! and `TFMessage` are otherwise those of ROS1, so the decoders are `ros_msg`'s, read through
+//! and `TFMessage` (and `PointCloud2`, `point_cloud.rs`) are otherwise those of ROS1, so the
+//! decoders are `ros_msg`'s, read through
 //! [`CdrReader`]. Big-endian CDR and XCDR2 are refused, naming the representation.
 
 use super::ros_msg::{self, take, FieldReader, MsgError};
@@ -62,6 +63,10 @@ impl<'a> FieldReader<'a> for CdrReader<'a> {
     const LASER_SCAN: &'static str = LASER_SCAN_TYPE;
     const ODOMETRY: &'static str = ODOMETRY_TYPE;
     const TF_MESSAGE: &'static str = TF_MESSAGE_TYPE;
+    const POINT_CLOUD2: &'static str = super::point_cloud::POINT_CLOUD2_TYPE;
+    fn u8(&mut self, what: &str) -> Result<u8, MsgError> {
+        Ok(self.aligned(1, what)?[0])
+    }
     fn u32(&mut self, what: &str) -> Result<u32, MsgError> {
         Ok(u32::from_le_bytes(self.aligned(4, what)?.try_into().unwrap_or([0; 4])))
     }
@@ -87,6 +92,10 @@ impl<'a> FieldReader<'a> for CdrReader<'a> {
         let n = self.u32(what)? as usize;
         let bytes = take(self.body, &mut self.pos, n.saturating_mul(4), what).map_err(|e| self.shift(e))?;
         Ok(ros_msg::f32s(bytes))
+    }
+    fn bytes(&mut self, what: &str) -> Result<&'a [u8], MsgError> {
+        let n = self.u32(what)? as usize;
+        take(self.body, &mut self.pos, n, what).map_err(|e| self.shift(e))
     }
     fn header_with_frame(&mut self) -> Result<(f64, &'a [u8]), MsgError> {
         let sec = self.i32("header.stamp.sec")?;

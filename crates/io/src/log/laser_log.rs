@@ -2,7 +2,7 @@
 
 use super::reading::{open, read_err, read_up_to};
 use super::record::{GroundTruth, LogRecord};
-use super::{bag, carmen, kitti_raw, mcap};
+use super::{bag, carmen, kitti_raw, mcap, sqlite};
 use crate::{Error, Result};
 use slamcorr_geom::{Odometry, Scan, Trajectory};
 use std::path::{Path, PathBuf};
@@ -16,6 +16,8 @@ pub enum LogFormat {
     RosBag,
     /// ROS 2 bag in MCAP storage: a `.mcap` file, or a rosbag2 directory (`metadata.yaml`) with one.
     Ros2Mcap,
+    /// ROS 2 bag in SQLite storage: a `.db3` file, or a rosbag2 directory with one.
+    Ros2Sqlite,
     /// KITTI raw: a drive directory (`oxts/`, `velodyne_points/`) or one Velodyne `.bin`.
     KittiRaw,
 }
@@ -26,17 +28,23 @@ impl LogFormat {
             LogFormat::Carmen => "carmen",
             LogFormat::RosBag => "rosbag",
             LogFormat::Ros2Mcap => "rosbag2-mcap",
+            LogFormat::Ros2Sqlite => "rosbag2-sqlite3",
             LogFormat::KittiRaw => "kitti-raw",
         }
     }
 
-    /// Detects the format: a directory with a `metadata.yaml` is a rosbag2 bag, another
-    /// directory or a `.bin` file is KITTI raw; a file starting with the bag magic `#ROSBAG V` is
-    /// a ROS1 bag, one with the MCAP magic a ROS 2 MCAP bag; an empty file, or a `.bag` or
-    /// `.mcap` without its magic, is an error; anything else is read as CARMEN text.
+    /// Detects the format: a directory with a `metadata.yaml` is a rosbag2 bag (MCAP or SQLite
+    /// by the extension of its storage file), another directory or a `.bin` file is KITTI raw; a
+    /// file starting with the bag magic `#ROSBAG V` is a ROS1 bag, one with the MCAP magic a ROS 2
+    /// MCAP bag, one with the SQLite magic a ROS 2 SQLite bag; an empty file, or a `.bag`,
+    /// `.mcap` or `.db3` without its magic, is an error; anything else is read as CARMEN text.
     pub fn detect(path: &Path) -> Result<LogFormat> {
         if path.is_dir() {
             if path.join("metadata.yaml").is_file() {
+                let storage = super::reading::rosbag2_storage_file(path)?;
+                if storage.extension().is_some_and(|e| e == "db3") {
+                    return Ok(LogFormat::Ros2Sqlite);
+                }
                 return Ok(LogFormat::Ros2Mcap);
             }
             return Ok(LogFormat::KittiRaw);
@@ -46,7 +54,7 @@ impl LogFormat {
             open(path)?;
             return Ok(LogFormat::KittiRaw);
         }
-        let mut head = [0u8; 13];
+        let mut head = [0u8; 16];
         let mut file = open(path)?;
         let n = read_up_to(&mut file, &mut head).map_err(|source| read_err(path, source))?;
         if head[..n].starts_with(b"#ROSBAG V") {
@@ -54,6 +62,9 @@ impl LogFormat {
         }
         if head[..n].starts_with(mcap::MAGIC) {
             return Ok(LogFormat::Ros2Mcap);
+        }
+        if head[..n].starts_with(sqlite::MAGIC) {
+            return Ok(LogFormat::Ros2Sqlite);
         }
         if n == 0 {
             return Err(Error::file(path, "the file is empty (0 bytes): not a laser log"));
@@ -63,6 +74,13 @@ impl LogFormat {
         }
         if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap")) {
             return Err(Error::offset(path, 0, "not an MCAP file: the file does not start with the MCAP magic"));
+        }
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("db3")) {
+            return Err(Error::offset(
+                path,
+                0,
+                "not an SQLite database: the file does not start with \"SQLite format 3\\0\"",
+            ));
         }
         Ok(LogFormat::Carmen)
     }
@@ -97,9 +115,25 @@ impl LaserLog {
     /// Opens a log, detecting its format from its content.
     pub fn open(path: &Path, options: &LogOptions) -> Result<LaserLog> {
         let format = LogFormat::detect(path)?;
+        // Point clouds (ROS 2 bags) are cut as KITTI raw sweeps are.
+        let cloud_cutter =
+            match (&options.bag.cloud, format) {
+                (None, _) => None,
+                (Some(_), LogFormat::Ros2Mcap | LogFormat::Ros2Sqlite) => Some(
+                    kitti_raw::Cutter::new(options.kitti.cut.clone())
+                        .map_err(|m| Error::file(path, format!("point cloud cut configuration: {m}")))?,
+                ),
+                (Some(t), _) => return Err(Error::file(
+                    path,
+                    format!(
+                        "point cloud topic {t:?}: only ROS 2 bags are read for point clouds, this is a {format} log"
+                    ),
+                )),
+            };
         let inner: Box<dyn Iterator<Item = Result<LogRecord>> + Send> = match format {
             LogFormat::RosBag => Box::new(bag::BagLog::open(path, &options.bag)?),
-            LogFormat::Ros2Mcap => Box::new(mcap::McapLog::open(path, &options.bag)?),
+            LogFormat::Ros2Mcap => Box::new(mcap::McapLog::open(path, &options.bag)?.cutting_clouds(cloud_cutter)),
+            LogFormat::Ros2Sqlite => Box::new(sqlite::Db3Log::open(path, &options.bag)?.cutting_clouds(cloud_cutter)),
             LogFormat::Carmen => Box::new(carmen::CarmenLog::open(path, &options.carmen)?),
             LogFormat::KittiRaw => Box::new(kitti_raw::KittiRawLog::open(path, &options.kitti)?),
         };

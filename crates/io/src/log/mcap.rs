@@ -25,11 +25,10 @@
 //! stamps are those of the message headers.
 
 use super::bag::{decompress_capped, MAX_CHUNK_SIZE};
-use super::cdr::{self, CdrReader};
+use super::kitti_raw::Cutter;
 use super::reading::{open, read_err, read_up_to};
 use super::record::LogRecord;
-use super::ros_msg::MsgKind;
-use super::topics::{check_selected_topics, topic_use, BagTopics, MessageDecoder, Use};
+use super::topics::{check_selected_topics, ros2_topic_use, BagTopics, MessageDecoder, Use};
 use crate::{Error, Result};
 use std::collections::{BTreeMap, VecDeque};
 use std::io::Read;
@@ -51,14 +50,6 @@ mod op {
     pub const DATA_END: u8 = 0x0f;
 }
 
-/// The ROS 2 type name of a kind.
-fn type_name(kind: MsgKind) -> &'static str {
-    match kind {
-        MsgKind::LaserScan => cdr::LASER_SCAN_TYPE,
-        MsgKind::Odometry => cdr::ODOMETRY_TYPE,
-    }
-}
-
 /// A channel: a topic, its message type (the schema's name) and encoding.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Channel {
@@ -68,32 +59,9 @@ pub struct Channel {
     pub message_encoding: String,
 }
 
-/// The `.mcap` file of a rosbag2 directory (the only `.mcap` in it), or `path` itself.
+/// The storage file of a rosbag2 directory (its one `.mcap` or `.db3` file), or `path` itself.
 pub fn storage_file(path: &Path) -> Result<PathBuf> {
-    if !path.is_dir() {
-        return Ok(path.to_path_buf());
-    }
-    let entries = std::fs::read_dir(path).map_err(|e| read_err(path, e))?;
-    let mut mcaps = Vec::new();
-    let mut db3 = false;
-    for entry in entries {
-        let p = entry.map_err(|e| read_err(path, e))?.path();
-        match p.extension().and_then(|e| e.to_str()) {
-            Some("mcap") => mcaps.push(p),
-            Some("db3") => db3 = true,
-            _ => {}
-        }
-    }
-    mcaps.sort();
-    match mcaps.len() {
-        1 => Ok(mcaps.remove(0)),
-        0 if db3 => Err(Error::file(path, "rosbag2 directory in SQLite storage (.db3): not supported, only MCAP")),
-        0 => Err(Error::file(path, "rosbag2 directory without a .mcap file")),
-        n => Err(Error::file(
-            path,
-            format!("rosbag2 directory with {n} .mcap files (a split bag): not supported, give one file"),
-        )),
-    }
+    super::reading::rosbag2_storage_file(path)
 }
 
 /// A little-endian field reader over a record body; errors name the field.
@@ -213,6 +181,12 @@ impl<R: Read> McapLog<R> {
             None => return Err(log.err(at, "file ends before the header record: the file is truncated")),
         }
         Ok(log)
+    }
+
+    /// Cuts the messages of the point cloud topic ([`BagTopics::cloud`]) with `cutter`.
+    pub fn cutting_clouds(mut self, cutter: Option<Cutter>) -> Self {
+        self.decoder.cloud_cutter = cutter;
+        self
     }
 
     /// The channels seen so far, by id.
@@ -405,21 +379,7 @@ impl<R: Read> McapLog<R> {
     }
 
     fn register(&mut self, c: Channel) -> Result<(), String> {
-        let is_type = |kind: MsgKind| c.msg_type == type_name(kind);
-        let (use_, kind) = topic_use(&self.topics, &c.topic, is_type, c.msg_type == cdr::TF_MESSAGE_TYPE);
-        if let Some(kind) = kind {
-            if !is_type(kind) {
-                let shown = if c.msg_type.is_empty() { "without a schema" } else { &c.msg_type };
-                return Err(format!(
-                    "wrong message type: topic {:?} is {shown}, expected {}",
-                    c.topic,
-                    type_name(kind)
-                ));
-            }
-        }
-        if use_ != Use::Ignored && c.message_encoding != "cdr" {
-            return Err(format!("topic {:?} has message encoding {:?}, expected \"cdr\"", c.topic, c.message_encoding));
-        }
+        let use_ = ros2_topic_use(&self.topics, &c.topic, &c.msg_type, &c.message_encoding)?;
         self.uses.insert(c.id, use_);
         self.channels.insert(c.id, c);
         Ok(())
@@ -438,8 +398,7 @@ impl<R: Read> McapLog<R> {
         if use_ == Use::Ignored {
             return Ok(());
         }
-        let decoded = CdrReader::new(data).and_then(|mut r| self.decoder.decode(use_, &mut r));
-        match decoded {
+        match self.decoder.decode_cdr(use_, data) {
             Ok(Some(r)) => self.pending.push_back(r),
             Ok(None) => {}
             Err(e) => {

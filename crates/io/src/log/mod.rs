@@ -1,9 +1,9 @@
 //! Laser logs (docs/design.md §8): CARMEN text (plain or gzip), ROS1 bags (format 2.0), ROS 2 bags
-//! in MCAP storage and KITTI raw
+//! in MCAP or SQLite storage and KITTI raw
 //! drives (Velodyne cut, OXTS), read as one stream of [`LogRecord`]s: scans, odometry and ground truth, in file
 //! order.
 //!
-//! [`LaserLog`] is an iterator that holds one line (CARMEN) or one chunk (bag, MCAP) in memory at a
+//! [`LaserLog`] is an iterator that holds one line (CARMEN) or one chunk (bag, MCAP) or one batch of rows (SQLite) in memory at a
 //! time, so a 100k-scan log is never loaded whole unless [`LaserLog::read_all`] is asked for.
 //! Each item is a `Result`: the first error (naming the file and the line or byte offset) ends the
 //! stream, and a log that held no scan ends with an error. Every record is checked for
@@ -29,8 +29,10 @@ pub mod carmen;
 pub mod cdr;
 pub mod kitti_raw;
 pub mod mcap;
+mod point_cloud;
 pub mod reference;
 pub mod ros_msg;
+pub mod sqlite;
 mod summary;
 mod topics;
 

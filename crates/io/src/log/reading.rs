@@ -3,7 +3,7 @@
 use crate::{Error, Result};
 use std::fs::File;
 use std::io::{BufReader, Read};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub(crate) fn open(path: &Path) -> Result<File> {
     File::open(path).map_err(|source| read_err(path, source))
@@ -29,4 +29,29 @@ pub(crate) fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<u
         }
     }
     Ok(n)
+}
+
+/// The storage file of a rosbag2 directory (its one `.mcap` or `.db3` file), or `path` itself
+/// when it is not a directory. A split bag (several storage files) is refused.
+pub(crate) fn rosbag2_storage_file(path: &Path) -> Result<PathBuf> {
+    if !path.is_dir() {
+        return Ok(path.to_path_buf());
+    }
+    let entries = std::fs::read_dir(path).map_err(|e| read_err(path, e))?;
+    let mut files = Vec::new();
+    for entry in entries {
+        let p = entry.map_err(|e| read_err(path, e))?.path();
+        if p.extension().is_some_and(|e| e == "mcap" || e == "db3") {
+            files.push(p);
+        }
+    }
+    files.sort();
+    match files.len() {
+        1 => Ok(files.remove(0)),
+        0 => Err(Error::file(path, "rosbag2 directory without a storage file (.mcap or .db3)")),
+        n => Err(Error::file(
+            path,
+            format!("rosbag2 directory with {n} storage files (a split bag): not supported, give one file"),
+        )),
+    }
 }

@@ -52,12 +52,16 @@ pub(crate) trait FieldReader<'a> {
     const LASER_SCAN: &'static str;
     const ODOMETRY: &'static str;
     const TF_MESSAGE: &'static str;
+    const POINT_CLOUD2: &'static str;
+    fn u8(&mut self, what: &str) -> Result<u8, MsgError>;
     fn u32(&mut self, what: &str) -> Result<u32, MsgError>;
     fn f32(&mut self, what: &str) -> Result<f32, MsgError>;
     fn f64(&mut self, what: &str) -> Result<f64, MsgError>;
     /// A string's bytes (without a terminator).
     fn string(&mut self, what: &str) -> Result<&'a [u8], MsgError>;
     fn f32_array(&mut self, what: &str) -> Result<Vec<f32>, MsgError>;
+    /// A `uint8[]`'s bytes.
+    fn bytes(&mut self, what: &str) -> Result<&'a [u8], MsgError>;
     /// `std_msgs/Header`: the stamp in seconds and the `frame_id`.
     fn header_with_frame(&mut self) -> Result<(f64, &'a [u8]), MsgError>;
     /// The message must end here.
@@ -98,6 +102,10 @@ impl<'a> FieldReader<'a> for Cursor<'a> {
     const LASER_SCAN: &'static str = LASER_SCAN_TYPE;
     const ODOMETRY: &'static str = ODOMETRY_TYPE;
     const TF_MESSAGE: &'static str = TF_MESSAGE_TYPE;
+    const POINT_CLOUD2: &'static str = "sensor_msgs/PointCloud2";
+    fn u8(&mut self, what: &str) -> Result<u8, MsgError> {
+        Ok(take(self.buf, &mut self.pos, 1, what)?[0])
+    }
     fn u32(&mut self, what: &str) -> Result<u32, MsgError> {
         Ok(u32::from_le_bytes(take(self.buf, &mut self.pos, 4, what)?.try_into().unwrap_or([0; 4])))
     }
@@ -114,6 +122,10 @@ impl<'a> FieldReader<'a> for Cursor<'a> {
     fn f32_array(&mut self, what: &str) -> Result<Vec<f32>, MsgError> {
         let n = self.u32(what)? as usize;
         Ok(f32s(take(self.buf, &mut self.pos, n.saturating_mul(4), what)?))
+    }
+    fn bytes(&mut self, what: &str) -> Result<&'a [u8], MsgError> {
+        let n = self.u32(what)? as usize;
+        take(self.buf, &mut self.pos, n, what)
     }
     fn header_with_frame(&mut self) -> Result<(f64, &'a [u8]), MsgError> {
         self.u32("header.seq")?;

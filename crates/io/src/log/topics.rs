@@ -2,6 +2,9 @@
 //! selection of [`BagTopics`], and the decoding of a message by its use (a scan takes its
 //! mounting from the `/tf_static` transforms seen before it).
 
+use super::cdr::{self, CdrReader};
+use super::kitti_raw::Cutter;
+use super::point_cloud::{read_point_cloud2, POINT_CLOUD2_TYPE};
 use super::record::{GroundTruth, LogRecord};
 use super::ros_msg::{self, FieldReader, MsgError, MsgKind};
 use slamcorr_geom::Pose2;
@@ -17,6 +20,9 @@ pub struct BagTopics {
     pub odometry: Option<String>,
     /// `nav_msgs/Odometry` topic read as ground truth (default: none).
     pub ground_truth: Option<String>,
+    /// `sensor_msgs/msg/PointCloud2` topic (ROS 2 bags) cut into scans (default: none). When it
+    /// is given, LaserScan topics are read only if `scan` names one.
+    pub cloud: Option<String>,
 }
 
 /// What a topic's messages become.
@@ -27,6 +33,8 @@ pub(crate) enum Use {
     GroundTruth,
     /// `/tf_static`: the sensor mountings.
     TfStatic,
+    /// PointCloud2 cut into a scan.
+    Cloud,
     Ignored,
 }
 
@@ -45,7 +53,7 @@ pub(crate) fn topic_use(
         (Use::Scan, Some(MsgKind::LaserScan))
     } else if want(&topics.odometry) == Some(true) {
         (Use::Odometry, Some(MsgKind::Odometry))
-    } else if topics.scan.is_none() && is_type(MsgKind::LaserScan) {
+    } else if topics.scan.is_none() && topics.cloud.is_none() && is_type(MsgKind::LaserScan) {
         (Use::Scan, Some(MsgKind::LaserScan))
     } else if topics.odometry.is_none() && is_type(MsgKind::Odometry) {
         (Use::Odometry, Some(MsgKind::Odometry))
@@ -56,14 +64,52 @@ pub(crate) fn topic_use(
     }
 }
 
+/// The ROS 2 type name of a kind.
+fn ros2_type_name(kind: MsgKind) -> &'static str {
+    match kind {
+        MsgKind::LaserScan => cdr::LASER_SCAN_TYPE,
+        MsgKind::Odometry => cdr::ODOMETRY_TYPE,
+    }
+}
+
+/// The use of a ROS 2 topic (MCAP channel or SQLite `topics` row) of type `msg_type` (empty when
+/// unknown) and serialization `encoding`: a selected topic must have its kind's type, and a topic
+/// that is read must be CDR.
+pub(crate) fn ros2_topic_use(topics: &BagTopics, topic: &str, msg_type: &str, encoding: &str) -> Result<Use, String> {
+    if topics.cloud.as_deref() == Some(topic) {
+        if msg_type != POINT_CLOUD2_TYPE {
+            return Err(format!("wrong message type: topic {topic:?} is {msg_type}, expected {POINT_CLOUD2_TYPE}"));
+        }
+        if encoding != "cdr" {
+            return Err(format!("topic {topic:?} has message encoding {encoding:?}, expected \"cdr\""));
+        }
+        return Ok(Use::Cloud);
+    }
+    let is_type = |kind: MsgKind| msg_type == ros2_type_name(kind);
+    let (use_, kind) = topic_use(topics, topic, is_type, msg_type == cdr::TF_MESSAGE_TYPE);
+    if let Some(kind) = kind {
+        if !is_type(kind) {
+            let shown = if msg_type.is_empty() { "without a schema" } else { msg_type };
+            return Err(format!("wrong message type: topic {topic:?} is {shown}, expected {}", ros2_type_name(kind)));
+        }
+    }
+    if use_ != Use::Ignored && encoding != "cdr" {
+        return Err(format!("topic {topic:?} has message encoding {encoding:?}, expected \"cdr\""));
+    }
+    Ok(use_)
+}
+
 /// The error when a selected topic is not in the bag.
 pub(crate) fn check_selected_topics<'t>(
     topics: &BagTopics,
     present: impl Iterator<Item = &'t str> + Clone,
 ) -> Result<(), String> {
-    for (what, topic) in
-        [("scan", &topics.scan), ("odometry", &topics.odometry), ("ground-truth", &topics.ground_truth)]
-    {
+    for (what, topic) in [
+        ("scan", &topics.scan),
+        ("odometry", &topics.odometry),
+        ("ground-truth", &topics.ground_truth),
+        ("point-cloud", &topics.cloud),
+    ] {
         if let Some(t) = topic {
             if !present.clone().any(|p| p == t) {
                 let names: Vec<_> = present.collect();
@@ -79,6 +125,8 @@ pub(crate) fn check_selected_topics<'t>(
 pub(crate) struct MessageDecoder {
     /// `parent_from_child` of each `/tf_static` child frame.
     mountings: BTreeMap<String, Pose2>,
+    /// The cut of point clouds into scans.
+    pub(crate) cloud_cutter: Option<Cutter>,
 }
 
 impl MessageDecoder {
@@ -104,10 +152,22 @@ impl MessageDecoder {
                 None
             }
             Use::Odometry => Some(LogRecord::Odometry(ros_msg::read_odometry(reader)?)),
+            Use::Cloud => {
+                let cutter = self.cloud_cutter.as_ref().ok_or_else(|| MsgError {
+                    offset: 0,
+                    msg: "point cloud topic read without a cut configuration".into(),
+                })?;
+                Some(LogRecord::Scan(read_point_cloud2(reader, cutter)?))
+            }
             Use::GroundTruth => {
                 let o = ros_msg::read_odometry(reader)?;
                 Some(LogRecord::GroundTruth(GroundTruth { stamp_s: o.stamp_s, world_from_robot: o.odom_from_robot }))
             }
         })
+    }
+
+    /// [`Self::decode`] on a CDR message of a ROS 2 bag.
+    pub(crate) fn decode_cdr(&mut self, use_: Use, data: &[u8]) -> Result<Option<LogRecord>, MsgError> {
+        CdrReader::new(data).and_then(|mut r| self.decode(use_, &mut r))
     }
 }
