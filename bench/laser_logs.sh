@@ -6,7 +6,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 N=${1:-7}
-BIN=target/release/slamcorr
+BIN=${BIN:-target/release/slamcorr}
 DATA=../shared/data/freiburg
 echo "nproc $(nproc); $(grep -m1 'model name' /proc/cpuinfo); $(uptime)"
 echo "| log | MB | median s | MB/s | max RSS MB | scans |"
