@@ -9,6 +9,7 @@ use slamcorr_geom::{Pose2, Scan};
 use slamcorr_io::log::bag::{BagLog, BagTopics};
 use slamcorr_io::log::carmen::{parse_line, CarmenOptions};
 use slamcorr_io::log::kitti_raw::{cut_velodyne, decode_velodyne, parse_kitti_stamp, parse_oxts, CutConfig};
+use slamcorr_io::log::mcap::McapLog;
 use slamcorr_io::relations::parse_relations;
 use slamcorr_io::slam_run::parse_slam_toml;
 use slamcorr_io::track::parse_track_toml;
@@ -72,6 +73,26 @@ fn slam_config_corpus() {
 }
 
 /// `result` is Ok, or an error whose message starts with the name the input was given.
+/// Reads each corpus input of a log reader's target to its end or its first error, which must
+/// name the input.
+fn replay_log<L: Iterator<Item = slamcorr_io::Result<slamcorr_io::LogRecord>>>(
+    target: &str,
+    name: &str,
+    open: impl Fn(std::io::Cursor<Vec<u8>>, u64) -> slamcorr_io::Result<L>,
+) {
+    for (file, bytes) in corpus(target) {
+        let len = bytes.len() as u64;
+        match open(std::io::Cursor::new(bytes), len) {
+            Ok(log) => {
+                if let Some(err) = log.take(100_000).find(|r| r.is_err()) {
+                    named(err, name, &file);
+                }
+            }
+            Err(e) => named(Err::<(), _>(e), name, &file),
+        }
+    }
+}
+
 fn named<T, E: std::fmt::Display>(result: Result<T, E>, name: &str, file: &Path) {
     if let Err(e) = result {
         assert!(e.to_string().starts_with(name), "{}: error without the input's name: {e}", file.display());
@@ -127,20 +148,7 @@ fn binary_parsers_corpus() {
         }
         named(points, "fuzz.bin", &file);
     }
-    for (file, bytes) in corpus("bag_records") {
-        let log = BagLog::from_reader(&bytes[..], Path::new("fuzz.bag"), bytes.len() as u64, &BagTopics::default());
-        let log = match log {
-            Ok(log) => log,
-            Err(e) => {
-                named(Err::<(), _>(e), "fuzz.bag", &file);
-                continue;
-            }
-        };
-        for record in log.take(100_000) {
-            if record.is_err() {
-                named(record, "fuzz.bag", &file);
-                break;
-            }
-        }
-    }
+    let topics = BagTopics::default();
+    replay_log("bag_records", "fuzz.bag", |r, len| BagLog::from_reader(r, Path::new("fuzz.bag"), len, &topics));
+    replay_log("mcap_records", "fuzz.mcap", |r, len| McapLog::from_reader(r, Path::new("fuzz.mcap"), len, &topics));
 }
