@@ -116,20 +116,21 @@ impl LaserLog {
     pub fn open(path: &Path, options: &LogOptions) -> Result<LaserLog> {
         let format = LogFormat::detect(path)?;
         // Point clouds (ROS 2 bags) are cut as KITTI raw sweeps are.
-        let cloud_cutter =
-            match (&options.bag.cloud, format) {
-                (None, _) => None,
-                (Some(_), LogFormat::Ros2Mcap | LogFormat::Ros2Sqlite) => Some(
-                    kitti_raw::Cutter::new(options.kitti.cut.clone())
-                        .map_err(|m| Error::file(path, format!("point cloud cut configuration: {m}")))?,
-                ),
-                (Some(t), _) => return Err(Error::file(
+        let cloud_cutter = match (&options.bag.cloud, format) {
+            (None, _) => None,
+            (Some(_), LogFormat::Ros2Mcap | LogFormat::Ros2Sqlite) => Some(
+                kitti_raw::Cutter::new(options.kitti.cut.clone())
+                    .map_err(|m| Error::file(path, format!("point cloud cut configuration: {m}")))?,
+            ),
+            (Some(t), _) => {
+                return Err(Error::file(
                     path,
                     format!(
                         "point cloud topic {t:?}: only ROS 2 bags are read for point clouds, this is a {format} log"
                     ),
-                )),
-            };
+                ))
+            }
+        };
         let inner: Box<dyn Iterator<Item = Result<LogRecord>> + Send> = match format {
             LogFormat::RosBag => Box::new(bag::BagLog::open(path, &options.bag)?),
             LogFormat::Ros2Mcap => Box::new(mcap::McapLog::open(path, &options.bag)?.cutting_clouds(cloud_cutter)),
