@@ -71,19 +71,8 @@ pub struct SlamArgs {
 pub const MAX_FRAMES: usize = 1_000_000;
 
 fn load_config(path: Option<&Path>) -> Result<SlamConfig> {
-    let Some(path) = path else { return Ok(SlamConfig::default()) };
-    let text = slamcorr_io::read_text(path)?;
-    match toml::from_str::<SlamConfig>(&text) {
-        // Checked here, before the input is read: a refused configuration costs nothing.
-        Ok(cfg) => match cfg.validate() {
-            Ok(()) => Ok(cfg),
-            Err(e) => bail_input!("{}: {e}", path.display()),
-        },
-        Err(e) => {
-            let line = e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count()).unwrap_or(1);
-            bail_input!("{}:{line}: {}", path.display(), e.message())
-        }
-    }
+    // Checked here, before the input is read: a refused configuration costs nothing.
+    Ok(path.map(slamcorr_pipeline::slam_run::load_config).transpose()?.unwrap_or_default())
 }
 
 /// Runs the SLAM and writes its outputs; returns the summary (one line, plus a note when the

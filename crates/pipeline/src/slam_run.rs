@@ -19,6 +19,28 @@ use slamcorr_slam::{Slam, SlamConfig, TileKey, TileStore};
 use crate::progress::Progress;
 use crate::{bad_input, Context, Result};
 
+/// The SLAM configuration of the TOML file `path` (the `[config]` table layout of `slam.toml`:
+/// `slamcorr slam --config`), validated; errors name the file and the line.
+pub fn load_config(path: &Path) -> Result<SlamConfig> {
+    let text = slamcorr_io::read_text(path)?;
+    parse_config(&text, &path.display().to_string())
+}
+
+/// The SLAM configuration of a TOML text, validated; `name` (a file, `config`) prefixes errors,
+/// with the line of a parse error.
+pub fn parse_config(text: &str, name: &str) -> Result<SlamConfig> {
+    match toml::from_str::<SlamConfig>(text) {
+        Ok(cfg) => match cfg.validate() {
+            Ok(()) => Ok(cfg),
+            Err(e) => bad_input!("{name}: {e}"),
+        },
+        Err(e) => {
+            let line = e.span().map(|s| 1 + text[..s.start.min(text.len())].matches('\n').count()).unwrap_or(1);
+            bad_input!("{name}:{line}: {}", e.message())
+        }
+    }
+}
+
 /// Scans with the odometry pose paired to each.
 pub struct SlamInput {
     pub scans: Vec<Scan>,
