@@ -6,8 +6,9 @@
 //! The venv (`target/tmp/python/venv`, maturin, numpy and pytest of
 //! `crates/python/tests/requirements.txt`) is made once and kept; the wheel is built in its own
 //! target directory (`target/tmp/python/cargo`: the build directory of this `cargo test` is
-//! locked while it runs), incrementally after the first time. The profile is `release`, as
-//! `pip install ./crates/python` builds it.
+//! locked while it runs), incrementally after the first time, in the workspace's `pytest` profile
+//! (optimised only where the tests spend their time: `Cargo.toml`); `pip install ./crates/python`
+//! builds `release`.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -43,7 +44,7 @@ fn the_python_package_gives_the_cli_numbers() {
     run(
         "building the wheel",
         Command::new(venv.join("bin/maturin"))
-            .args(["build", "--release", "--locked", "--quiet", "-m"])
+            .args(["build", "--profile", "pytest", "--locked", "--quiet", "-m"])
             .arg(repo.join("crates/python/Cargo.toml"))
             .arg("-i")
             .arg(&python)
