@@ -1,4 +1,4 @@
-//! `slamcorr.read_log` and `slamcorr.Log`: a laser log (ROS1 bag, CARMEN, KITTI raw) read by
+//! `slamcorr.read_log` and `slamcorr.Log`: a laser log (ROS 1 or ROS 2 MCAP bag, CARMEN, KITTI raw) read by
 //! `slamcorr-io`, its odometry paired with each scan as `slamcorr slam` pairs it
 //! (`pipeline::slam_run::SlamInput::from_log`).
 
@@ -30,9 +30,10 @@ fn carmen_odometry(name: &str) -> PyResult<CarmenOdometry> {
     }
 }
 
-/// Reads a whole laser log: a ROS1 bag, a CARMEN log (plain or gzip), a KITTI raw drive directory
-/// or Velodyne `.bin`. The options are `slamcorr slam`'s: `scan_topic`, `odom_topic`,
-/// `ground_truth_topic` (bags), `carmen_odometry` (`auto`, `odom`, `embedded`).
+/// Reads a whole laser log: a ROS 1 bag, a ROS 2 bag (MCAP file or rosbag2 directory), a CARMEN
+/// log (plain or gzip), a KITTI raw drive directory or Velodyne `.bin`. The options are `slamcorr
+/// slam`'s: `scan_topic`, `odom_topic`, `ground_truth_topic` (bags), `carmen_odometry` (`auto`,
+/// `odom`, `embedded`).
 #[pyfunction]
 #[pyo3(signature = (path, *, scan_topic=None, odom_topic=None, ground_truth_topic=None, carmen_odometry="auto"))]
 pub fn read_log(
@@ -61,7 +62,7 @@ impl Log {
         &self.input.source
     }
 
-    /// `carmen`, `rosbag` or `kitti-raw`.
+    /// `carmen`, `rosbag`, `rosbag2-mcap` or `kitti-raw`.
     #[getter]
     fn format(&self) -> &'static str {
         self.format.name()

@@ -41,7 +41,7 @@ class Log:
     def path(self) -> str: ...
     @property
     def format(self) -> str:
-        """`carmen`, `rosbag` or `kitti-raw`."""
+        """`carmen`, `rosbag`, `rosbag2-mcap` or `kitti-raw`."""
     @property
     def scans(self) -> npt.NDArray[np.float32]:
         """(frames, beams) float32 ranges in metres (NaN or inf: no return); ValueError when the
@@ -65,7 +65,7 @@ def read_log(
     ground_truth_topic: Optional[str] = None,
     carmen_odometry: str = "auto",
 ) -> Log:
-    """Reads a ROS1 bag, a CARMEN log (plain or gzip) or a KITTI raw drive; the options are
+    """Reads a ROS 1 bag, a ROS 2 bag (MCAP), a CARMEN log (plain or gzip) or a KITTI raw drive; the options are
     `slamcorr slam`'s (`carmen_odometry`: `auto`, `odom` or `embedded`)."""
 
 class Slam:
