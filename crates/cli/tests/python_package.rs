@@ -50,7 +50,12 @@ fn the_python_package_gives_the_cli_numbers() {
             .arg(&python)
             .arg("--out")
             .arg(&wheels)
-            .env("CARGO_TARGET_DIR", dir.join("cargo")),
+            .env("CARGO_TARGET_DIR", dir.join("cargo"))
+            // The nested cargo makes its own jobserver: none is inherited from an outer make or cargo.
+            .env_remove("CARGO_MAKEFLAGS")
+            .env_remove("MAKEFLAGS")
+            .env_remove("MFLAGS")
+            .stdin(std::process::Stdio::null()),
     );
     let wheel = std::fs::read_dir(&wheels)
         .expect("the wheel directory")
