@@ -1,4 +1,4 @@
-//! `slamcorr.read_log` and `slamcorr.Log`: a laser log (ROS 1 or ROS 2 MCAP bag, CARMEN, KITTI raw) read by
+//! `slamcorr.read_log` and `slamcorr.Log`: a laser log (ROS 1 or ROS 2 MCAP / SQLite bag, CARMEN, KITTI raw) read by
 //! `slamcorr-io`, its odometry paired with each scan as `slamcorr slam` pairs it
 //! (`pipeline::slam_run::SlamInput::from_log`).
 
@@ -30,22 +30,23 @@ fn carmen_odometry(name: &str) -> PyResult<CarmenOdometry> {
     }
 }
 
-/// Reads a whole laser log: a ROS 1 bag, a ROS 2 bag (MCAP file or rosbag2 directory), a CARMEN
-/// log (plain or gzip), a KITTI raw drive directory or Velodyne `.bin`. The options are `slamcorr
-/// slam`'s: `scan_topic`, `odom_topic`, `ground_truth_topic` (bags), `carmen_odometry` (`auto`,
-/// `odom`, `embedded`).
+/// Reads a whole laser log: a ROS 1 bag, a ROS 2 bag (MCAP or SQLite `.db3` file, or a rosbag2
+/// directory), a CARMEN log (plain or gzip), a KITTI raw drive directory or Velodyne `.bin`. The
+/// options are `slamcorr slam`'s: `scan_topic`, `odom_topic`, `ground_truth_topic`, `cloud_topic`
+/// (ROS 2 PointCloud2 cut into scans) for bags, `carmen_odometry` (`auto`, `odom`, `embedded`).
 #[pyfunction]
-#[pyo3(signature = (path, *, scan_topic=None, odom_topic=None, ground_truth_topic=None, carmen_odometry="auto"))]
+#[pyo3(signature = (path, *, scan_topic=None, odom_topic=None, ground_truth_topic=None, cloud_topic=None, carmen_odometry="auto"))]
 pub fn read_log(
     py: Python<'_>,
     path: PathBuf,
     scan_topic: Option<String>,
     odom_topic: Option<String>,
     ground_truth_topic: Option<String>,
+    cloud_topic: Option<String>,
     carmen_odometry: &str,
 ) -> PyResult<Log> {
     let options = LogOptions {
-        bag: BagTopics { scan: scan_topic, odometry: odom_topic, ground_truth: ground_truth_topic },
+        bag: BagTopics { scan: scan_topic, odometry: odom_topic, ground_truth: ground_truth_topic, cloud: cloud_topic },
         carmen: CarmenOptions { odometry: self::carmen_odometry(carmen_odometry)?, ..CarmenOptions::default() },
         ..LogOptions::default()
     };
@@ -62,7 +63,7 @@ impl Log {
         &self.input.source
     }
 
-    /// `carmen`, `rosbag`, `rosbag2-mcap` or `kitti-raw`.
+    /// `carmen`, `rosbag`, `rosbag2-mcap`, `rosbag2-sqlite3` or `kitti-raw`.
     #[getter]
     fn format(&self) -> &'static str {
         self.format.name()

@@ -41,7 +41,7 @@ class Log:
     def path(self) -> str: ...
     @property
     def format(self) -> str:
-        """`carmen`, `rosbag`, `rosbag2-mcap` or `kitti-raw`."""
+        """`carmen`, `rosbag`, `rosbag2-mcap`, `rosbag2-sqlite3` or `kitti-raw`."""
     @property
     def scans(self) -> npt.NDArray[np.float32]:
         """(frames, beams) float32 ranges in metres (NaN or inf: no return); ValueError when the
@@ -63,10 +63,12 @@ def read_log(
     scan_topic: Optional[str] = None,
     odom_topic: Optional[str] = None,
     ground_truth_topic: Optional[str] = None,
+    cloud_topic: Optional[str] = None,
     carmen_odometry: str = "auto",
 ) -> Log:
-    """Reads a ROS 1 bag, a ROS 2 bag (MCAP), a CARMEN log (plain or gzip) or a KITTI raw drive; the options are
-    `slamcorr slam`'s (`carmen_odometry`: `auto`, `odom` or `embedded`)."""
+    """Reads a ROS 1 bag, a ROS 2 bag (MCAP or SQLite), a CARMEN log (plain or gzip) or a KITTI raw drive; the
+    options are `slamcorr slam`'s (`cloud_topic`: a ROS 2 PointCloud2 topic cut into scans; `carmen_odometry`:
+    `auto`, `odom` or `embedded`)."""
 
 class Slam:
     """The PML-style grid SLAM (docs/design.md §4)."""
