@@ -137,7 +137,8 @@ No likelihoods exist for these estimates, so there are no +ML / +dSML rows. The 
             let f = format!("figures/{name}-paths.png");
             write_bytes_atomic(&out.join(&f), &path_figure(&format!("KITTI {seq}: paths (x, y in m)"), &series)?)?;
             figures.push(f);
-            figures.push(super::report::write_heading_figure(out, &name, &gt, &est, &[("SiMpLE+dS", &c)])?);
+            let (e_raw, e_ds) = (slamcorr_metrics::frame_errors(&gt, &est)?, slamcorr_metrics::frame_errors(&gt, &c)?);
+            figures.push(super::report::write_heading_figure(out, &name, &e_raw, &[("SiMpLE+dS", &e_ds)])?);
         }
         let length_m = gt.path_lengths_m().last().copied().unwrap_or(0.0);
         section.track_info.insert(

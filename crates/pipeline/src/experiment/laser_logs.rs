@@ -192,13 +192,7 @@ pub fn section(
             write_bytes_atomic(&out.parent().unwrap_or(&out).join(&f), &png)?;
             results.figures.push(f);
             let root = out.parent().unwrap_or(&out);
-            results.figures.push(super::report::write_heading_figure(
-                root,
-                &name,
-                &log.reference,
-                est,
-                &[("SLAM+dSML", c)],
-            )?);
+            results.figures.push(super::report::write_heading_figure(root, &name, &e_raw, &[("SLAM+dSML", &e_fix)])?);
         }
         for (key, s) in &real.modules {
             let label = Module::from_key(key).map(|m| m.label()).unwrap_or("+dSML (simulated)");

@@ -135,15 +135,17 @@ pub fn write_figures(paths: &Paths, r: &mut Results) -> Result<()> {
         let f = format!("figures/{name}-errors.png");
         write_bytes_atomic(&paths.root.join(&f), &png)?;
         r.figures.push(f);
-        let mut modules = Vec::new();
-        for m in [Module::Ds, Module::Ml, Module::Dsml] {
+        // The +dSML errors are those above; the other modules' paths are read for this figure.
+        let mut errors = Vec::new();
+        for m in [Module::Ds, Module::Ml] {
             if r.tracks.get(name).is_some_and(|rows| rows.contains_key(&m)) {
                 let c = read_trajectory(&paths.corrected(name, m), TrajectoryFormat::Tum, None)?;
-                modules.push((format!("SLAM{}", m.label()), c));
+                errors.push((format!("SLAM{}", m.label()), metrics::frame_errors(&reference, &c)?));
             }
         }
-        let corrected: Vec<(&str, &Trajectory)> = modules.iter().map(|(n, c)| (n.as_str(), c)).collect();
-        r.figures.push(write_heading_figure(&paths.root, name, &reference, &raw, &corrected)?);
+        let mut corrected: Vec<(&str, &metrics::FrameErrors)> = errors.iter().map(|(n, e)| (n.as_str(), e)).collect();
+        corrected.push(("SLAM+dSML", &e_fix));
+        r.figures.push(write_heading_figure(&paths.root, name, &e_raw, &corrected)?);
         if let Some(png) = likelihood_png(name, &paths.slam(name))? {
             let f = format!("figures/{name}-likelihood.png");
             write_bytes_atomic(&paths.root.join(&f), &png)?;
@@ -155,22 +157,19 @@ pub fn write_figures(paths: &Paths, r: &mut Results) -> Result<()> {
     Ok(())
 }
 
-/// `figures/<name>-heading.png` under `root`: the SLAM's accumulated heading error against the
-/// heading each corrected estimate applied (all paired with `reference` by index); its name.
+/// `figures/<name>-heading.png` under `root`: the SLAM's accumulated heading error (from its
+/// frame errors `raw`) against the heading each corrected estimate applied (from theirs, paired
+/// with `raw` by index); its name.
 pub fn write_heading_figure(
     root: &Path,
     name: &str,
-    reference: &Trajectory,
-    raw: &Trajectory,
-    corrected: &[(&str, &Trajectory)],
+    raw: &metrics::FrameErrors,
+    corrected: &[(&str, &metrics::FrameErrors)],
 ) -> Result<String> {
-    let e_raw = metrics::frame_errors(reference, raw)?;
-    let errors = corrected.iter().map(|(_, c)| metrics::frame_errors(reference, c)).collect::<Result<Vec<_>, _>>()?;
-    let series: Vec<(&str, &metrics::FrameErrors)> = corrected.iter().map(|c| c.0).zip(&errors).collect();
     let png = heading_figure(
         &format!("{name}: accumulated heading, the SLAM's error and each correction's"),
-        &e_raw,
-        &series,
+        raw,
+        corrected,
     )?;
     let f = format!("figures/{name}-heading.png");
     write_bytes_atomic(&root.join(&f), &png)?;
