@@ -5,9 +5,7 @@
 //! same numbers, and `slamcorr report` regenerates the same report. The experiment runs once for
 //! all the tests of this file.
 
-mod pinned_figures;
-
-use pinned_figures::{
+use crate::pinned_figures::{
     assert_prints_as, assert_relations_match, freiburg_row, shared_data, FREIBURG, KITTI_DS_NRMSE_PCT,
     KITTI_SEGMENT_RATIO_MAX,
 };

@@ -3,9 +3,7 @@
 //! trajectory; the relation count exactly and the mean ± std of the absolute errors to the table's
 //! printed precision.
 
-mod pinned_figures;
-
-use pinned_figures::{assert_relations_match, freiburg_row, shared_data};
+use crate::pinned_figures::{assert_relations_match, freiburg_row, shared_data};
 use serde_json::Value;
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};

@@ -1,4 +1,4 @@
-//! The real-data figures that the CLI tests pin (`freiburg_relations.rs`, `experiment_cli.rs`), as
+//! The real-data figures that the CLI tests pin (the modules `freiburg_relations` and `experiment_cli`), as
 //! the README printed them up to b176b05 (its table "SLAM on the Freiburg benchmark" and its
 //! paragraph on the paper-scale study; the README now leaves them to the experiment's report), and
 //! the check "this number prints as the pinned figure". Shared by two test binaries, each of which
