@@ -112,10 +112,39 @@ impl Pose2 {
         Pose2::new(self.x + f * (other.x - self.x), self.y + f * (other.y - self.y), self.theta + f * dth)
     }
 
+    /// The SE(2) exponential: the pose reached from the identity by moving with the constant
+    /// body-frame twist `[vx, vy, ω]` for unit time (an arc, not a chord: `[1, 0, θ]` ends on the
+    /// circle of radius `1/θ`).
+    pub fn exp(twist: [f64; 3]) -> Pose2 {
+        let [vx, vy, w] = twist;
+        let (a, b) = arc_terms(w);
+        Pose2::new(a * vx - b * vy, b * vx + a * vy, w)
+    }
+
+    /// The SE(2) logarithm, the inverse of [`Pose2::exp`] for headings in (−π, π): the twist
+    /// `[vx, vy, ω]` that reaches this pose in unit time.
+    pub fn log(&self) -> [f64; 3] {
+        let w = self.theta;
+        let (a, b) = arc_terms(w);
+        // Inverse of [[a, −b], [b, a]].
+        let det = a * a + b * b;
+        [(a * self.x + b * self.y) / det, (a * self.y - b * self.x) / det, w]
+    }
+
     /// True when every component is finite.
     #[inline]
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
+    }
+}
+
+/// `sin θ / θ` and `(1 − cos θ) / θ`, by their series near 0 (where the quotients cancel).
+#[inline]
+fn arc_terms(w: f64) -> (f64, f64) {
+    if w.abs() < 1e-4 {
+        (1.0 - w * w / 6.0, w / 2.0 - w * w * w / 24.0)
+    } else {
+        (w.sin() / w, (1.0 - w.cos()) / w)
     }
 }
 
@@ -133,6 +162,30 @@ mod tests {
     use super::*;
     use approx::assert_abs_diff_eq;
     use proptest::prelude::*;
+
+    #[test]
+    fn exp_follows_the_arc_and_log_inverts_it() {
+        // A quarter turn at unit speed ends on the circle of radius 2/π around (0, 2/π).
+        let p = Pose2::exp([1.0, 0.0, std::f64::consts::FRAC_PI_2]);
+        let r = 2.0 / std::f64::consts::PI;
+        assert_abs_diff_eq!(p.x, r, epsilon = 1e-12);
+        assert_abs_diff_eq!(p.y, r, epsilon = 1e-12);
+        // Composing two halves is the whole: the twist is constant along the arc.
+        let half = Pose2::exp([0.5, 0.0, std::f64::consts::FRAC_PI_4]);
+        let whole = half.compose(&half);
+        assert_abs_diff_eq!(whole.x, p.x, epsilon = 1e-12);
+        assert_abs_diff_eq!(whole.y, p.y, epsilon = 1e-12);
+        // Straight motion, and both sides of the series' threshold agree.
+        assert_eq!(Pose2::exp([2.0, -1.0, 0.0]), Pose2::new(2.0, -1.0, 0.0));
+        let (below, above) = (Pose2::exp([1.0, 0.3, 0.99e-4]), Pose2::exp([1.0, 0.3, 1.01e-4]));
+        assert_abs_diff_eq!(below.y, above.y, epsilon = 2e-6);
+        for t in [[1.0, 0.5, 0.0], [1.0, 0.5, 1e-6], [-3.0, 0.2, 2.5], [0.0, 0.0, -1.0]] {
+            let back = Pose2::exp(t).log();
+            for k in 0..3 {
+                assert_abs_diff_eq!(back[k], t[k], epsilon = 1e-12);
+            }
+        }
+    }
     use proptest::test_runner::RngSeed;
 
     fn close(a: &Pose2, b: &Pose2, tol: f64) -> bool {

@@ -8,8 +8,9 @@ use crate::error::ConfigError;
 
 /// Everything the SLAM can be told. `SlamConfig::default()` is the one configuration used on all
 /// four Freiburg logs (README, "SLAM on the Freiburg benchmark"): 5 cm cells, 30 m beams, field
-/// σ 0.1 m, coarse stage on (±0.3 m, ±7.5°), odometry motion model with a 0.1 m / 2° prior, a
-/// scan integrated into the map after 0.1 m or 2° of motion.
+/// σ 0.1 m, coarse stage on (±0.3 m, ±7.5°), odometry motion model with a 0.1 m / 2° prior, no
+/// de-skew (the paper's PML-style SLAM; `motion.deskew` for a spinning sensor, docs/design.md
+/// §4.1), a scan integrated into the map after 0.1 m or 2° of motion.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct SlamConfig {
@@ -193,11 +194,16 @@ pub struct MotionConfig {
     pub prior_sigma_m: f64,
     /// Standard deviation of the motion prior on heading, degrees (0 = none).
     pub prior_sigma_deg: f64,
+    /// Undo a spinning sensor's motion distortion: each beam that carries a time offset
+    /// (`Scan::time_offsets_s`) is moved to the scan's stamp along the constant velocity of the
+    /// last two estimates, before matching and mapping (docs/design.md §4.1). Scans without
+    /// offsets are unchanged.
+    pub deskew: bool,
 }
 
 impl Default for MotionConfig {
     fn default() -> Self {
-        MotionConfig { model: MotionModel::Odometry, prior_sigma_m: 0.1, prior_sigma_deg: 2.0 }
+        MotionConfig { model: MotionModel::Odometry, prior_sigma_m: 0.1, prior_sigma_deg: 2.0, deskew: false }
     }
 }
 

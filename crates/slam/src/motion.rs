@@ -69,6 +69,21 @@ impl MotionState {
         Some(Prediction { pose, alternative })
     }
 
+    /// The robot's velocity towards `predicted` (the prediction for `stamp_s`) from the last
+    /// estimate, the body-frame twist `[vx, vy, ω]` (m/s, rad/s) that moves one onto the other,
+    /// for undoing motion distortion. With odometry it is the odometry's motion between the two
+    /// scans, so an error of the matcher does not feed back into the next scan's de-skew. `None`
+    /// before the first estimate or when the stamps are not 1 ms to 1 s apart (the disordered
+    /// stamps of old logs).
+    pub fn velocity(&self, stamp_s: f64, predicted: &Pose2) -> Option<[f64; 3]> {
+        let (t1, x1) = self.last?;
+        let dt = stamp_s - t1;
+        if !(1e-3..=1.0).contains(&dt) {
+            return None;
+        }
+        Some(predicted.relative_to(&x1).log().map(|v| v / dt))
+    }
+
     /// Records the estimate (and the odometry) of the scan just processed.
     pub fn update(&mut self, stamp_s: f64, world_from_robot: Pose2, odom_from_robot: Option<&Pose2>) {
         self.prev = self.last;

@@ -190,9 +190,12 @@ impl Slam {
         if odom_from_robot.is_some_and(|o| !o.is_finite()) {
             return Err(bad("non-finite odometry"));
         }
-        self.collect_beams(scan);
-
         let prediction = self.motion.predict(self.cfg.motion.model, scan.stamp_s, odom_from_robot);
+        let velocity = match (self.cfg.motion.deskew, prediction) {
+            (true, Some(p)) => self.motion.velocity(scan.stamp_s, &p.pose),
+            _ => None,
+        };
+        self.collect_beams(scan, velocity);
         let mut predicted = prediction.map_or_else(Pose2::identity, |p| p.pose);
         let (mut centre, mut pose, mut best, mut best_score) = (
             predicted,
@@ -324,7 +327,12 @@ impl Slam {
     }
 
     /// Fills the scoring points (hits within `max_range_m`, robot frame) and the map-update beams.
-    fn collect_beams(&mut self, scan: &Scan) {
+    /// With `velocity` (`MotionState::velocity`) and per-beam time offsets, each endpoint is
+    /// moved from the robot's pose at its beam's time to the pose at the stamp: a beam `τ`
+    /// seconds after the stamp saw the robot at `exp(τ · [vx, vy, ω])` of the stamp's pose
+    /// (constant velocity, as KISS-ICP de-skews).
+    fn collect_beams(&mut self, scan: &Scan, velocity: Option<[f64; 3]>) {
+        let offsets = velocity.and(scan.time_offsets_s.as_deref()).filter(|t| t.len() == scan.beam_count());
         let max_range = self.cfg.grid.max_range_m;
         let no_return_clear = self.cfg.grid.no_return_clear_m;
         let stride = self.cfg.coarse.beam_stride.max(1) as usize;
@@ -353,7 +361,11 @@ impl Slam {
             let hit = scan.is_hit(i) && r < max_range;
             let (s, c) = self.trig[i];
             let r_use = if no_return { no_return_clear } else { r.min(max_range) };
-            let p = scan.robot_from_sensor.transform_point([r_use * c, r_use * s]);
+            let mut p = scan.robot_from_sensor.transform_point([r_use * c, r_use * s]);
+            if let (Some(t), Some([vx, vy, w])) = (offsets, velocity) {
+                let tau = f64::from(t[i]);
+                p = Pose2::exp([vx * tau, vy * tau, w * tau]).transform_point(p);
+            }
             if hit {
                 if self.points.len().is_multiple_of(stride) {
                     self.coarse_points.push([p[0] as f32, p[1] as f32]);

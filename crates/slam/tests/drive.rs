@@ -177,3 +177,56 @@ fn odometry_with_the_wrong_sign_is_overruled_by_the_scans() {
     // second hypothesis never taken.
     assert!(max_err < 0.2, "SLAM max translation error {max_err} m");
 }
+
+/// Scans of a spinning sensor along `truth` (0.1 s a frame, one sweep a frame): beam `i` of `n`
+/// is cast from the pose a fraction `i / n` of the way to the next frame (the constant twist
+/// between the two), and carries that time offset. The SLAM's estimate is for the stamp.
+fn swept_scans(truth: &[Pose2], beams: usize) -> Vec<slamcorr_geom::Scan> {
+    let hall = Scene::hall();
+    let fov = 2.0 * std::f64::consts::PI;
+    (0..truth.len() - 1)
+        .map(|k| {
+            let mut scan = hall.scan(&truth[k], 0.1 * k as f64, beams, fov, 30.0);
+            let twist = truth[k + 1].relative_to(&truth[k]).log();
+            let mut offsets = Vec::with_capacity(beams);
+            for i in 0..beams {
+                let f = i as f64 / beams as f64;
+                let at = truth[k].compose(&Pose2::exp(twist.map(|v| v * f)));
+                let a = at.theta + scan.angle_rad(i);
+                scan.ranges_m[i] = hall.cast(at.x, at.y, a.cos(), a.sin(), 30.0) as f32;
+                offsets.push((0.1 * f) as f32);
+            }
+            scan.time_offsets_s = Some(offsets);
+            scan
+        })
+        .collect()
+}
+
+#[test]
+fn deskewing_a_spinning_sensor_removes_its_motion_distortion() {
+    let truth = hall_path();
+    let scans = swept_scans(&truth, 720);
+    let start = truth[0];
+    let rms = |deskew: bool| {
+        let mut cfg = SlamConfig::default();
+        cfg.motion.deskew = deskew;
+        let mut slam = Slam::new(cfg).unwrap();
+        let (mut se_t, mut se_r) = (0.0, 0.0);
+        for (k, scan) in scans.iter().enumerate() {
+            let odom = truth[k].relative_to(&start);
+            let est = slam.process(scan, Some(&odom)).unwrap().world_from_robot;
+            let e = est.relative_to(&odom);
+            se_t += e.translation_norm().powi(2);
+            se_r += e.theta.powi(2);
+        }
+        let n = scans.len() as f64;
+        ((se_t / n).sqrt(), (se_r / n).sqrt().to_degrees())
+    };
+    let (raw_t, raw_r) = rms(false);
+    let (fix_t, fix_r) = rms(true);
+    println!("RMS error, distorted {raw_t:.4} m {raw_r:.3}°, de-skewed {fix_t:.4} m {fix_r:.3}°");
+    assert!(raw_r > 0.3, "the sweep must distort for this test to mean anything: {raw_r}°");
+    // The de-skew uses the motion since the last scan for the sweep that follows it, so it is
+    // wrong for the scan after each change of leg; the heading gains most.
+    assert!(fix_r < 0.5 * raw_r && fix_t < 0.8 * raw_t, "de-skewing must cut the errors");
+}
