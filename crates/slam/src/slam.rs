@@ -288,7 +288,10 @@ impl Slam {
     }
 
     /// Whether `a` lies outside half the coarse window around `b` (in position or heading): then
-    /// a coarse stage around `b` alone could miss it.
+    /// a coarse stage around `b` alone could miss it. The position test is a square in `b`'s own
+    /// frame, not along the map axes of the window's offsets: the map-axes square, a circle and
+    /// no test at all (always scoring `a`) were measured and lost on fr079 at every 4th scan
+    /// (BENCHMARKS.md, "Alternatives measured and removed").
     fn outside_half_coarse(&self, a: &Pose2, b: &Pose2) -> bool {
         let k = &self.cfg.coarse;
         let d = a.relative_to(b);
