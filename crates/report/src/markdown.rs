@@ -101,7 +101,7 @@ fn trajectory_table(out: &mut String, modules: &BTreeMap<Module, Evaluation>) {
     let _ = writeln!(out, "|---|---:|---:|---:|---:|---:|---:|---:|");
     let raw = modules.get(&Module::Slam);
     for (m, e) in modules {
-        let applied = raw.filter(|_| *m != Module::Slam).map(|r| applied_heading_deg(r, e));
+        let applied = raw.filter(|_| m.is_learned()).map(|r| applied_heading_deg(r, e));
         let _ = writeln!(
             out,
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -127,7 +127,7 @@ fn trajectory_summary(out: &mut String, r: &Results) {
     let mut worse = Vec::new();
     for (name, modules) in all {
         let Some(raw) = modules.get(&Module::Slam) else { continue };
-        for m in [Module::Ds, Module::Ml, Module::Dsml] {
+        for m in [Module::Deskew, Module::Ds, Module::Ml, Module::Dsml] {
             let Some(e) = modules.get(&m) else { continue };
             let t = |e: &Evaluation| e.kitti.as_ref().map(|k| k.t_err_pct);
             let (t0, t1) = (t(raw), t(e));
@@ -147,7 +147,7 @@ fn trajectory_summary(out: &mut String, r: &Results) {
                 cell(Some(a0), 3),
                 cell(Some(a1), 3),
                 cell(Some(accumulated_heading_deg(raw)), 2),
-                cell(Some(applied_heading_deg(raw, e)), 2),
+                cell(m.is_learned().then(|| applied_heading_deg(raw, e)), 2),
                 cell(e.rot.dmsd_rad.map(|v| v * DEG_PER_RAD), 4),
             ));
         }
@@ -164,7 +164,8 @@ fn trajectory_summary(out: &mut String, r: &Results) {
         out,
         "KITTI t_err (%, segments of 100–800 m; `-` on a track shorter than 100 m) and APE (m, trans RMSE from the same start pose), SLAM → corrected. \
 The SLAM's accumulated heading error `Σ ε_θ` is what a perfect correction applies; a correction that applies a different amount turns the path by the difference, which the trajectory keeps. \
-rot dMSD > 0: the correction adds heading bias.\n"
+rot dMSD > 0: the correction adds heading bias. \
+`SLAM de-skewed` (simulated tracks): the same SLAM with `[motion] deskew = true` and no correction, the alternative to learning the sweep's motion distortion.\n"
     );
     let _ = writeln!(out, "| track | module | KITTI t_err (%) | APE (m) | SLAM's accumulated heading error (°) | heading applied (°) | rot dMSD (°) | trajectory |");
     let _ = writeln!(out, "|---|---|---:|---:|---:|---:|---:|---|");

@@ -16,11 +16,14 @@ use std::collections::BTreeMap;
 /// [`Evaluation`] per module, SI units; 1 had cm / degree blocks).
 pub const RESULTS_FORMAT_VERSION: u32 = 2;
 
-/// The rows of the paper's tables: the raw SLAM, the three correction modules and the baselines.
+/// The rows of the paper's tables: the raw SLAM, the three correction modules and the baselines,
+/// and the SLAM run again with de-skew (`[motion] deskew`, simulated tracks: the alternative to
+/// learning the motion distortion, docs/design.md §5).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Module {
     Slam,
+    Deskew,
     Ds,
     Ml,
     Dsml,
@@ -29,12 +32,19 @@ pub enum Module {
 }
 
 impl Module {
-    pub const ALL: [Module; 6] = [Module::Slam, Module::Ds, Module::Ml, Module::Dsml, Module::Bias, Module::Ridge];
+    pub const ALL: [Module; 7] =
+        [Module::Slam, Module::Deskew, Module::Ds, Module::Ml, Module::Dsml, Module::Bias, Module::Ridge];
+
+    /// The rows that a model makes (all but the SLAM's own runs).
+    pub fn is_learned(self) -> bool {
+        !matches!(self, Module::Slam | Module::Deskew)
+    }
 
     /// Key in `results.json`.
     pub fn key(self) -> &'static str {
         match self {
             Module::Slam => "slam",
+            Module::Deskew => "deskew",
             Module::Ds => "ds",
             Module::Ml => "ml",
             Module::Dsml => "dsml",
@@ -47,6 +57,7 @@ impl Module {
     pub fn label(self) -> &'static str {
         match self {
             Module::Slam => "SLAM",
+            Module::Deskew => "SLAM de-skewed",
             Module::Ds => "+dS",
             Module::Ml => "+ML",
             Module::Dsml => "+dSML",

@@ -46,7 +46,7 @@ fn grid(m: Module) -> Option<learn::SelectConfig> {
         Module::Ds => Some(g(&[3, 5], &[24], &[1], &[8])),
         Module::Ml => Some(g(&[3], &[24], &[1], &[9])),
         Module::Dsml => Some(g(&[3], &[24], &[1, 2], &[8])),
-        Module::Slam | Module::Bias | Module::Ridge => None,
+        Module::Slam | Module::Deskew | Module::Bias | Module::Ridge => None,
     }
 }
 

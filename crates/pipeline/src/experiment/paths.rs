@@ -25,6 +25,10 @@ impl Paths {
     pub fn slam(&self, name: &str) -> PathBuf {
         self.root.join("slam").join(name)
     }
+    /// `slam-deskew/<name>`: the SLAM run of a test or validation track with de-skew.
+    pub fn slam_deskew(&self, name: &str) -> PathBuf {
+        self.root.join("slam-deskew").join(name)
+    }
     /// `models/<module>`: a model with its `selection.json`.
     pub fn model(&self, m: Module) -> PathBuf {
         self.root.join("models").join(m.key())

@@ -1,8 +1,9 @@
-//! Stage 2: the SLAM (default configuration) on every track into `slam/<name>`, tracks in
-//! parallel (one thread each), cached per track under the key of its simulation and the
+//! Stage 2: the SLAM (default configuration) on every track into `slam/<name>`, and with de-skew
+//! (`[motion] deskew`) on the test and validation tracks into `slam-deskew/<name>`, tracks in
+//! parallel (one thread each), cached per run under the key of its simulation and the
 //! configuration.
 
-use slamcorr_sim::ProtocolTrack;
+use slamcorr_sim::{ProtocolTrack, Split};
 use slamcorr_slam::SlamConfig;
 
 use super::cache::{cached, key_of, mark, unmark};
@@ -22,6 +23,13 @@ pub fn config_text() -> Result<String> {
     toml::to_string(&SlamConfig::default()).map_err(|e| Error::Failed(e.to_string()))
 }
 
+/// The default configuration with de-skew, the baseline row `SLAM de-skewed`.
+fn deskewed() -> SlamConfig {
+    let mut cfg = SlamConfig::default();
+    cfg.motion.deskew = true;
+    cfg
+}
+
 /// Runs the SLAM on the tracks whose key changed; returns every run's key and whether any work
 /// was done.
 pub fn stage(
@@ -34,20 +42,35 @@ pub fn stage(
 ) -> Result<(Vec<String>, bool)> {
     let cfg = config_text()?;
     let keys: Vec<String> = sim_keys.iter().map(|k| key_of(&format!("slam v1 {k} {cfg}"))).collect();
-    let mut todo: Vec<usize> =
-        (0..tracks.len()).filter(|&i| force || !cached(&paths.slam(&tracks[i].spec.name), &keys[i])).collect();
+    let skew_cfg = toml::to_string(&deskewed()).map_err(|e| Error::Failed(e.to_string()))?;
+    // Every run to do: (track, de-skewed?, key).
+    let mut todo: Vec<(usize, bool, String)> = Vec::new();
+    for (i, t) in tracks.iter().enumerate() {
+        if force || !cached(&paths.slam(&t.spec.name), &keys[i]) {
+            todo.push((i, false, keys[i].clone()));
+        }
+        let skew_key = key_of(&format!("slam v1 {} {skew_cfg}", sim_keys[i]));
+        if t.split != Split::Train && (force || !cached(&paths.slam_deskew(&t.spec.name), &skew_key)) {
+            todo.push((i, true, skew_key));
+        }
+    }
     // Longest first, so the long validation circuit does not run alone at the end.
-    todo.sort_by_key(|&i| std::cmp::Reverse(tracks[i].spec.length_m as u64));
+    todo.sort_by_key(|&(i, _, _)| std::cmp::Reverse(tracks[i].spec.length_m as u64));
     progress.start("slam", todo.len());
     parallel(todo.len(), jobs, &|j| {
-        let t = &tracks[todo[j]];
-        let out = paths.slam(&t.spec.name);
+        let (i, skew, key) = &todo[j];
+        let t = &tracks[*i];
+        let (out, config, what) = if *skew {
+            (paths.slam_deskew(&t.spec.name), deskewed(), "slamcorr slam, default configuration with [motion] deskew")
+        } else {
+            (paths.slam(&t.spec.name), SlamConfig::default(), "slamcorr slam, default configuration")
+        };
         progress.item(&t.spec.name);
         unmark(&out)?;
         let input = SlamInput::from_track(&paths.track(t))?;
-        run_slam(input, SlamConfig::default(), "built-in config", &options(), &out, &Quiet)
+        run_slam(input, config, "built-in config", &options(), &out, &Quiet)
             .context(|| format!("SLAM on {}", t.spec.name))?;
-        mark(&out, &keys[todo[j]], "slamcorr slam, default configuration")?;
+        mark(&out, key, what)?;
         progress.advance(1);
         Ok(())
     })?;

@@ -25,15 +25,15 @@ use crate::pairs::paired_run;
 use crate::progress::Progress;
 use crate::{bad_input, Context, Error, Result};
 
-/// The modules the study trains: every row of the tables but the raw SLAM.
+/// The modules the study trains: every row of the tables but the SLAM's own runs.
 pub fn learned() -> Vec<Module> {
-    Module::ALL.into_iter().filter(|m| *m != Module::Slam).collect()
+    Module::ALL.into_iter().filter(|m| m.is_learned()).collect()
 }
 
 /// The training configuration of each learned row of the tables.
 pub(super) fn module_config(m: Module, seed: u64) -> Option<TrainConfig> {
     let mut cfg = match m {
-        Module::Slam => return None,
+        Module::Slam | Module::Deskew => return None,
         Module::Ds => TrainConfig::paper(Features::DS),
         Module::Ml => TrainConfig::paper(Features::ML),
         Module::Dsml => TrainConfig::paper(Features::DSML),
@@ -61,7 +61,7 @@ fn selection_grid(m: Module, scale: Scale) -> Option<learn::SelectConfig> {
         Module::Ds => Some(g(&[3, 5, 7], &[24], &[1], &[4, 8])),
         Module::Ml => Some(g(&[3], &[12, 24], &[1, 2], &[9, 25])),
         Module::Dsml => Some(g(&[3, 5], &[12, 24], &[1, 2], &[8, 25])),
-        Module::Slam | Module::Bias | Module::Ridge => None,
+        Module::Slam | Module::Deskew | Module::Bias | Module::Ridge => None,
     }
 }
 
