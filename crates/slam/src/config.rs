@@ -195,9 +195,9 @@ pub struct MotionConfig {
     /// Standard deviation of the motion prior on heading, degrees (0 = none).
     pub prior_sigma_deg: f64,
     /// Undo a spinning sensor's motion distortion: each beam that carries a time offset
-    /// (`Scan::time_offsets_s`) is moved to the scan's stamp along the constant velocity of the
-    /// last two estimates, before matching and mapping (docs/design.md §4.1). Scans without
-    /// offsets are unchanged.
+    /// (`Scan::time_offsets_s`) is moved to the scan's stamp along the twist from the last
+    /// estimate to this scan's prediction (the odometry's motion when there is odometry), before
+    /// matching and mapping (docs/design.md §4.1). Scans without offsets are unchanged.
     pub deskew: bool,
 }
 
