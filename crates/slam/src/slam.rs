@@ -335,7 +335,7 @@ impl Slam {
     /// seconds after the stamp saw the robot at `exp(τ · [vx, vy, ω])` of the stamp's pose
     /// (constant velocity, as KISS-ICP de-skews).
     fn collect_beams(&mut self, scan: &Scan, velocity: Option<[f64; 3]>) {
-        let offsets = velocity.and(scan.time_offsets_s.as_deref()).filter(|t| t.len() == scan.beam_count());
+        let skew = scan.time_offsets_s.as_deref().filter(|t| t.len() == scan.beam_count()).zip(velocity);
         let max_range = self.cfg.grid.max_range_m;
         let no_return_clear = self.cfg.grid.no_return_clear_m;
         let stride = self.cfg.coarse.beam_stride.max(1) as usize;
@@ -365,7 +365,7 @@ impl Slam {
             let (s, c) = self.trig[i];
             let r_use = if no_return { no_return_clear } else { r.min(max_range) };
             let mut p = scan.robot_from_sensor.transform_point([r_use * c, r_use * s]);
-            if let (Some(t), Some([vx, vy, w])) = (offsets, velocity) {
+            if let Some((t, [vx, vy, w])) = skew {
                 let tau = f64::from(t[i]);
                 p = Pose2::exp([vx * tau, vy * tau, w * tau]).transform_point(p);
             }

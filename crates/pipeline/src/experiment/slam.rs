@@ -20,7 +20,12 @@ pub fn options() -> SlamRunOptions {
 
 /// The default configuration as TOML: part of every SLAM stage's cache key.
 pub fn config_text() -> Result<String> {
-    toml::to_string(&SlamConfig::default()).map_err(|e| Error::Failed(e.to_string()))
+    text_of(&SlamConfig::default())
+}
+
+/// A configuration as TOML, for a cache key.
+fn text_of(cfg: &SlamConfig) -> Result<String> {
+    toml::to_string(cfg).map_err(|e| Error::Failed(e.to_string()))
 }
 
 /// The default configuration with de-skew, the baseline row `SLAM de-skewed`.
@@ -42,7 +47,7 @@ pub fn stage(
 ) -> Result<(Vec<String>, bool)> {
     let cfg = config_text()?;
     let keys: Vec<String> = sim_keys.iter().map(|k| key_of(&format!("slam v1 {k} {cfg}"))).collect();
-    let skew_cfg = toml::to_string(&deskewed()).map_err(|e| Error::Failed(e.to_string()))?;
+    let skew_cfg = text_of(&deskewed())?;
     // Every run to do: (track, de-skewed?, key).
     let mut todo: Vec<(usize, bool, String)> = Vec::new();
     for (i, t) in tracks.iter().enumerate() {
