@@ -6,9 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn data() -> PathBuf {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/freiburg");
-    assert!(d.is_dir(), "shared data missing: {}", d.display());
-    d
+    crate::pinned_figures::shared_data().join("freiburg")
 }
 
 fn tmp(name: &str) -> PathBuf {

@@ -294,7 +294,7 @@ fn slamcorr(args: &[&dyn AsArg]) {
 }
 
 fn mit_bag() -> Vec<u8> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/freiburg/bags/mit-csail.orig.bag");
+    let p = crate::pinned_figures::shared_data().join("freiburg/bags/mit-csail.orig.bag");
     assert!(p.is_file(), "shared data missing: {}", p.display());
     std::fs::read(p).unwrap()
 }

@@ -11,9 +11,7 @@ use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 fn shared_data(rel: &str) -> PathBuf {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    assert!(root.is_dir(), "real data missing: {} must exist (the repo's ../shared/data)", root.display());
-    root.join(rel)
+    crate::pinned_figures::shared_data().join(rel)
 }
 
 fn scratch(name: &str) -> PathBuf {

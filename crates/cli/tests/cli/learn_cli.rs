@@ -8,9 +8,7 @@ use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 fn kitti(rel: &str) -> String {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/kitti");
-    assert!(root.is_dir(), "real data missing: {} must exist (the repo's ../shared/data)", root.display());
-    root.join(rel).display().to_string()
+    crate::pinned_figures::shared_data().join("kitti").join(rel).display().to_string()
 }
 
 fn slamcorr(args: &[&str]) -> Output {

@@ -5,9 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn shared_data(rel: &str) -> PathBuf {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    assert!(root.is_dir(), "real data missing: {} must exist (the repo's ../shared/data)", root.display());
-    root.join(rel)
+    crate::pinned_figures::shared_data().join(rel)
 }
 
 /// Runs `slamcorr args` in `dir`; asserts exit 2, a message naming `victim` as an output that is

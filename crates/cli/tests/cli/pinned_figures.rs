@@ -7,7 +7,8 @@
 
 use std::path::{Path, PathBuf};
 
-/// `../shared/data` beside the repository; panics (never skips) when it is missing.
+/// `../shared/data` beside the repository; panics (never skips) when it is missing. Every module
+/// of this test binary finds the real data through it.
 pub fn shared_data() -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
     assert!(

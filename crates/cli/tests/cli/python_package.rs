@@ -23,8 +23,7 @@ fn run(what: &str, cmd: &mut Command) -> String {
 #[test]
 fn the_python_package_gives_the_cli_numbers() {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let data = repo.join("../shared/data");
-    assert!(data.is_dir(), "real data missing: {} must exist (the repo's ../shared/data)", data.display());
+    crate::pinned_figures::shared_data();
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("python");
     let venv = dir.join("venv");
     let python = venv.join("bin/python");

@@ -6,9 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn freiburg(rel: &str) -> PathBuf {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/freiburg");
-    assert!(root.is_dir(), "real data missing: {} must exist (the repo's ../shared/data)", root.display());
-    root.join(rel)
+    crate::pinned_figures::shared_data().join("freiburg").join(rel)
 }
 
 fn slamcorr(args: &[&str]) -> Output {

@@ -21,7 +21,7 @@ fn repo() -> PathBuf {
 }
 
 fn ros1_bag(name: &str) -> PathBuf {
-    let p = repo().join(format!("../shared/data/freiburg/bags/{name}.orig.bag"));
+    let p = crate::pinned_figures::shared_data().join(format!("freiburg/bags/{name}.orig.bag"));
     assert!(p.is_file(), "shared data missing: {}", p.display());
     p
 }
@@ -459,7 +459,7 @@ fn an_sqlite_bag_with_a_write_ahead_log_is_refused() {
 /// is its `velodyne_points/timestamps*.txt` with the six real HDL-64 sweeps of `kitti/velodyne/`
 /// as `velodyne_points/data/0000000000.bin …`: (drive, [mcap bag, sqlite bag]).
 fn kitti_drive_and_bags() -> (PathBuf, [PathBuf; 2]) {
-    let shared = repo().join("../shared/data/kitti");
+    let shared = crate::pinned_figures::shared_data().join("kitti");
     let raw = shared.join("raw_2011_09_26_drive_0001/velodyne_points");
     assert!(raw.is_dir(), "shared data missing: {}", raw.display());
     let drive = repo().join("target/kitti-drive/drive_0001");

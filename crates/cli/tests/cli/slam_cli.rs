@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn bag() -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/freiburg/bags/mit-csail.orig.bag");
+    let p = crate::pinned_figures::shared_data().join("freiburg/bags/mit-csail.orig.bag");
     assert!(p.is_file(), "shared data missing: {}", p.display());
     p
 }
