@@ -76,9 +76,11 @@ fn run_and_kill(args: &[&str], out: &Path, at: &At) -> bool {
             At::Exists(p) => p.exists(),
         };
         if now {
-            child.kill().unwrap(); // SIGKILL
-            child.wait().unwrap();
-            return true;
+            // SIGKILL. A child that exited 0 between the check and the signal was not killed: it
+            // finished (a loaded machine can let it commit in that window) and must have left the
+            // new output.
+            child.kill().unwrap();
+            return !child.wait().unwrap().success();
         }
         assert!(started.elapsed() < Duration::from_secs(60), "slamcorr {args:?}: {at} never came");
         std::thread::sleep(Duration::from_millis(1));
