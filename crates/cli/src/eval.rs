@@ -252,17 +252,10 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             args.spread.as_deref(),
         ],
     )?;
-    if !(args.t_max_diff >= 0.0 && args.t_max_diff.is_finite()) {
-        bail_input!("--t-max-diff must be a non-negative number of seconds, got {}", args.t_max_diff);
-    }
-    if !(args.relations_max_gap >= 0.0 && args.relations_max_gap.is_finite()) {
-        bail_input!("--relations-max-gap must be a non-negative number of seconds, got {}", args.relations_max_gap);
-    }
-    if !(args.delta > 0.0 && args.delta.is_finite()) || (args.delta_unit == DeltaUnit::F && args.delta.fract() != 0.0) {
-        bail_input!("--delta must be positive (a whole number of frames with --delta-unit f), got {}", args.delta);
-    }
-    if !(args.delta_tol >= 0.0 && args.delta_tol.is_finite()) {
-        bail_input!("--delta-tol must be a finite relative tolerance ≥ 0, got {}", args.delta_tol);
+    let params = eval_params(args);
+    let flag = |field: &str| format!("--{}", field.replace('_', "-"));
+    if let Err(msg) = evaluation::check_params(&params, args.t_max_diff, args.relations_max_gap, flag) {
+        bail_input!("{msg}");
     }
     let est_format = resolve_format(&args.est, args.est_format, args.format, "--est-format or --format")?;
     let est = load(&args.est, est_format, args.times.as_deref())?;
@@ -283,7 +276,6 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         None => None,
     };
     let title = args.est.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let params = eval_params(args);
 
     let mut scored = None;
     let mut association = None;

@@ -87,6 +87,28 @@ pub fn associate(gt: Input, est: Input, corrected: Option<Input>, t_max_diff_s: 
     Ok(Associated { gt: gt_sel, est: est_sel, corrected: corrected_sel, method: pairing.method() })
 }
 
+/// Checks the evaluation's parameters before anything is read, naming each as the caller spells
+/// it: `name("delta_tol")` is `--delta-tol` for the CLI and `delta_tol` for Python.
+pub fn check_params(
+    params: &EvalParams,
+    t_max_diff_s: f64,
+    relations_max_gap_s: f64,
+    name: impl Fn(&str) -> String,
+) -> std::result::Result<(), String> {
+    for (field, v) in [("t_max_diff", t_max_diff_s), ("relations_max_gap", relations_max_gap_s)] {
+        if !(v >= 0.0 && v.is_finite()) {
+            return Err(format!("{} must be a non-negative number of seconds, got {v}", name(field)));
+        }
+    }
+    params.rpe.validate().map_err(|e| match e {
+        metrics::Error::InvalidParameter { name: field, value, why } => {
+            let field = if field == "rel_delta_tol" { "delta_tol" } else { field };
+            format!("{} {why}, got {value}", name(field))
+        }
+        other => other.to_string(),
+    })
+}
+
 /// The evaluation of the associated estimate and of its correction (relative to the estimate's).
 pub fn evaluate(a: &Associated, params: &EvalParams) -> Result<(Evaluation, Option<Evaluation>)> {
     let raw = metrics::evaluate(&a.gt, &a.est, None, params)?;

@@ -39,38 +39,6 @@ fn spreads(obj: &Bound<'_, PyAny>) -> PyResult<(Vec<FrameSpread>, PathBuf)> {
     Ok((rows.collect(), PathBuf::from("<spread>")))
 }
 
-fn params(
-    align: &str,
-    delta: f64,
-    delta_unit: &str,
-    all_pairs: bool,
-    delta_tol: f64,
-    pairs_from_reference: bool,
-) -> PyResult<EvalParams> {
-    let unit = match delta_unit {
-        "f" => metrics::DeltaUnit::Frames,
-        "m" => metrics::DeltaUnit::Meters,
-        other => return Err(bad(format!("delta_unit: {other:?}; expected \"f\" (frames) or \"m\" (metres)"))),
-    };
-    if !(delta > 0.0 && delta.is_finite()) || (unit == metrics::DeltaUnit::Frames && delta.fract() != 0.0) {
-        return Err(bad(format!(
-            "delta must be positive (a whole number of frames with delta_unit \"f\"), got {delta}"
-        )));
-    }
-    if !(delta_tol >= 0.0 && delta_tol.is_finite()) {
-        return Err(bad(format!("delta_tol must be a finite relative tolerance ≥ 0, got {delta_tol}")));
-    }
-    let alignment = match align {
-        "none" => metrics::Alignment::None,
-        "se2" => metrics::Alignment::Se2,
-        other => return Err(bad(format!("align: {other:?}; expected \"none\" or \"se2\""))),
-    };
-    Ok(EvalParams {
-        rpe: metrics::RpeParams { delta, unit, all_pairs, rel_delta_tol: delta_tol, pairs_from_reference },
-        alignment,
-    })
-}
-
 /// Scores an estimate against ground truth as `slamcorr eval --json` does and returns its JSON
 /// as a dict: the estimate's evaluation at the top level, `association`, `corrected`,
 /// `relations`, `spread`. `gt`, `est`, `corrected`: `Trajectory`s or trajectory files (`format`,
@@ -99,15 +67,19 @@ pub fn evaluate<'py>(
     relations_max_gap: f64,
     spread: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if !(t_max_diff >= 0.0 && t_max_diff.is_finite()) {
-        return Err(bad(format!("t_max_diff must be a non-negative number of seconds, got {t_max_diff}")));
-    }
-    if !(relations_max_gap >= 0.0 && relations_max_gap.is_finite()) {
-        return Err(bad(format!(
-            "relations_max_gap must be a non-negative number of seconds, got {relations_max_gap}"
-        )));
-    }
-    let params = params(align, delta, delta_unit, all_pairs, delta_tol, pairs_from_reference)?;
+    let unit = match delta_unit {
+        "f" => metrics::DeltaUnit::Frames,
+        "m" => metrics::DeltaUnit::Meters,
+        other => return Err(bad(format!("delta_unit: {other:?}; expected \"f\" (frames) or \"m\" (metres)"))),
+    };
+    let alignment = match align {
+        "none" => metrics::Alignment::None,
+        "se2" => metrics::Alignment::Se2,
+        other => return Err(bad(format!("align: {other:?}; expected \"none\" or \"se2\""))),
+    };
+    let rpe = metrics::RpeParams { delta, unit, all_pairs, rel_delta_tol: delta_tol, pairs_from_reference };
+    let params = EvalParams { rpe, alignment };
+    evaluation::check_params(&params, t_max_diff, relations_max_gap, str::to_string).map_err(bad)?;
     let gt = gt.filter(|g| !g.is_none());
     if gt.is_none() && relations.is_none() {
         return Err(bad("give gt, or relations"));

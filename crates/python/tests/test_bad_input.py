@@ -90,7 +90,7 @@ def test_correct_and_evaluate_refuse_bad_arguments(ds_model):
     short = slamcorr.Trajectory(np.zeros((2, 3)))
     with pytest.raises(ValueError):
         slamcorr.correct(model, short)
-    with pytest.raises(ValueError, match="delta must be positive"):
+    with pytest.raises(ValueError, match="delta must be a whole number of frames"):
         slamcorr.evaluate(est, est, delta=1.5)
     with pytest.raises(ValueError, match="align"):
         slamcorr.evaluate(est, est, align="sim3")

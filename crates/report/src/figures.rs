@@ -1,6 +1,7 @@
 //! Trajectory overlays (paper Figures 5/6) and error histograms (paper Figure 7), as PNG bytes.
 
 use crate::{Error, Result};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::sync::Once;
 
@@ -65,6 +66,43 @@ pub(crate) fn encode_png(title: &str, rgb: &[u8], width: u32, height: u32) -> Re
     Ok(out)
 }
 
+/// The charts of this crate: f64 axes drawn into an in-memory RGB buffer.
+pub(crate) type Chart<'a, 'b> = ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The mesh with its axis descriptions; `sizes` are the tick labels' and the descriptions' points.
+pub(crate) fn draw_axes(chart: &mut Chart, title: &str, x_desc: &str, y_desc: &str, sizes: (u32, u32)) -> Result<()> {
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style((FAMILY, sizes.0))
+        .axis_desc_style((FAMILY, sizes.1))
+        .draw()
+        .map_err(draw_err(title))
+}
+
+/// The series names in a framed, nearly opaque white box.
+pub(crate) fn draw_legend<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    title: &str,
+    font_size: u32,
+    position: SeriesLabelPosition,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .label_font((FAMILY, font_size))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(position)
+        .draw()
+        .map_err(draw_err(title))
+}
+
+/// A line series' legend mark: a short thick stroke of its colour.
+pub(crate) fn line_mark(color: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+}
+
 /// Padded range of values, never empty.
 fn padded_range(lo: f64, hi: f64, pad_frac: f64) -> (f64, f64) {
     let span = (hi - lo).max(1e-9);
@@ -102,14 +140,7 @@ pub fn path_figure(title: &str, series: &[PathSeries]) -> Result<Vec<u8>> {
             .y_label_area_size(90)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(draw_err(title))?;
-        chart
-            .configure_mesh()
-            .x_desc("x (m)")
-            .y_desc("y (m)")
-            .label_style((FAMILY, 16))
-            .axis_desc_style((FAMILY, 18))
-            .draw()
-            .map_err(draw_err(title))?;
+        draw_axes(&mut chart, title, "x (m)", "y (m)", (16, 18))?;
         for (i, s) in series.iter().enumerate() {
             let color = COLORS[i % COLORS.len()];
             let style = ShapeStyle::from(&color).stroke_width(if i == 0 { 3 } else { 2 });
@@ -117,16 +148,9 @@ pub fn path_figure(title: &str, series: &[PathSeries]) -> Result<Vec<u8>> {
                 .draw_series(LineSeries::new(s.points.iter().copied(), style))
                 .map_err(draw_err(title))?
                 .label(s.name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
+                .legend(line_mark(color));
         }
-        chart
-            .configure_series_labels()
-            .label_font((FAMILY, 18))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(draw_err(title))?;
+        draw_legend(&mut chart, title, 18, SeriesLabelPosition::UpperLeft)?;
         root.present().map_err(draw_err(title))?;
     }
     encode_png(title, &rgb, width, height)
@@ -192,14 +216,7 @@ fn draw_histogram_panel(
         .y_label_area_size(80)
         .build_cartesian_2d(lo..hi, 0.0..top)
         .map_err(draw_err(title))?;
-    chart
-        .configure_mesh()
-        .x_desc(panel.x_label.as_str())
-        .y_desc("fraction of frames")
-        .label_style((FAMILY, 15))
-        .axis_desc_style((FAMILY, 17))
-        .draw()
-        .map_err(draw_err(title))?;
+    draw_axes(&mut chart, title, &panel.x_label, "fraction of frames", (15, 17))?;
     for (i, (s, frac)) in panel.series.iter().zip(&fractions).enumerate() {
         // Skip the ground-truth colour: histograms show estimates only.
         let color = COLORS[(i + 1) % COLORS.len()];
@@ -213,14 +230,7 @@ fn draw_histogram_panel(
             .label(format!("{} (n = {})", s.name, s.values.len()))
             .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], color.mix(0.6).filled()));
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(draw_err(title))?;
-    Ok(())
+    draw_legend(&mut chart, title, 16, SeriesLabelPosition::MiddleRight)
 }
 
 /// PNG decoding and pixel counting for the figure tests of this crate.

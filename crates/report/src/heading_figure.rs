@@ -4,7 +4,7 @@
 //! that follows the first line removes the drift; one that departs from it adds heading the
 //! trajectory then carries, whatever its frame-level NRMSE. Degrees.
 
-use crate::figures::{draw_err, encode_png, register_font, COLORS, FAMILY};
+use crate::figures::{draw_axes, draw_err, draw_legend, encode_png, line_mark, register_font, COLORS, FAMILY};
 use crate::{Error, Result};
 use plotters::prelude::*;
 use slamcorr_geom::units::DEG_PER_RAD;
@@ -57,14 +57,7 @@ pub fn heading_figure(title: &str, raw: &FrameErrors, corrected: &[(&str, &Frame
             .y_label_area_size(85)
             .build_cartesian_2d(0.0..frames as f64, (lo - pad)..(hi + pad))
             .map_err(draw_err(title))?;
-        chart
-            .configure_mesh()
-            .x_desc("frame")
-            .y_desc("accumulated heading (°)")
-            .label_style((FAMILY, 16))
-            .axis_desc_style((FAMILY, 18))
-            .draw()
-            .map_err(draw_err(title))?;
+        draw_axes(&mut chart, title, "frame", "accumulated heading (°)", (16, 18))?;
         for (i, (name, ys)) in curves.iter().enumerate() {
             // Black for the SLAM's error, then the estimates' colours after red (the SLAM's in
             // the other figures).
@@ -74,16 +67,9 @@ pub fn heading_figure(title: &str, raw: &FrameErrors, corrected: &[(&str, &Frame
                 .draw_series(LineSeries::new(points, color.stroke_width(if i == 0 { 3 } else { 2 })))
                 .map_err(draw_err(title))?
                 .label(name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
+                .legend(line_mark(color));
         }
-        chart
-            .configure_series_labels()
-            .label_font((FAMILY, 16))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(draw_err(title))?;
+        draw_legend(&mut chart, title, 16, SeriesLabelPosition::UpperLeft)?;
         root.present().map_err(draw_err(title))?;
     }
     encode_png(title, &rgb, width, height)

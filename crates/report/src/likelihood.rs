@@ -1,7 +1,7 @@
 //! The paper's Figure 3 analogue: the SLAM's likelihood over its candidate positions at the best
 //! heading, one panel per frame (e.g. a distinctive and an ambiguous one), as PNG bytes.
 
-use crate::figures::{draw_err, encode_png, register_font, FAMILY};
+use crate::figures::{draw_axes, draw_err, encode_png, register_font, FAMILY};
 use crate::{Error, Result};
 use plotters::prelude::*;
 
@@ -39,14 +39,7 @@ pub fn likelihood_figure(title: &str, panels: &[LikelihoodPanel]) -> Result<Vec<
                 .y_label_area_size(70)
                 .build_cartesian_2d(-r..r, -r..r)
                 .map_err(draw_err(title))?;
-            chart
-                .configure_mesh()
-                .x_desc("x offset (m, map frame)")
-                .y_desc("y offset (m, map frame)")
-                .label_style((FAMILY, 15))
-                .axis_desc_style((FAMILY, 17))
-                .draw()
-                .map_err(draw_err(title))?;
+            draw_axes(&mut chart, title, "x offset (m, map frame)", "y offset (m, map frame)", (15, 17))?;
             let h = 0.5 * panel.step_m * 0.95;
             let shade = |p: f64| {
                 let f = p.clamp(0.0, 1.0);

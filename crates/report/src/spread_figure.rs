@@ -5,7 +5,7 @@
 //! line predicts nothing. Along-track in centimetres, heading in degrees. `slamcorr eval --plot`
 //! draws it with `--spread`.
 
-use crate::figures::{draw_err, encode_png, register_font, COLORS, FAMILY};
+use crate::figures::{draw_axes, draw_err, draw_legend, encode_png, line_mark, register_font, COLORS, FAMILY};
 use crate::{Error, Result};
 use plotters::prelude::*;
 use slamcorr_geom::units::{CM_PER_M, DEG_PER_RAD};
@@ -54,14 +54,9 @@ fn draw_panel(
         .y_label_area_size(80)
         .build_cartesian_2d(0.0..x1, 0.0..y1)
         .map_err(draw_err(title))?;
-    chart
-        .configure_mesh()
-        .x_desc(format!("mean ensemble spread of the bin ({unit})"))
-        .y_desc(format!("mean |error| of the corrected frames ({unit})"))
-        .label_style((FAMILY, 15))
-        .axis_desc_style((FAMILY, 17))
-        .draw()
-        .map_err(draw_err(title))?;
+    let (x_desc, y_desc) =
+        (format!("mean ensemble spread of the bin ({unit})"), format!("mean |error| of the corrected frames ({unit})"));
+    draw_axes(&mut chart, title, &x_desc, &y_desc, (15, 17))?;
     for (i, (name, c)) in datasets.iter().enumerate() {
         // The series colours after the ground truth's black.
         let color = COLORS[(i + 1) % COLORS.len()];
@@ -70,18 +65,10 @@ fn draw_panel(
             .draw_series(LineSeries::new(points(c), color.stroke_width(2)))
             .map_err(draw_err(title))?
             .label(format!("{name} (Spearman {rho})"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3)));
+            .legend(line_mark(color));
         chart.draw_series(points(c).into_iter().map(|p| Circle::new(p, 4, color.filled()))).map_err(draw_err(title))?;
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 16))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
-        .draw()
-        .map_err(draw_err(title))?;
-    Ok(())
+    draw_legend(&mut chart, title, 16, SeriesLabelPosition::LowerRight)
 }
 
 #[cfg(test)]

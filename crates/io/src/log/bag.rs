@@ -21,13 +21,13 @@
 //! mounting `robot_from_sensor` of a scan is the `/tf_static` transform whose child is the scan's
 //! `frame_id` (one level, the parent taken as the robot), when one came before it; else identity.
 
-use super::reading::{open, read_err, read_up_to};
+use super::reading::{next_record, open, read_err, read_up_to, Ahead, DecodeAhead};
 use super::record::LogRecord;
 use super::ros_msg::{self, MsgKind};
 pub use super::topics::BagTopics;
 use super::topics::{check_selected_topics, topic_use, MessageDecoder, Use};
 use crate::{Error, Result};
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -220,7 +220,7 @@ pub struct BagLog<R> {
     uses: BTreeMap<u32, Use>,
     connections: BTreeMap<u32, Connection>,
     decoder: MessageDecoder,
-    pending: VecDeque<LogRecord>,
+    ahead: Ahead,
     index_pos: u64,
     conn_count: u32,
     chunk_count: u32,
@@ -232,7 +232,6 @@ pub struct BagLog<R> {
     header_buf: Vec<u8>,
     data_buf: Vec<u8>,
     chunk_buf: Vec<u8>,
-    done: bool,
 }
 
 impl BagLog<std::io::BufReader<std::fs::File>> {
@@ -266,7 +265,7 @@ impl<R: Read> BagLog<R> {
             uses: BTreeMap::new(),
             connections: BTreeMap::new(),
             decoder: MessageDecoder::default(),
-            pending: VecDeque::new(),
+            ahead: Ahead::default(),
             index_pos: 0,
             conn_count: 0,
             chunk_count: 0,
@@ -278,7 +277,6 @@ impl<R: Read> BagLog<R> {
             header_buf: Vec::new(),
             data_buf: Vec::new(),
             chunk_buf: Vec::new(),
-            done: false,
         };
         let at = log.offset;
         match log.read_record()? {
@@ -365,7 +363,7 @@ impl<R: Read> BagLog<R> {
 
     /// Advances until some records are pending or the bag ends.
     fn fill(&mut self) -> Result<()> {
-        while self.pending.is_empty() {
+        while self.ahead.records.is_empty() {
             let at = self.offset;
             let in_index = at >= self.index_pos;
             let record = self.read_record()?;
@@ -458,7 +456,7 @@ impl<R: Read> BagLog<R> {
         }
         check_selected_topics(&self.topics, self.connections.values().map(|c| c.topic.as_str()))
             .map_err(|msg| Error::file(&self.path, msg))?;
-        self.done = true;
+        self.ahead.ended = true;
         Ok(())
     }
 
@@ -531,7 +529,7 @@ impl<R: Read> BagLog<R> {
                     *self.last_chunk_counts.entry(conn).or_insert(0) += 1;
                     let decoded = self.decoder.decode(use_, &mut ros_msg::Cursor::new(data)).transpose();
                     match decoded {
-                        Some(Ok(r)) => self.pending.push_back(r),
+                        Some(Ok(r)) => self.ahead.records.push_back(r),
                         Some(Err(e)) => {
                             let topic = self.connections.get(&conn).map(|c| c.topic.clone()).unwrap_or_default();
                             return Err(in_chunk(format!(
@@ -587,22 +585,18 @@ pub(crate) fn decompress_capped(stream: impl Read, size: u32, out: &mut Vec<u8>)
     Ok(())
 }
 
+impl<R: Read> DecodeAhead for BagLog<R> {
+    fn ahead(&mut self) -> &mut Ahead {
+        &mut self.ahead
+    }
+    fn decode_more(&mut self) -> Result<()> {
+        self.fill()
+    }
+}
+
 impl<R: Read> Iterator for BagLog<R> {
     type Item = Result<LogRecord>;
     fn next(&mut self) -> Option<Self::Item> {
-        if let Some(r) = self.pending.pop_front() {
-            return Some(Ok(r));
-        }
-        if self.done {
-            return None;
-        }
-        match self.fill() {
-            Ok(()) => self.pending.pop_front().map(Ok),
-            Err(e) => {
-                self.done = true;
-                self.pending.clear();
-                Some(Err(e))
-            }
-        }
+        next_record(self)
     }
 }

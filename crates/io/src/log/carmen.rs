@@ -25,12 +25,11 @@
 //! embedded in each laser line. FLASER carries no range limits: `range_max` is
 //! [`CarmenOptions::flaser_range_max_m`] and a range of 0 (no return) is below `range_min`.
 
-use super::reading::{open_buffered, read_err};
+use super::reading::{next_record, open_buffered, read_err, Ahead, DecodeAhead};
 use super::record::{GroundTruth, LogRecord};
 use crate::text::strip_bom;
 use crate::{bounds, Error, Result};
 use slamcorr_geom::{Odometry, Pose2, Scan};
-use std::collections::VecDeque;
 use std::io::{BufRead, Read, Write};
 use std::path::{Path, PathBuf};
 
@@ -275,8 +274,7 @@ pub struct CarmenLog {
     /// Lines that have the shape of a CARMEN message ([`is_message`]), read or skipped.
     messages: u64,
     buf: Vec<u8>,
-    pending: VecDeque<LogRecord>,
-    done: bool,
+    ahead: Ahead,
 }
 
 /// Longest line accepted, bytes: 16 MiB. A `ROBOTLASER1` line of 4000 beams with remissions is
@@ -339,8 +337,7 @@ impl CarmenLog {
             line_no: 0,
             messages: 0,
             buf: Vec::new(),
-            pending: VecDeque::new(),
-            done: false,
+            ahead: Ahead::default(),
         })
     }
 
@@ -375,9 +372,9 @@ impl CarmenLog {
         match msg {
             CarmenMessage::Laser { scan, odom_from_robot } => {
                 let stamp_s = scan.stamp_s;
-                self.pending.push_back(LogRecord::Scan(scan));
+                self.ahead.records.push_back(LogRecord::Scan(scan));
                 if let (false, Some(pose)) = (self.use_odom_lines, odom_from_robot) {
-                    self.pending.push_back(LogRecord::Odometry(Odometry {
+                    self.ahead.records.push_back(LogRecord::Odometry(Odometry {
                         stamp_s,
                         odom_from_robot: pose,
                         linear_mps: None,
@@ -385,8 +382,8 @@ impl CarmenLog {
                     }));
                 }
             }
-            CarmenMessage::Odom(o) if self.use_odom_lines => self.pending.push_back(LogRecord::Odometry(o)),
-            CarmenMessage::TruePos(g) => self.pending.push_back(LogRecord::GroundTruth(g)),
+            CarmenMessage::Odom(o) if self.use_odom_lines => self.ahead.records.push_back(LogRecord::Odometry(o)),
+            CarmenMessage::TruePos(g) => self.ahead.records.push_back(LogRecord::GroundTruth(g)),
             CarmenMessage::Odom(_) | CarmenMessage::Skipped => {}
         }
         Ok(true)
@@ -412,25 +409,22 @@ fn has_odom_lines(path: &Path) -> Result<bool> {
     }
 }
 
+impl DecodeAhead for CarmenLog {
+    fn ahead(&mut self) -> &mut Ahead {
+        &mut self.ahead
+    }
+    fn decode_more(&mut self) -> Result<()> {
+        if !self.next_line()? {
+            self.ahead.ended = true;
+        }
+        Ok(())
+    }
+}
+
 impl Iterator for CarmenLog {
     type Item = Result<LogRecord>;
     fn next(&mut self) -> Option<Self::Item> {
-        loop {
-            if let Some(r) = self.pending.pop_front() {
-                return Some(Ok(r));
-            }
-            if self.done {
-                return None;
-            }
-            match self.next_line() {
-                Ok(true) => {}
-                Ok(false) => self.done = true,
-                Err(e) => {
-                    self.done = true;
-                    return Some(Err(e));
-                }
-            }
-        }
+        next_record(self)
     }
 }
 

@@ -26,11 +26,11 @@
 
 use super::bag::{decompress_capped, MAX_CHUNK_SIZE};
 use super::kitti_raw::Cutter;
-use super::reading::{open, read_err, read_up_to};
+use super::reading::{next_record, open, read_err, read_up_to, Ahead, DecodeAhead};
 use super::record::LogRecord;
 use super::topics::{check_selected_topics, ros2_topic_use, BagTopics, MessageDecoder, Use};
 use crate::{Error, Result};
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
@@ -111,7 +111,6 @@ struct Statistics {
 enum Section {
     Data,
     Summary,
-    Done,
 }
 
 /// A streaming MCAP reader: [`LogRecord`]s from the messages, in file order.
@@ -125,7 +124,7 @@ pub struct McapLog<R> {
     channels: BTreeMap<u16, Channel>,
     uses: BTreeMap<u16, Use>,
     decoder: MessageDecoder,
-    pending: VecDeque<LogRecord>,
+    ahead: Ahead,
     section: Section,
     messages: BTreeMap<u16, u64>,
     statistics: Option<Statistics>,
@@ -165,7 +164,7 @@ impl<R: Read> McapLog<R> {
             channels: BTreeMap::new(),
             uses: BTreeMap::new(),
             decoder: MessageDecoder::default(),
-            pending: VecDeque::new(),
+            ahead: Ahead::default(),
             section: Section::Data,
             messages: BTreeMap::new(),
             statistics: None,
@@ -253,7 +252,7 @@ impl<R: Read> McapLog<R> {
 
     /// Advances until some records are pending or the file ends.
     fn fill(&mut self) -> Result<()> {
-        while self.pending.is_empty() && self.section != Section::Done {
+        while self.ahead.records.is_empty() && !self.ahead.ended {
             let at = self.offset;
             let Some((opcode, len)) = self.read_record_head()? else {
                 return Err(self.err(at, "file ends before the footer record: the file is truncated"));
@@ -321,7 +320,7 @@ impl<R: Read> McapLog<R> {
         }
         check_selected_topics(&self.topics, self.channels.values().map(|c| c.topic.as_str()))
             .map_err(|msg| Error::file(&self.path, msg))?;
-        self.section = Section::Done;
+        self.ahead.ended = true;
         Ok(())
     }
 
@@ -399,7 +398,7 @@ impl<R: Read> McapLog<R> {
             return Ok(());
         }
         match self.decoder.decode_cdr(use_, data) {
-            Ok(Some(r)) => self.pending.push_back(r),
+            Ok(Some(r)) => self.ahead.records.push_back(r),
             Ok(None) => {}
             Err(e) => {
                 let topic = self.channels.get(&channel).map(|c| c.topic.as_str()).unwrap_or_default();
@@ -489,22 +488,18 @@ impl<R: Read> McapLog<R> {
     }
 }
 
+impl<R: Read> DecodeAhead for McapLog<R> {
+    fn ahead(&mut self) -> &mut Ahead {
+        &mut self.ahead
+    }
+    fn decode_more(&mut self) -> Result<()> {
+        self.fill()
+    }
+}
+
 impl<R: Read> Iterator for McapLog<R> {
     type Item = Result<LogRecord>;
     fn next(&mut self) -> Option<Self::Item> {
-        if let Some(r) = self.pending.pop_front() {
-            return Some(Ok(r));
-        }
-        if self.section == Section::Done {
-            return None;
-        }
-        match self.fill() {
-            Ok(()) => self.pending.pop_front().map(Ok),
-            Err(e) => {
-                self.section = Section::Done;
-                self.pending.clear();
-                Some(Err(e))
-            }
-        }
+        next_record(self)
     }
 }

@@ -1,6 +1,8 @@
 //! Opening and reading the files of a log, with errors that name the file.
 
+use super::record::LogRecord;
 use crate::{Error, Result};
+use std::collections::VecDeque;
 use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -53,5 +55,40 @@ pub(crate) fn rosbag2_storage_file(path: &Path) -> Result<PathBuf> {
             path,
             format!("rosbag2 directory with {n} storage files (a split bag): not supported, give one file"),
         )),
+    }
+}
+
+/// The records a reader has decoded ahead of its caller (a line's, a chunk's or a batch's
+/// worth), and whether its input has ended.
+#[derive(Debug, Default)]
+pub(crate) struct Ahead {
+    pub records: VecDeque<LogRecord>,
+    pub ended: bool,
+}
+
+/// A log reader that decodes ahead; [`next_record`] is its `Iterator::next`.
+pub(crate) trait DecodeAhead {
+    fn ahead(&mut self) -> &mut Ahead;
+    /// Decodes at least one more record into [`Ahead::records`], or sets [`Ahead::ended`].
+    fn decode_more(&mut self) -> Result<()>;
+}
+
+/// The next record of a reader that decodes ahead. The first error ends the reading: what was
+/// decoded with it but not yet returned is dropped, and every later call returns `None`.
+pub(crate) fn next_record(reader: &mut impl DecodeAhead) -> Option<Result<LogRecord>> {
+    loop {
+        let ahead = reader.ahead();
+        if let Some(record) = ahead.records.pop_front() {
+            return Some(Ok(record));
+        }
+        if ahead.ended {
+            return None;
+        }
+        if let Err(e) = reader.decode_more() {
+            let ahead = reader.ahead();
+            ahead.ended = true;
+            ahead.records.clear();
+            return Some(Err(e));
+        }
     }
 }

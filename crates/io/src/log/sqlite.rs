@@ -23,13 +23,13 @@
 
 use super::bag::MAX_CHUNK_SIZE;
 use super::kitti_raw::Cutter;
-use super::reading::{open, read_err, read_up_to};
+use super::reading::{next_record, open, read_err, read_up_to, Ahead, DecodeAhead};
 use super::record::LogRecord;
 use super::topics::{check_selected_topics, ros2_topic_use, BagTopics, MessageDecoder, Use};
 use crate::{Error, Result};
 use rusqlite::types::{Value, ValueRef};
 use rusqlite::{Connection, OpenFlags};
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The first 16 bytes of an SQLite database file.
@@ -59,10 +59,9 @@ pub struct Db3Log {
     conn: Connection,
     topics: BTreeMap<i64, Topic>,
     decoder: MessageDecoder,
-    pending: VecDeque<LogRecord>,
+    ahead: Ahead,
     /// The `id` of the last message read.
     last_id: i64,
-    done: bool,
 }
 
 /// `file:` URI of a path that opens it read-only and immutable; every byte but unreserved ones
@@ -166,9 +165,8 @@ impl Db3Log {
             conn,
             topics: BTreeMap::new(),
             decoder: MessageDecoder::default(),
-            pending: VecDeque::new(),
+            ahead: Ahead::default(),
             last_id: i64::MIN,
-            done: false,
         };
         log.check_table("topics", &TOPIC_COLUMNS)?;
         log.check_table("messages", &MESSAGE_COLUMNS)?;
@@ -251,7 +249,7 @@ impl Db3Log {
         Ok(())
     }
 
-    /// Reads the next batch of messages; `done` when there are none.
+    /// Reads the next batch of messages; the input has ended when there are none.
     fn fill(&mut self) -> Result<()> {
         let mut stmt = self
             .conn
@@ -292,7 +290,7 @@ impl Db3Log {
             }
             bytes += data.len();
             match self.decoder.decode_cdr(topic.use_, data) {
-                Ok(Some(r)) => self.pending.push_back(r),
+                Ok(Some(r)) => self.ahead.records.push_back(r),
                 Ok(None) => {}
                 Err(e) => {
                     return Err(at_row(format!("on {:?}: byte {} of the message: {}", topic.name, e.offset, e.msg)))
@@ -303,28 +301,25 @@ impl Db3Log {
             }
         }
         if n == 0 {
-            self.done = true;
+            self.ahead.ended = true;
         }
         Ok(())
+    }
+}
+
+impl DecodeAhead for Db3Log {
+    fn ahead(&mut self) -> &mut Ahead {
+        &mut self.ahead
+    }
+    fn decode_more(&mut self) -> Result<()> {
+        self.fill()
     }
 }
 
 impl Iterator for Db3Log {
     type Item = Result<LogRecord>;
     fn next(&mut self) -> Option<Self::Item> {
-        loop {
-            if let Some(r) = self.pending.pop_front() {
-                return Some(Ok(r));
-            }
-            if self.done {
-                return None;
-            }
-            if let Err(e) = self.fill() {
-                self.done = true;
-                self.pending.clear();
-                return Some(Err(e));
-            }
-        }
+        next_record(self)
     }
 }
 
