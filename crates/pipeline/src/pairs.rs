@@ -2,7 +2,7 @@
 //! a SLAM run (by nearest timestamp within 0.01 s when both are stamped, else by index), as
 //! training and scoring need it.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use slamcorr_geom::{Pose2, Trajectory};
 use slamcorr_io::{read_slam_run, read_trajectory, SlamRun, TrajectoryFormat};
@@ -37,13 +37,23 @@ pub struct Paired {
     pub run: SlamRun,
 }
 
-/// The run in `slam_dir` (with its likelihoods when asked) paired with the ground truth of the
-/// track directory `track_dir`.
-pub fn paired_run(track_dir: &Path, slam_dir: &Path, likelihoods: bool) -> Result<Paired> {
-    let gt_path = track_dir.join(slamcorr_io::track::GROUNDTRUTH_TUM);
-    let gt = read_trajectory(&gt_path, TrajectoryFormat::Tum, None)?;
+/// The ground truth of a track directory, and the path it was read from (for errors).
+pub struct TrackTruth {
+    pub path: PathBuf,
+    pub trajectory: Trajectory,
+}
+
+/// Reads the ground truth of the track directory `track_dir`.
+pub fn track_truth(track_dir: &Path) -> Result<TrackTruth> {
+    let path = track_dir.join(slamcorr_io::track::GROUNDTRUTH_TUM);
+    let trajectory = read_trajectory(&path, TrajectoryFormat::Tum, None)?;
+    Ok(TrackTruth { path, trajectory })
+}
+
+/// The run in `slam_dir` (with its likelihoods when asked) paired with its track's ground truth.
+pub fn paired_run(truth: &TrackTruth, slam_dir: &Path, likelihoods: bool) -> Result<Paired> {
     let run = read_slam_run(slam_dir, likelihoods)?;
     let est_path = slam_dir.join(slamcorr_io::slam_run::TRAJECTORY);
-    let poses = reference_poses(&gt_path, &gt, true, &est_path, &run.trajectory, true)?;
+    let poses = reference_poses(&truth.path, &truth.trajectory, true, &est_path, &run.trajectory, true)?;
     Ok(Paired { reference: Trajectory::new(run.trajectory.stamps().to_vec(), poses), run })
 }

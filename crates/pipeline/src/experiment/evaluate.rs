@@ -16,7 +16,7 @@ use slamcorr_sim::{ProtocolTrack, Split};
 use super::paths::Paths;
 use super::train::Trained;
 use crate::evaluation::correction_spread;
-use crate::pairs::paired_run;
+use crate::pairs::{paired_run, track_truth};
 use crate::progress::Progress;
 use crate::Result;
 
@@ -57,7 +57,8 @@ pub fn stage(
     for t in eval {
         let name = &t.spec.name;
         progress.item(name);
-        let p = paired_run(&paths.track(t), &paths.slam(name), true)?;
+        let truth = track_truth(&paths.track(t))?;
+        let p = paired_run(&truth, &paths.slam(name), true)?;
         let raw = score(&p.reference, &p.run.trajectory, None)?;
         let mut rows = BTreeMap::new();
         for (&m, model) in &trained.models {
@@ -81,7 +82,7 @@ pub fn stage(
             TrackInfo { split: t.split.name().into(), frames: p.reference.len(), length_m, paper_table },
         );
         // The de-skewed SLAM (stage 2), scored like a correction and kept beside them.
-        let skew = paired_run(&paths.track(t), &paths.slam_deskew(name), false)?;
+        let skew = paired_run(&truth, &paths.slam_deskew(name), false)?;
         write_trajectory(&paths.corrected(name, Module::Deskew), TrajectoryFormat::Tum, &skew.run.trajectory)?;
         rows.insert(Module::Deskew, score(&skew.reference, &skew.run.trajectory, Some(&raw))?);
         rows.insert(Module::Slam, raw);

@@ -21,7 +21,7 @@ use super::jobs::parallel;
 use super::paths::Paths;
 use super::scale::Scale;
 use crate::model_files::{load_model, save_model};
-use crate::pairs::paired_run;
+use crate::pairs::{paired_run, track_truth};
 use crate::progress::Progress;
 use crate::{bad_input, Context, Error, Result};
 
@@ -139,7 +139,7 @@ pub fn stage(
     let mut run_layout: Option<learn::CandidateLayout> = None;
     for &i in &train {
         let t = &tracks[i];
-        let p = paired_run(&paths.track(t), &paths.slam(&t.spec.name), true)?;
+        let p = paired_run(&track_truth(&paths.track(t))?, &paths.slam(&t.spec.name), true)?;
         match (&run_layout, &p.run.layout) {
             (None, Some(x)) => run_layout = Some(x.clone()),
             (Some(a), Some(b)) if a != b => bad_input!(
