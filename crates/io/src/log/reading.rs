@@ -69,7 +69,8 @@ pub(crate) struct Ahead {
 /// A log reader that decodes ahead; [`next_record`] is its `Iterator::next`.
 pub(crate) trait DecodeAhead {
     fn ahead(&mut self) -> &mut Ahead;
-    /// Decodes at least one more record into [`Ahead::records`], or sets [`Ahead::ended`].
+    /// Decodes more of the input into [`Ahead::records`] (maybe nothing: a comment line, a
+    /// message on an unselected topic), or sets [`Ahead::ended`] at its end.
     fn decode_more(&mut self) -> Result<()>;
 }
 
