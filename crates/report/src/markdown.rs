@@ -165,7 +165,7 @@ fn trajectory_summary(out: &mut String, r: &Results) {
         "KITTI t_err (%, segments of 100–800 m; `-` on a track shorter than 100 m) and APE (m, trans RMSE from the same start pose), SLAM → corrected. \
 The SLAM's accumulated heading error `Σ ε_θ` is what a perfect correction applies; a correction that applies a different amount turns the path by the difference, which the trajectory keeps. \
 rot dMSD > 0: the correction adds heading bias. \
-`SLAM de-skewed` (simulated tracks): the same SLAM with `[motion] deskew = true` and no correction, the alternative to learning the sweep's motion distortion.\n"
+`SLAM de-skewed` (simulated test tracks): the same SLAM with `[motion] deskew = true` and no correction, the alternative to learning the sweep's motion distortion.\n"
     );
     let _ = writeln!(out, "| track | module | KITTI t_err (%) | APE (m) | SLAM's accumulated heading error (°) | heading applied (°) | rot dMSD (°) | trajectory |");
     let _ = writeln!(out, "|---|---|---:|---:|---:|---:|---:|---|");

@@ -194,9 +194,14 @@ fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
             .unwrap_or_else(|| panic!("{name}: no row"));
         assert!(line.contains(&row), "{name}: {line} lacks {row}");
     }
-    // The de-skewed SLAM beside the corrections on every evaluated track: its own run, its
-    // summary row from its results.json numbers.
+    // The de-skewed SLAM beside the corrections on every test track: its own run, its summary
+    // row from its results.json numbers; the validation circuit has none.
     for (name, modules) in r["tracks"].as_object().unwrap() {
+        if r["track_info"][name]["split"] != "test" {
+            assert!(modules.get("deskew").is_none(), "{name}");
+            assert!(!dir.join(format!("slam-deskew/{name}")).exists(), "{name}");
+            continue;
+        }
         let (raw, skew) = (&modules["slam"], &modules["deskew"]);
         let ape = |e: &Value| e["ape"]["trans_m"]["rmse"].as_f64().unwrap();
         assert!(dir.join(format!("slam-deskew/{name}/trajectory.tum")).is_file(), "{name}");
@@ -222,10 +227,10 @@ fn tiny_protocol_report_matches_results_json_and_reruns_from_cache() {
     // A rerun comes from the cache (stages 1-3 take 0 s, and no cached stage, the real-data ones
     // included, is recomputed: no stage.json is rewritten) with the same numbers.
     let marks = stage_marks(dir);
-    // 7 tracks, their 7 SLAM runs and the 3 de-skewed runs of the test and validation tracks, 5
+    // 7 tracks, their 7 SLAM runs and the 2 de-skewed runs of the test tracks, 5
     // models; KITTI: 3 models; Freiburg: 4 SLAM runs; laser logs: 4 SLAM runs, 5 models per
     // held-out log.
-    assert_eq!(marks.len(), 7 + 7 + 3 + 5 + 3 + 4 + 4 + 4 * 5, "{:?}", marks.keys().collect::<Vec<_>>());
+    assert_eq!(marks.len(), 7 + 7 + 2 + 5 + 3 + 4 + 4 + 4 * 5, "{:?}", marks.keys().collect::<Vec<_>>());
     let data = shared_data();
     let data = data.to_str().expect("the data path is UTF-8");
     slamcorr(&["experiment", "--scale", "tiny", "--jobs", "1", "--data", data, "--out"], dir);

@@ -1,6 +1,7 @@
 //! Stage 4: every module corrects the test tracks and the validation circuit (paper eq. 3), the
-//! corrected paths go to `corrected/<track>/<module>.tum` (the de-skewed SLAM's path too, as
-//! `deskew.tum`), and every estimate is scored against the ground truth (docs/design.md §3).
+//! corrected paths go to `corrected/<track>/<module>.tum` (on the test tracks the de-skewed
+//! SLAM's path too, as `deskew.tum`), and every estimate is scored against the ground truth
+//! (docs/design.md §3).
 //! Redone on every run (seconds).
 
 use std::collections::BTreeMap;
@@ -81,10 +82,13 @@ pub fn stage(
             name.clone(),
             TrackInfo { split: t.split.name().into(), frames: p.reference.len(), length_m, paper_table },
         );
-        // The de-skewed SLAM (stage 2), scored like a correction and kept beside them.
-        let skew = paired_run(&truth, &paths.slam_deskew(name), false)?;
-        write_trajectory(&paths.corrected(name, Module::Deskew), TrajectoryFormat::Tum, &skew.run.trajectory)?;
-        rows.insert(Module::Deskew, score(&skew.reference, &skew.run.trajectory, Some(&raw))?);
+        // The de-skewed SLAM of a test track (stage 2), scored like a correction and kept beside
+        // them.
+        if t.split == Split::Test {
+            let skew = paired_run(&truth, &paths.slam_deskew(name), false)?;
+            write_trajectory(&paths.corrected(name, Module::Deskew), TrajectoryFormat::Tum, &skew.run.trajectory)?;
+            rows.insert(Module::Deskew, score(&skew.reference, &skew.run.trajectory, Some(&raw))?);
+        }
         rows.insert(Module::Slam, raw);
         results.tracks.insert(name.clone(), rows);
         progress.advance(1);

@@ -25,7 +25,7 @@ impl Paths {
     pub fn slam(&self, name: &str) -> PathBuf {
         self.root.join("slam").join(name)
     }
-    /// `slam-deskew/<name>`: the SLAM run of a test or validation track with de-skew.
+    /// `slam-deskew/<name>`: the SLAM run of a test track with de-skew.
     pub fn slam_deskew(&self, name: &str) -> PathBuf {
         self.root.join("slam-deskew").join(name)
     }

@@ -1,7 +1,9 @@
 //! Stage 2: the SLAM (default configuration) on every track into `slam/<name>`, and with de-skew
-//! (`[motion] deskew`) on the test and validation tracks into `slam-deskew/<name>`, tracks in
-//! parallel (one thread each), cached per run under the key of its simulation and the
-//! configuration.
+//! (`[motion] deskew`) on the test tracks into `slam-deskew/<name>`, tracks in parallel (one
+//! thread each), cached per run under the key of its simulation and the configuration. The
+//! validation circuit is not run de-skewed: its heading bias comes from its units' mounting, not
+//! from the sweep (docs/design.md §5), and a second 9 km run made the paper-scale study 23–29 s
+//! longer for a 3 % change of its t_err (BENCHMARKS.md).
 
 use slamcorr_sim::{ProtocolTrack, Split};
 use slamcorr_slam::SlamConfig;
@@ -55,7 +57,7 @@ pub fn stage(
             todo.push((i, false, keys[i].clone()));
         }
         let skew_key = key_of(&format!("slam v1 {} {skew_cfg}", sim_keys[i]));
-        if t.split != Split::Train && (force || !cached(&paths.slam_deskew(&t.spec.name), &skew_key)) {
+        if t.split == Split::Test && (force || !cached(&paths.slam_deskew(&t.spec.name), &skew_key)) {
             todo.push((i, true, skew_key));
         }
     }
