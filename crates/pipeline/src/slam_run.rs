@@ -68,6 +68,20 @@ impl SlamInput {
                 LogRecord::GroundTruth(_) => {}
             }
         }
+        // A log without time stamps (every scan stamped alike, as the FLASER lines of
+        // freiburg-campus-corrected): the motion model and the trajectory need them; going on
+        // would write a one-pose trajectory (equal stamps are dropped from trajectory.tum).
+        if let [first, _, ..] = scans.as_slice() {
+            if scans.iter().all(|s| s.stamp_s == first.stamp_s) {
+                bad_input!(
+                    "{}: all {} scans carry the same time stamp ({} s): the log has no scan times, \
+                     which the SLAM's motion model and its trajectory need",
+                    path.display(),
+                    scans.len(),
+                    first.stamp_s
+                );
+            }
+        }
         let odometry = scans.iter().zip(&odom_before).map(|(s, &n)| pair_odometry(&odom, n, s.stamp_s)).collect();
         Ok(SlamInput { scans, odometry, source: path.display().to_string(), reference: None })
     }

@@ -135,3 +135,22 @@ fn info_json_on_a_real_bag() {
         assert!(v[key].as_f64().unwrap() > 9.7e8, "{key}");
     }
 }
+
+/// freiburg-campus-corrected's FLASER lines are all stamped 0: `slam` refuses the log (it would
+/// otherwise keep one pose of 2 008 in trajectory.tum) and writes no run directory.
+#[test]
+fn slam_refuses_a_log_without_scan_times() {
+    let log = data().join("carmen/freiburg-campus-corrected.log.gz");
+    let out = tmp("campus-run");
+    let run = Command::new(env!("CARGO_BIN_EXE_slamcorr"))
+        .args(["slam", "--quiet", "--log"])
+        .arg(&log)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{err}");
+    assert!(err.contains(&format!("{}: all 2008 scans carry the same time stamp (0 s)", log.display())), "{err}");
+    assert!(!out.exists(), "{}", out.display());
+}
