@@ -15,6 +15,7 @@ use slamcorr_report::{Module, Results, TrackInfo};
 use slamcorr_sim::{ProtocolTrack, Split};
 
 use super::paths::Paths;
+use super::slam::has_deskewed_run;
 use super::train::Trained;
 use crate::evaluation::correction_spread;
 use crate::pairs::{paired_run, track_truth};
@@ -84,7 +85,7 @@ pub fn stage(
         );
         // The de-skewed SLAM of a test track (stage 2), scored like a correction and kept beside
         // them.
-        if t.split == Split::Test {
+        if has_deskewed_run(t) {
             let skew = paired_run(&truth, &paths.slam_deskew(name), false)?;
             write_trajectory(&paths.corrected(name, Module::Deskew), TrajectoryFormat::Tum, &skew.run.trajectory)?;
             rows.insert(Module::Deskew, score(&skew.reference, &skew.run.trajectory, Some(&raw))?);

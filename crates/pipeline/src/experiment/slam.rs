@@ -30,6 +30,11 @@ fn text_of(cfg: &SlamConfig) -> Result<String> {
     toml::to_string(cfg).map_err(|e| Error::Failed(e.to_string()))
 }
 
+/// Whether a track gets a de-skewed run (the row `SLAM de-skewed`): the test tracks.
+pub(super) fn has_deskewed_run(t: &ProtocolTrack) -> bool {
+    t.split == Split::Test
+}
+
 /// The default configuration with de-skew, the baseline row `SLAM de-skewed`.
 fn deskewed() -> SlamConfig {
     let mut cfg = SlamConfig::default();
@@ -47,8 +52,10 @@ pub fn stage(
     jobs: usize,
     progress: &dyn Progress,
 ) -> Result<(Vec<String>, bool)> {
+    // A run's cache key: its track's simulation and its configuration.
+    let run_key = |sim_key: &str, cfg: &str| key_of(&format!("slam v1 {sim_key} {cfg}"));
     let cfg = config_text()?;
-    let keys: Vec<String> = sim_keys.iter().map(|k| key_of(&format!("slam v1 {k} {cfg}"))).collect();
+    let keys: Vec<String> = sim_keys.iter().map(|k| run_key(k, &cfg)).collect();
     let skew_cfg = text_of(&deskewed())?;
     // Every run to do: (track, de-skewed?, key).
     let mut todo: Vec<(usize, bool, String)> = Vec::new();
@@ -56,9 +63,11 @@ pub fn stage(
         if force || !cached(&paths.slam(&t.spec.name), &keys[i]) {
             todo.push((i, false, keys[i].clone()));
         }
-        let skew_key = key_of(&format!("slam v1 {} {skew_cfg}", sim_keys[i]));
-        if t.split == Split::Test && (force || !cached(&paths.slam_deskew(&t.spec.name), &skew_key)) {
-            todo.push((i, true, skew_key));
+        if has_deskewed_run(t) {
+            let skew_key = run_key(&sim_keys[i], &skew_cfg);
+            if force || !cached(&paths.slam_deskew(&t.spec.name), &skew_key) {
+                todo.push((i, true, skew_key));
+            }
         }
     }
     // Longest first, so the long validation circuit does not run alone at the end.
